@@ -1,0 +1,106 @@
+"""Wing strip geometry of thesis eqs 3.2-3.4.
+
+Sections s = 1 ... M+1 from root to tip, with M = fit_strip_count (50 in the
+thesis). Eq 3.3 places section s at y(s) = A sin(B s + C) from the root; eq 3.4
+gives its chord c(s) as a fifth-order polynomial. A wing of N strips uses the
+normalised section coordinate s = 1 + M k / N, k = 0 ... N, so that N = M is
+exactly the thesis and any N >= 4 is the same wing, finer or coarser.
+
+Lengths in m; y is the distance from the wing root (hinge) along the span.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from aero.errors import check_range
+
+
+@dataclass(frozen=True)
+class StripGeometry:
+    """One wing cut into strips.
+
+    edges_m:  (N+1,) section positions from root to tip, m (eq 3.3).
+    y_m:      (N,) strip stations (midpoint in the Glauert angle), m.
+    width_m:  (N,) strip widths, m.
+    chord_m:  (N,) chords at the stations, m (eq 3.4).
+    semi_span_m: the eq 3.3 amplitude A, the half span along the wing, m.
+    """
+    edges_m: np.ndarray
+    y_m: np.ndarray
+    width_m: np.ndarray
+    chord_m: np.ndarray
+    semi_span_m: float
+
+    @property
+    def area_m2(self) -> float:
+        """One wing's planform area, m^2 (strip sum)."""
+        return float(np.sum(self.chord_m * self.width_m))
+
+    @property
+    def mean_chord_m(self) -> float:
+        return self.area_m2 / float(self.edges_m[-1] - self.edges_m[0])
+
+    @property
+    def centroid_m(self) -> float:
+        """Spanwise area centroid from the root, m."""
+        return float(np.sum(self.chord_m * self.width_m * self.y_m)) / self.area_m2
+
+
+class ChordLaw:
+    """Eqs 3.3 and 3.4 of one wing: section <-> y, and chord as a function of y."""
+
+    def __init__(self, span_fit_A_m: float, span_fit_B: float, span_fit_C: float,
+                 chord_poly_m, fit_strip_count: int):
+        self.A = float(span_fit_A_m)
+        self.B = float(span_fit_B)
+        self.C = float(span_fit_C)
+        self.poly = np.asarray(chord_poly_m, dtype=float)  # highest power first
+        self.fit_strip_count = int(fit_strip_count)
+
+    @classmethod
+    def from_vehicle(cls, vehicle) -> "ChordLaw":
+        w = vehicle.wing
+        return cls(w.span_fit_A_m, w.span_fit_B, w.span_fit_C, w.chord_poly_m, w.fit_strip_count)
+
+    @property
+    def semi_span_m(self) -> float:
+        return self.A
+
+    def y_of_section(self, s):
+        """Eq 3.3: distance from the root of section s, m."""
+        return self.A * np.sin(self.B * np.asarray(s, dtype=float) + self.C)
+
+    def section_of_y(self, y_m):
+        """Inverse of eq 3.3 on [0, A]."""
+        ratio = np.clip(np.asarray(y_m, dtype=float) / self.A, 0.0, 1.0)
+        return (np.arcsin(ratio) - self.C) / self.B
+
+    def chord_of_section(self, s):
+        """Eq 3.4: chord of section s, m."""
+        return np.polyval(self.poly, np.asarray(s, dtype=float))
+
+    def chord_of_y(self, y_m):
+        """Chord at distance y_m from the root, m (eqs 3.3 and 3.4 combined)."""
+        return self.chord_of_section(self.section_of_y(y_m))
+
+    def section_edges(self, strips: int):
+        """Normalised section coordinates of the N+1 strip edges."""
+        strips = int(check_range("strips", strips, 4, 100000))
+        return 1.0 + self.fit_strip_count * np.arange(strips + 1) / strips
+
+    def strips(self, strips: int) -> StripGeometry:
+        """The wing cut into ``strips`` strips along the eq 3.3 sections.
+
+        Stations sit at the midpoint of each strip in the Glauert angle
+        theta = arccos(y / A), so that they are the collocation points of the
+        lifting line (eq 3.2).
+        """
+        s = self.section_edges(strips)
+        edges = self.y_of_section(s)
+        theta_e = np.arccos(np.clip(edges / self.A, -1.0, 1.0))
+        theta_mid = 0.5 * (theta_e[:-1] + theta_e[1:])
+        y = self.A * np.cos(theta_mid)
+        return StripGeometry(edges_m=edges, y_m=y, width_m=np.diff(edges),
+                             chord_m=self.chord_of_y(y), semi_span_m=self.A)

@@ -1,0 +1,125 @@
+"""Full-span quasi-steady lifting line (Glauert's method, local-speed form).
+
+Both wings form one lifting line of span b = 2 * semi_span with 2N stations at
+Glauert angles theta_k in (0, pi), y_k = (b/2) cos theta_k (eq 3.2). The
+circulation is a full Fourier sine series with 2N terms (no symmetry assumed,
+so roll, sideslip and gusts load the wings unevenly):
+
+    Gamma(theta) = 2 b U sum_n A_n sin(n theta)
+    w(theta)     = U sum_n n A_n sin(n theta) / sin(theta)      (downwash)
+
+With the local section law Gamma = 0.5 a0 c (alpha_g V - w) at each station,
+where V is the station's own airspeed, the monoplane equation becomes
+
+    sum_n A_n sin(n theta_k) (4 b / (a0 c_k) + n / sin theta_k) = alpha_g,k V_k / U.
+
+The matrix depends on geometry only. Inverting it once gives
+Gamma = G (alpha_g * V) and w = W (alpha_g * V), two matrix-vector products per
+evaluation, independent of the reference speed U.
+
+Station order: theta ascending, so y_m runs from the left tip (+b/2, body y is
+left) to the right tip (-b/2). Indices 0..N-1 are the left wing (tip to root),
+N..2N-1 the right wing (root to tip); ``left_root_to_tip`` and
+``right_root_to_tip`` give each wing in root-to-tip order.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from aero.errors import check_range
+
+TWO_PI = 2.0 * np.pi
+
+
+class LiftingLine:
+    """Prepared full-span lifting-line solver.
+
+    Attributes (all shape (2N,), full span, order as in the module docstring):
+        y_m:      station positions across the span, m (left positive)
+        chord_m:  chords at the stations, m
+        width_m:  strip widths, m
+        theta_rad: Glauert angles of the stations
+        G: (2N, 2N) matrix, Gamma [m^2/s] = G @ (alpha_g [rad] * V [m/s])
+        W: (2N, 2N) matrix, w [m/s] = W @ (alpha_g * V)
+    """
+
+    def __init__(self, semi_span_m: float, edges_m, chord_m, lift_slope_per_rad: float = TWO_PI):
+        semi = check_range("semi_span_m", semi_span_m, 0.0, 1e3, "m", low_open=True)
+        a0 = check_range("lift_slope_per_rad", lift_slope_per_rad, 0.0, 100.0, "1/rad", low_open=True)
+        edges = np.asarray(edges_m, dtype=float)
+        chord_half = np.asarray(chord_m, dtype=float)
+        n_half = edges.size - 1
+        if n_half < 4:
+            raise ValueError(f"strips_per_wing: must be >= 4, got {n_half}")
+        if chord_half.shape != (n_half,) or np.any(chord_half <= 0.0):
+            raise ValueError("chord_m: need one positive chord per strip")
+        theta_e = np.arccos(np.clip(edges / semi, -1.0, 1.0))  # root pi/2 -> tip ~0
+        theta_mid = 0.5 * (theta_e[:-1] + theta_e[1:])
+        width = np.diff(edges)
+        # Left wing tip -> root (theta ascending), then right wing root -> tip.
+        theta = np.concatenate([theta_mid[::-1], np.pi - theta_mid])
+        self.n_per_wing = n_half
+        self.semi_span_m = semi
+        self.lift_slope_per_rad = a0
+        self.theta_rad = theta
+        self.y_m = semi * np.cos(theta)
+        self.chord_m = np.concatenate([chord_half[::-1], chord_half])
+        self.width_m = np.concatenate([width[::-1], width])
+        self.left_root_to_tip = np.arange(n_half)[::-1].copy()
+        self.right_root_to_tip = np.arange(n_half, 2 * n_half)
+        span = 2.0 * semi
+        n = np.arange(1, 2 * n_half + 1)
+        S = np.sin(np.outer(theta, n))                      # (2N, 2N) sin(n theta_k)
+        M = S * (4.0 * span / (a0 * self.chord_m)[:, None] + n[None, :] / np.sin(theta)[:, None])
+        Minv = np.linalg.inv(M)
+        self._Minv = Minv
+        self._S = S
+        self.G = np.ascontiguousarray(2.0 * span * S @ Minv)
+        self.W = np.ascontiguousarray((S * n[None, :] / np.sin(theta)[:, None]) @ Minv)
+
+    @classmethod
+    def from_chord(cls, semi_span_m: float, chord_of_y, strips_per_wing: int = 50,
+                   lift_slope_per_rad: float = TWO_PI) -> "LiftingLine":
+        """Lifting line with uniform Glauert spacing and chord from ``chord_of_y``.
+
+        chord_of_y maps distance from the root (m, numpy array) to chord (m).
+        """
+        n = int(check_range("strips_per_wing", strips_per_wing, 4, 100000))
+        theta_e = np.linspace(np.pi / 2.0, 0.0, n + 1)       # root -> tip
+        edges = semi_span_m * np.cos(theta_e)
+        edges[0] = 0.0
+        y_mid = semi_span_m * np.cos(0.5 * (theta_e[:-1] + theta_e[1:]))
+        chord = np.asarray(chord_of_y(y_mid), dtype=float)
+        return cls(semi_span_m, edges, chord, lift_slope_per_rad)
+
+    @classmethod
+    def from_strips(cls, strips, lift_slope_per_rad: float = TWO_PI) -> "LiftingLine":
+        """Lifting line on the strips of :class:`aero.geometry.StripGeometry`."""
+        return cls(strips.semi_span_m, strips.edges_m, strips.chord_m, lift_slope_per_rad)
+
+    @property
+    def span_m(self) -> float:
+        return 2.0 * self.semi_span_m
+
+    def solve(self, alpha_geo_rad, speed_mps):
+        """Circulation and induced angle for geometric AoA and local speed.
+
+        alpha_geo_rad, speed_mps: (2N,) arrays or scalars, rad and m/s, at the
+        stations. Returns (gamma_m2_per_s, alpha_induced_rad), both (2N,).
+        """
+        n2 = self.y_m.size
+        alpha = np.broadcast_to(np.asarray(alpha_geo_rad, dtype=float), (n2,))
+        speed = np.broadcast_to(np.asarray(speed_mps, dtype=float), (n2,))
+        rhs = alpha * speed
+        gamma = self.G @ rhs
+        w = self.W @ rhs
+        with np.errstate(divide="ignore", invalid="ignore"):
+            alpha_i = np.where(speed > 0.0, w / speed, 0.0)
+        return gamma, alpha_i
+
+    def fourier_coefficients(self, alpha_geo_rad, speed_mps, reference_speed_mps: float):
+        """The A_n of the circulation series for reference speed U, (2N,)."""
+        n2 = self.y_m.size
+        rhs = (np.broadcast_to(np.asarray(alpha_geo_rad, dtype=float), (n2,))
+               * np.broadcast_to(np.asarray(speed_mps, dtype=float), (n2,)) / reference_speed_mps)
+        return self._Minv @ rhs

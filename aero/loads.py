@@ -1,0 +1,141 @@
+"""Strip, tail and fuselage loads in vector form (thesis sections 3.3, 5.1, 5.2).
+
+These are numba ``njit`` kernels so that the MuJoCo passive callback can call
+them every step at a few microseconds; they are plain functions of arrays and
+are called the same way from Python (held-fixed evaluation, tests).
+
+Wing frame (per wing, see aero.flow): x chordwise forward, y outboard, z wing
+normal. A station's air velocity relative to it, with the spanwise part
+dropped, is (u_x, u_z); V = |(u_x, u_z)|.
+  inflow  = atan2(u_z, -u_x)                   (positive with air from below)
+  alpha_g = inflow + theta_gt
+  Gamma   = G (alpha_g V),  w = W (alpha_g V)  (lifting line, aero.lifting_line)
+  drag direction e_D = (u_x, u_z) / V (along the air's motion)
+  lift direction e_L = (u_z, -u_x) / V (normal to it, up for air from ahead)
+Per span, Kutta-Joukowski with the downwash w tilting the lift back by
+alpha_i = w / V, plus profile drag:
+  F' = rho Gamma (V e_L + w e_D) + 0.5 rho V^2 c c_d0 e_D
+Added mass (eq 3.17), along the wing normal: F'_am = -(pi/4) rho c^2 h_ddot.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+QUARTER_PI = 0.25 * math.pi
+
+
+@njit(cache=True)
+def twist_at_stations(phi_rad, w_down, phi_down, table_down, phi_up, table_up, out):
+    """theta_gt at all stations for flap angle phi_rad, blended by w_down.
+
+    phi_*: (nphi,) ascending grids; table_*: (nphi, n) twist at the stations
+    (from TwistTable.at_stations). Linear in phi; phi is clamped to the grid,
+    whose coverage of the flap range is checked when the table is built.
+    """
+    n = out.shape[0]
+    for s in range(2):
+        grid = phi_down if s == 0 else phi_up
+        tab = table_down if s == 0 else table_up
+        weight = w_down if s == 0 else 1.0 - w_down
+        m = grid.shape[0]
+        if phi_rad <= grid[0]:
+            i, t = 0, 0.0
+        elif phi_rad >= grid[m - 1]:
+            i, t = m - 2, 1.0
+        else:
+            i = np.searchsorted(grid, phi_rad) - 1
+            t = (phi_rad - grid[i]) / (grid[i + 1] - grid[i])
+        for k in range(n):
+            v = (1.0 - t) * tab[i, k] + t * tab[i + 1, k]
+            if s == 0:
+                out[k] = weight * v
+            else:
+                out[k] += weight * v
+
+
+@njit(cache=True)
+def strip_loads(u_x, u_z, twist_rad, G, W, chord_m, width_m, rho, cd0, hddot_mps2,
+                f_aero, f_am, gamma, alpha_i, alpha_e, speed):
+    """Loads on all 2N lifting-line stations, wing frames.
+
+    Inputs, (2N,): u_x, u_z air velocity [m/s], twist_rad [rad], chord_m,
+    width_m [m], hddot_mps2 heave acceleration along the wing normal [m/s^2].
+    G, W: (2N, 2N) lifting-line matrices. rho [kg/m^3], cd0 [-].
+    Outputs, written in place: f_aero, f_am (2N, 2) strip forces (x, z) [N]
+    (per strip, i.e. times the width); gamma [m^2/s], alpha_i, alpha_e [rad],
+    speed [m/s], all (2N,).
+    """
+    n = u_x.shape[0]
+    rhs = np.empty(n)
+    for k in range(n):
+        v = math.sqrt(u_x[k] * u_x[k] + u_z[k] * u_z[k])
+        speed[k] = v
+        alpha_g = math.atan2(u_z[k], -u_x[k]) + twist_rad[k]
+        alpha_e[k] = alpha_g
+        rhs[k] = alpha_g * v
+    wdown = np.empty(n)
+    for k in range(n):
+        g = 0.0
+        w = 0.0
+        for j in range(n):
+            g += G[k, j] * rhs[j]
+            w += W[k, j] * rhs[j]
+        gamma[k] = g
+        wdown[k] = w
+    for k in range(n):
+        v = speed[k]
+        if v > 1e-9:
+            ai = wdown[k] / v
+            drag_over_v = rho * gamma[k] * wdown[k] / v + 0.5 * rho * v * chord_m[k] * cd0
+        else:
+            ai = 0.0
+            drag_over_v = 0.0
+        alpha_i[k] = ai
+        alpha_e[k] -= ai
+        dy = width_m[k]
+        # rho Gamma V e_L = rho Gamma (u_z, -u_x); drag terms along (u_x, u_z)
+        f_aero[k, 0] = (rho * gamma[k] * u_z[k] + drag_over_v * u_x[k]) * dy
+        f_aero[k, 1] = (-rho * gamma[k] * u_x[k] + drag_over_v * u_z[k]) * dy
+        f_am[k, 0] = 0.0
+        f_am[k, 1] = -QUARTER_PI * rho * chord_m[k] * chord_m[k] * hddot_mps2[k] * dy
+
+
+@njit(cache=True)
+def tail_lift(u_x, u_z, rho, area_m2, cl0, cla_per_rad, wake_factor, out):
+    """Tail lift (eqs 5.11, 5.12) in the tail frame; returns the tail angle.
+
+    (u_x, u_z): air velocity at the tail's aerodynamic centre in the tail
+    frame (x along the tail chord, forward; z its normal), m/s. The tail angle
+    theta_t is the angle of the flow from the tail chord, so it holds the
+    setting angle and the pitch-rate and heave increments of eqs 5.13-5.15.
+    L = 0.5 rho (a_v V)^2 A (C_Lt0 + C_Lta theta_t), normal to the local flow
+    (tail drag neglected, thesis section 5.2.2). out: (2,) force (x, z) [N].
+    """
+    v2 = u_x * u_x + u_z * u_z
+    theta_t = math.atan2(u_z, -u_x)
+    if v2 < 1e-18:
+        out[0] = 0.0
+        out[1] = 0.0
+        return theta_t
+    v = math.sqrt(v2)
+    lift = 0.5 * rho * wake_factor * wake_factor * v2 * area_m2 * (cl0 + cla_per_rad * theta_t)
+    out[0] = lift * u_z / v
+    out[1] = -lift * u_x / v
+    return theta_t
+
+
+@njit(cache=True)
+def fuselage_drag(u, rho, drag_area_m2, out):
+    """Fuselage drag (eq 5.1) along the air velocity u (3,) relative to it, N."""
+    v = math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
+    q = 0.5 * rho * v * drag_area_m2
+    for i in range(3):
+        out[i] = q * u[i]
+
+
+def wing_inertia_force_n(wing_mass_kg, cg_from_hinge_m, phi_ddot_radps2):
+    """Eq 3.18: F_zwi = -m_w r phi_w_ddot, per wing, N (rigid-body mode only)."""
+    return -wing_mass_kg * cg_from_hinge_m * np.asarray(phi_ddot_radps2)

@@ -1,0 +1,336 @@
+"""The vehicle file: load, validate and hold every parameter of the vehicle.
+
+A vehicle file (TOML, e.g. ``models/cleo11/cleo11.toml``) holds every number of
+the model as ``key = { value, unit, source[, bounds] }``. This module defines
+the schema once (the dataclasses below: each field names its unit and its
+physical range) and loads a file into a :class:`Vehicle`. Any unknown or missing
+key, a wrong type, a wrong unit, a value outside its physical range, or an
+estimate outside its calibration bounds is an :class:`~aero.errors.InputError`
+with a one-line message that names the key.
+
+No parameter value is written in code: the ranges here are the limits of what
+is physical, not the parameters themselves.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from aero.errors import InputError
+
+INF = math.inf
+
+
+def _p(unit: str, low=-INF, high=INF, kind: type = float, length: int | None = None,
+       low_open: bool = False):
+    """Schema entry for one parameter: unit, physical range, type."""
+    return field(metadata=dict(unit=unit, low=low, high=high, kind=kind,
+                               length=length, low_open=low_open))
+
+
+@dataclass(frozen=True)
+class Environment:
+    air_density_kgpm3: float = _p("kg/m^3", 0.0, 2.0, low_open=True)
+    gravity_mps2: float = _p("m/s^2", 0.0, 20.0)
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    fourier_a_rad: tuple = _p("rad", -1.5, 1.5, length=4)
+    fourier_b_rad: tuple = _p("rad", -1.5, 1.5, length=3)
+
+
+@dataclass(frozen=True)
+class Wing:
+    span_fit_A_m: float = _p("m", 0.0, 5.0, low_open=True)
+    span_fit_B: float = _p("rad", 0.0, 1.0, low_open=True)
+    span_fit_C: float = _p("rad", -1.0, 1.0)
+    fit_strip_count: int = _p("1", 1, 10000, kind=int)
+    chord_poly_m: tuple = _p("m", -INF, INF, length=6)
+    strips_per_wing: int = _p("1", 4, 2000, kind=int)
+    mass_kg: float = _p("kg", 0.0, 1.0, low_open=True)
+    cg_from_hinge_m: float = _p("m", 0.0, 5.0, low_open=True)
+    radius_of_gyration_m: float = _p("m", 0.0, 5.0, low_open=True)
+    hinge_x_m: float = _p("m", -1.0, 1.0)
+    hinge_y_m: float = _p("m", 0.0, 1.0)
+    hinge_z_m: float = _p("m", -1.0, 1.0)
+    lift_slope_per_rad: float = _p("1/rad", 0.0, 10.0, low_open=True)
+    profile_drag_coeff: float = _p("1", 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class Twist:
+    source: str = _p("", kind=str)
+    table_csv: str = _p("", kind=str)
+    design_speed_mps: float = _p("m/s", 0.0, 100.0, low_open=True)
+    design_aoa_deg: float = _p("deg", -30.0, 30.0)
+    design_freq_hz: float = _p("Hz", 0.0, 50.0, low_open=True)
+    down_root_aoa_deg: float = _p("deg", -45.0, 45.0)
+    down_tip_aoa_deg: float = _p("deg", -45.0, 45.0)
+    up_root_aoa_deg: float = _p("deg", -45.0, 45.0)
+    up_tip_aoa_deg: float = _p("deg", -45.0, 45.0)
+    compliance: float = _p("1", 0.0, 1.0)
+    blend_fraction: float = _p("1", 0.0, 0.5)
+    table_phi_points: int = _p("1", 5, 10000, kind=int)
+
+
+@dataclass(frozen=True)
+class Tail:
+    arm_m: float = _p("m", 0.0, 5.0, low_open=True)
+    area_m2: float = _p("m^2", 0.0, 5.0, low_open=True)
+    ac_from_hinge_m: float = _p("m", 0.0, 1.0)
+    lift_coeff_zero: float = _p("1", -2.0, 2.0)
+    lift_slope_per_rad: float = _p("1/rad", 0.0, 10.0)
+    wake_factor: float = _p("1", 0.0, 3.0, low_open=True)
+    setting_deg: float = _p("deg", -45.0, 45.0)
+    mass_kg: float = _p("kg", 0.0, 1.0, low_open=True)
+
+
+@dataclass(frozen=True)
+class Fuselage:
+    mass_kg: float = _p("kg", 0.0, 10.0, low_open=True)
+    length_m: float = _p("m", 0.0, 5.0, low_open=True)
+    drag_area_m2: float = _p("m^2", 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class VehicleInertia:
+    inertia_xx_kgm2: float = _p("kg m^2", 0.0, 10.0, low_open=True)
+    inertia_yy_kgm2: float = _p("kg m^2", 0.0, 10.0, low_open=True)
+    inertia_zz_kgm2: float = _p("kg m^2", 0.0, 10.0, low_open=True)
+    inertia_xz_kgm2: float = _p("kg m^2", -10.0, 10.0)
+
+
+@dataclass(frozen=True)
+class Actuators:
+    flap_kp_nm_per_rad: float = _p("N m/rad", 0.0, 1e6, low_open=True)
+    flap_kv_nms_per_rad: float = _p("N m s/rad", 0.0, 1e4)
+    tail_kp_nm_per_rad: float = _p("N m/rad", 0.0, 1e6, low_open=True)
+    tail_kv_nms_per_rad: float = _p("N m s/rad", 0.0, 1e4)
+
+
+@dataclass(frozen=True)
+class Case:
+    """A flight case: inputs and, where the thesis gives them, its results."""
+    freq_hz: float = _p("Hz", 0.0, 50.0, low_open=True)
+    speed_mps: float = _p("m/s", 0.0, 100.0)
+    aoa_deg: float = _p("deg", -90.0, 90.0)
+    duration_s: float = _p("s", 0.0, 3600.0, low_open=True)
+    tail: bool = _p("", kind=bool)
+    # Optional entries (None when the file does not give them).
+    pitch_deg: float | None = _p("deg", -90.0, 90.0)
+    expected: str | None = _p("", kind=str)
+    thesis_airspeed_mps: float | None = _p("m/s", 0.0, 100.0)
+    thesis_pitch_deg: float | None = _p("deg", -90.0, 90.0)
+    thesis_aoa_deg: float | None = _p("deg", -90.0, 90.0)
+    thesis_tail_angle_deg: float | None = _p("deg", -90.0, 90.0)
+
+
+_CASE_OPTIONAL = {"pitch_deg", "expected", "thesis_airspeed_mps", "thesis_pitch_deg",
+                  "thesis_aoa_deg", "thesis_tail_angle_deg"}
+
+SECTIONS = {
+    "environment": Environment,
+    "kinematics": Kinematics,
+    "wing": Wing,
+    "twist": Twist,
+    "tail": Tail,
+    "fuselage": Fuselage,
+    "vehicle": VehicleInertia,
+    "actuators": Actuators,
+}
+
+SOURCE_PREFIXES = ("thesis:", "standard:", "estimate:", "calibrated:")
+
+
+@dataclass(frozen=True)
+class Param:
+    """One parameter as written in the file."""
+    value: object
+    unit: str
+    source: str
+    bounds: tuple[float, float] | None
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """Every parameter of a vehicle, validated. Sections as attributes."""
+    path: Path
+    environment: Environment
+    kinematics: Kinematics
+    wing: Wing
+    twist: Twist
+    tail: Tail
+    fuselage: Fuselage
+    vehicle: VehicleInertia
+    actuators: Actuators
+    cases: dict[str, Case]
+    params: dict[str, Param]  # "section.key" -> Param, for reports and calibration
+
+    @property
+    def total_mass_kg(self) -> float:
+        """Fuselage (tail included) plus both wings."""
+        return self.fuselage.mass_kg + 2.0 * self.wing.mass_kg
+
+    def replace(self, **overrides: float) -> "Vehicle":
+        """A copy with ``{"section.key": value}`` overrides, validated again.
+
+        Used by calibration and sweeps; bounds are enforced as on load.
+        """
+        sections = {name: getattr(self, name) for name in SECTIONS}
+        params = dict(self.params)
+        for dotted, value in overrides.items():
+            sec, _, key = dotted.partition(".")
+            if sec not in SECTIONS or key not in {f.name for f in dataclasses.fields(SECTIONS[sec])}:
+                raise InputError(f"{dotted}: unknown parameter")
+            p = params[dotted]
+            f = {f.name: f for f in dataclasses.fields(SECTIONS[sec])}[key]
+            v = _check_value(dotted, value, f.metadata)
+            _check_bounds(dotted, v, p.bounds, f.metadata["unit"])
+            params[dotted] = dataclasses.replace(p, value=v)
+            sections[sec] = dataclasses.replace(sections[sec], **{key: v})
+        return dataclasses.replace(self, params=params, **sections)
+
+
+def default_vehicle_path() -> Path:
+    """The Cleo 1.1 vehicle file shipped in ``models/cleo11``."""
+    return Path(__file__).resolve().parent.parent / "models" / "cleo11" / "cleo11.toml"
+
+
+def _check_value(name: str, value, meta: dict):
+    kind, length = meta["kind"], meta["length"]
+    unit = meta["unit"]
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise InputError(f"{name}: expected true or false, got {value!r}")
+        return value
+    if kind is str:
+        if not isinstance(value, str):
+            raise InputError(f"{name}: expected a string, got {value!r}")
+        return value
+    if length is not None:
+        if not isinstance(value, list) or len(value) != length:
+            raise InputError(f"{name}: expected a list of {length} numbers, got {value!r}")
+        return tuple(_check_number(f"{name}[{i}]", v, meta) for i, v in enumerate(value))
+    if kind is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise InputError(f"{name}: expected an integer, got {value!r}")
+        lo, hi = meta["low"], meta["high"]
+        if not lo <= value <= hi:
+            raise InputError(f"{name}: must be in [{lo:g}, {hi:g}] {unit}, got {value!r}".rstrip())
+        return value
+    return _check_number(name, value, meta)
+
+
+def _check_number(name: str, value, meta: dict) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(f"{name}: expected a number, got {value!r}")
+    x = float(value)
+    lo, hi, unit = meta["low"], meta["high"], meta["unit"]
+    lo_ok = x > lo if meta["low_open"] else x >= lo
+    if not math.isfinite(x) or not lo_ok or x > hi:
+        lb = "(" if meta["low_open"] else "["
+        raise InputError(f"{name}: must be in {lb}{lo:g}, {hi:g}] {unit}, got {value!r}".rstrip())
+    return x
+
+
+def _check_bounds(name: str, value, bounds, unit: str) -> None:
+    if bounds is None:
+        return
+    lo, hi = bounds
+    if not lo <= value <= hi:
+        raise InputError(f"{name}: {value!r} is outside its calibration bounds [{lo:g}, {hi:g}] {unit}".rstrip())
+
+
+def _parse_param(name: str, raw, meta: dict) -> Param:
+    if not isinstance(raw, dict):
+        raise InputError(f"{name}: expected {{ value, unit, source }}, got {raw!r}")
+    extra = set(raw) - {"value", "unit", "source", "bounds"}
+    if extra:
+        raise InputError(f"{name}: unknown field {sorted(extra)[0]!r} (allowed: value, unit, source, bounds)")
+    for req in ("value", "unit", "source"):
+        if req not in raw:
+            raise InputError(f"{name}: missing field {req!r}")
+    if raw["unit"] != meta["unit"]:
+        raise InputError(f"{name}: unit must be {meta['unit']!r}, got {raw['unit']!r}")
+    source = raw["source"]
+    if not isinstance(source, str) or not source.startswith(SOURCE_PREFIXES):
+        raise InputError(f"{name}: source must start with one of {', '.join(SOURCE_PREFIXES)}")
+    value = _check_value(name, raw["value"], meta)
+    bounds = raw.get("bounds")
+    needs_bounds = source.startswith(("estimate:", "calibrated:")) and meta["kind"] is float \
+        and meta["length"] is None
+    if bounds is not None:
+        if (not isinstance(bounds, list) or len(bounds) != 2
+                or not all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in bounds)
+                or not bounds[0] <= bounds[1]):
+            raise InputError(f"{name}: bounds must be [low, high] numbers, got {bounds!r}")
+        bounds = (float(bounds[0]), float(bounds[1]))
+        _check_bounds(name, value, bounds, meta["unit"])
+    elif needs_bounds and source.startswith("calibrated:"):
+        raise InputError(f"{name}: a calibrated value needs its bounds")
+    return Param(value, raw["unit"], source, bounds)
+
+
+def _parse_section(sec_name: str, raw, cls, params: dict, optional: set[str] = frozenset()):
+    if not isinstance(raw, dict):
+        raise InputError(f"{sec_name}: expected a table")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    for key in raw:
+        if key not in fields:
+            raise InputError(f"{sec_name}.{key}: unknown key (allowed: {', '.join(fields)})")
+    values = {}
+    for key, f in fields.items():
+        name = f"{sec_name}.{key}"
+        if key not in raw:
+            if key in optional:
+                values[key] = None
+                continue
+            raise InputError(f"{name}: missing key")
+        p = _parse_param(name, raw[key], f.metadata)
+        params[name] = p
+        values[key] = p.value
+    return cls(**values)
+
+
+def load_vehicle(path: str | Path | None = None) -> Vehicle:
+    """Load and validate a vehicle file (default: the shipped Cleo 1.1)."""
+    path = Path(path) if path is not None else default_vehicle_path()
+    if not path.is_file():
+        raise InputError(f"vehicle file: no such file {str(path)!r}")
+    try:
+        with path.open("rb") as fh:
+            raw = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"vehicle file {path.name}: not valid TOML ({exc})") from None
+    except OSError as exc:
+        raise InputError(f"vehicle file {path.name}: cannot read ({exc.strerror})") from None
+    try:
+        return _build(path, raw)
+    except InputError as exc:
+        raise InputError(f"{path.name}: {exc}") from None
+
+
+def _build(path: Path, raw: dict) -> Vehicle:
+    allowed = set(SECTIONS) | {"cases"}
+    for key in raw:
+        if key not in allowed:
+            raise InputError(f"{key}: unknown section (allowed: {', '.join(sorted(allowed))})")
+    params: dict[str, Param] = {}
+    sections = {}
+    for name, cls in SECTIONS.items():
+        if name not in raw:
+            raise InputError(f"{name}: missing section")
+        sections[name] = _parse_section(name, raw[name], cls, params)
+    cases = {}
+    for case_name, case_raw in raw.get("cases", {}).items():
+        cases[case_name] = _parse_section(f"cases.{case_name}", case_raw, Case, params, _CASE_OPTIONAL)
+    tw = sections["twist"]
+    if tw.source not in ("prescribed", "table"):
+        raise InputError(f"twist.source: must be 'prescribed' or 'table', got {tw.source!r}")
+    if tw.source == "table" and not tw.table_csv:
+        raise InputError("twist.table_csv: required when twist.source = 'table'")
+    return Vehicle(path=path, cases=cases, params=params, **sections)

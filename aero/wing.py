@@ -1,0 +1,97 @@
+"""The flapping wing pair of a vehicle, ready to evaluate: geometry, lifting
+line, twist and kinematics, built once from the vehicle file.
+
+Used by the held-fixed evaluation (aero.held_fixed) and by the MuJoCo passive
+callback, so that both run exactly the same aerodynamics.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from aero import loads
+from aero.geometry import ChordLaw
+from aero.kinematics import FlapKinematics
+from aero.lifting_line import LiftingLine
+from aero.twist import TwistTable, prescribed_twist, read_twist_csv
+
+
+def build_twist(vehicle, station_y_m, semi_span_m) -> TwistTable:
+    """The vehicle's twist table (prescribed at its design point, or its CSV)."""
+    tw = vehicle.twist
+    kin_design = FlapKinematics.from_vehicle(vehicle, tw.design_freq_hz)
+    if tw.source == "table":
+        path = Path(tw.table_csv)
+        if not path.is_absolute():
+            path = Path(vehicle.path).parent / path
+        return read_twist_csv(path, kin_design.reversal_phases(), tw.blend_fraction)
+    rad = np.radians
+    return prescribed_twist(
+        kin_design, station_y_m, tw.design_speed_mps, rad(tw.design_aoa_deg),
+        ((rad(tw.down_root_aoa_deg), rad(tw.down_tip_aoa_deg)),
+         (rad(tw.up_root_aoa_deg), rad(tw.up_tip_aoa_deg))),
+        tw.compliance, semi_span_m, tw.table_phi_points, tw.blend_fraction)
+
+
+class WingPair:
+    """Both wings as one lifting line, with twist and flap law.
+
+    Stations: the lifting line's 2N stations (left wing tip->root, then right
+    wing root->tip). ``span_y_m`` (2N,) is each station's distance from its
+    wing root (>= 0); ``side`` (2N,) is +1 for the left wing, -1 for the right.
+    """
+
+    def __init__(self, vehicle, freq_hz: float, strips_per_wing: int | None = None):
+        w = vehicle.wing
+        n = int(strips_per_wing if strips_per_wing is not None else w.strips_per_wing)
+        self.vehicle = vehicle
+        self.chord_law = ChordLaw.from_vehicle(vehicle)
+        self.strips = self.chord_law.strips(n)
+        self.line = LiftingLine.from_strips(self.strips, w.lift_slope_per_rad)
+        self.kinematics = FlapKinematics.from_vehicle(vehicle, freq_hz)
+        self.span_y_m = np.abs(self.line.y_m)
+        self.side = np.where(self.line.y_m > 0.0, 1.0, -1.0)
+        self.n_per_wing = n
+        self.twist_table = build_twist(vehicle, self.strips.y_m, self.chord_law.semi_span_m)
+        phi = self.kinematics.angle_rad(np.linspace(0.0, self.kinematics.period_s, 2001))
+        self.twist_table.check_covers(float(phi.min()), float(phi.max()), float(self.span_y_m.max()))
+        (self.phi_down, self.table_down), (self.phi_up, self.table_up) = \
+            self.twist_table.at_stations(self.line.y_m)
+        self.rho = vehicle.environment.air_density_kgpm3
+        self.cd0 = w.profile_drag_coeff
+        self.chord_m = np.ascontiguousarray(self.line.chord_m)
+        self.width_m = np.ascontiguousarray(self.line.width_m)
+        self.G, self.W = self.line.G, self.line.W
+
+    @property
+    def n_stations(self) -> int:
+        return self.span_y_m.size
+
+    def twist_rad(self, t_s: float, out: np.ndarray | None = None) -> np.ndarray:
+        """theta_gt at all stations at time t_s (stroke blend included), rad."""
+        out = np.empty(self.n_stations) if out is None else out
+        k = self.kinematics
+        phi = float(k.angle_rad(t_s))
+        w_down = float(self.twist_table.downstroke_weight(k.phase(t_s)))
+        loads.twist_at_stations(phi, w_down, self.phi_down, self.table_down,
+                                self.phi_up, self.table_up, out)
+        return out
+
+    def evaluate(self, u_x, u_z, twist_rad, phi_ddot_radps2):
+        """Strip loads for station air velocities (u_x, u_z) in the wing frames.
+
+        Returns a dict of arrays: f_aero, f_am (2N, 2) forces (x, z) [N] in
+        each station's wing frame; gamma [m^2/s]; alpha_i, alpha_e [rad];
+        speed [m/s].
+        """
+        n = self.n_stations
+        out = dict(f_aero=np.empty((n, 2)), f_am=np.empty((n, 2)), gamma=np.empty(n),
+                   alpha_i=np.empty(n), alpha_e=np.empty(n), speed=np.empty(n))
+        hddot = self.span_y_m * phi_ddot_radps2
+        loads.strip_loads(np.ascontiguousarray(u_x, dtype=float), np.ascontiguousarray(u_z, dtype=float),
+                          np.ascontiguousarray(twist_rad, dtype=float), self.G, self.W,
+                          self.chord_m, self.width_m, self.rho, self.cd0, hddot,
+                          out["f_aero"], out["f_am"], out["gamma"], out["alpha_i"],
+                          out["alpha_e"], out["speed"])
+        return out

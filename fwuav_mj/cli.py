@@ -1,0 +1,55 @@
+"""The ``fwuav`` command line. Each subcommand lives in its own module under
+fwuav_mj.commands; this module only wires them up and turns bad input into a
+one-line error with a non-zero exit status."""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from aero.errors import InputError
+
+# subcommand -> module in fwuav_mj.commands (imported lazily: MuJoCo and
+# matplotlib load only for the commands that need them)
+COMMANDS = {
+    "forces": "forces",
+}
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse, but a usage error is a single line on stderr (exit 2)."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = OneLineParser(prog="fwuav", description=(
+        "Free-flight simulation of the flapping-wing UAV Cleo 1.1 in MuJoCo. "
+        "Units: SI, angles in degrees, frequencies in Hz."))
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
+    sub.required = True
+    for name, module in COMMANDS.items():
+        mod = importlib.import_module(f"fwuav_mj.commands.{module}")
+        p = sub.add_parser(name, help=mod.HELP, description=mod.DESCRIPTION,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
+        mod.add_arguments(p)
+        p.set_defaults(_run=mod.run)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args._run(args) or 0)
+    except InputError as exc:
+        print(f"fwuav {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"fwuav {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

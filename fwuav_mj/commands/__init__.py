@@ -1,0 +1,1 @@
+"""One module per ``fwuav`` subcommand: HELP, DESCRIPTION, add_arguments(parser), run(args)."""
