@@ -10,8 +10,38 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from aero.errors import check_range
+
+
+@njit(cache=True)
+def flap_state(t_s, fourier_a, fourier_b, omega_radps):
+    """(phi_w, phi_w_dot, phi_w_ddot) of eq 3.1 at one time, rad, rad/s, rad/s^2.
+
+    fourier_a: (a0, a1, ..., an); fourier_b: (b1, ..., bn); float arrays.
+    The one implementation of the series: FlapKinematics and the MuJoCo
+    callback both call it.
+    """
+    phi = fourier_a[0]
+    rate = 0.0
+    acc = 0.0
+    for k in range(1, fourier_a.shape[0]):
+        kw = k * omega_radps
+        c = np.cos(kw * t_s)
+        s = np.sin(kw * t_s)
+        a = fourier_a[k]
+        b = fourier_b[k - 1]
+        phi += a * c + b * s
+        rate += kw * (-a * s + b * c)
+        acc += -kw * kw * (a * c + b * s)
+    return phi, rate, acc
+
+
+@njit(cache=True)
+def _flap_state_array(t_s, fourier_a, fourier_b, omega_radps, out):
+    for i in range(t_s.shape[0]):
+        out[0, i], out[1, i], out[2, i] = flap_state(t_s[i], fourier_a, fourier_b, omega_radps)
 
 
 @dataclass(frozen=True)
@@ -44,31 +74,34 @@ class FlapKinematics:
     def period_s(self) -> float:
         return 1.0 / self.freq_hz
 
-    def _terms(self, t_s):
+    @property
+    def a_array(self) -> np.ndarray:
+        return np.asarray(self.fourier_a_rad, dtype=float)
+
+    @property
+    def b_array(self) -> np.ndarray:
+        return np.asarray(self.fourier_b_rad, dtype=float)
+
+    def state(self, t_s):
+        """(phi_w, phi_w_dot, phi_w_ddot) at t_s (scalar or array, same shape)."""
         t = np.asarray(t_s, dtype=float)
-        k = np.arange(1, len(self.fourier_b_rad) + 1)
-        kw = k * self.omega_radps
-        arg = np.multiply.outer(t, kw)
-        return np.asarray(self.fourier_a_rad[1:]), np.asarray(self.fourier_b_rad), kw, np.cos(arg), np.sin(arg)
+        out = np.empty((3, t.size))
+        _flap_state_array(t.ravel(), self.a_array, self.b_array, self.omega_radps, out)
+        if t.ndim == 0:
+            return float(out[0, 0]), float(out[1, 0]), float(out[2, 0])
+        return tuple(o.reshape(t.shape) for o in out)
 
     def angle_rad(self, t_s):
         """phi_w(t), rad. Same shape as t_s."""
-        a, b, _, c, s = self._terms(t_s)
-        return self.fourier_a_rad[0] + c @ a + s @ b
+        return self.state(t_s)[0]
 
     def rate_radps(self, t_s):
         """d phi_w / dt, rad/s."""
-        a, b, kw, c, s = self._terms(t_s)
-        return s @ (-a * kw) + c @ (b * kw)
+        return self.state(t_s)[1]
 
     def accel_radps2(self, t_s):
         """d2 phi_w / dt2, rad/s^2."""
-        a, b, kw, c, s = self._terms(t_s)
-        return c @ (-a * kw**2) + s @ (-b * kw**2)
-
-    def state(self, t_s):
-        """(phi_w, phi_w_dot, phi_w_ddot) at t_s."""
-        return self.angle_rad(t_s), self.rate_radps(t_s), self.accel_radps2(t_s)
+        return self.state(t_s)[2]
 
     def phase(self, t_s):
         """Cycle phase t/T in [0, 1)."""

@@ -24,12 +24,31 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 from aero.errors import InputError
 from aero.flow import held_fixed_strip_air_velocity, inflow_angle_rad
 
 DOWN, UP = 0, 1
 STROKE_NAMES = ("down", "up")
+
+
+@njit(cache=True)
+def downstroke_weight(phase, top_phase, bottom_phase, blend_fraction):
+    """Weight of the downstroke table at cycle phase t/T (scalar), in [0, 1].
+
+    1 inside the downstroke (top -> bottom reversal), 0 inside the upstroke,
+    linear ramps of width blend_fraction centred on the two reversals.
+    """
+    w = 1.0 if ((phase - top_phase) % 1.0) < ((bottom_phase - top_phase) % 1.0) else 0.0
+    if blend_fraction > 0.0:
+        d_top = (phase - top_phase + 0.5) % 1.0 - 0.5
+        d_bot = (phase - bottom_phase + 0.5) % 1.0 - 0.5
+        if abs(d_top) < 0.5 * blend_fraction:
+            w = 0.5 + d_top / blend_fraction
+        elif abs(d_bot) < 0.5 * blend_fraction:
+            w = 0.5 - d_bot / blend_fraction
+    return w
 
 
 @dataclass(frozen=True)
@@ -78,16 +97,9 @@ class TwistTable:
         blend_fraction centred on the reversals.
         """
         p = np.asarray(phase, dtype=float)
-        top, bot, win = self.top_phase, self.bottom_phase, self.blend_fraction
-        down_len = (bot - top) % 1.0
-        in_down = ((p - top) % 1.0) < down_len
-        w = in_down.astype(float)
-        if win > 0.0:
-            d_top = (p - top + 0.5) % 1.0 - 0.5
-            d_bot = (p - bot + 0.5) % 1.0 - 0.5
-            w = np.where(np.abs(d_top) < win / 2, 0.5 + d_top / win, w)
-            w = np.where(np.abs(d_bot) < win / 2, 0.5 - d_bot / win, w)
-        return w
+        w = [downstroke_weight(float(x), self.top_phase, self.bottom_phase, self.blend_fraction)
+             for x in p.ravel()]
+        return np.asarray(w).reshape(p.shape) if p.ndim else w[0]
 
     def blended(self, phase, phi_rad, y_m):
         """theta_gt at phase, phi_w and y with the reversal blend, rad."""

@@ -87,6 +87,7 @@ class Tail:
     wake_factor: float = _p("1", 0.0, 3.0, low_open=True)
     setting_deg: float = _p("deg", -45.0, 45.0)
     mass_kg: float = _p("kg", 0.0, 1.0, low_open=True)
+    aspect_ratio: float = _p("1", 0.1, 10.0)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,70 @@
+"""The one place where frames and reporting conventions are converted.
+
+MuJoCo world: x forward, y left, z up. Fuselage body: x nose, y left, z up.
+Quaternions are MuJoCo's (w, x, y, z). Reports use aerospace terms that do not
+depend on the axis convention (DESIGN.md section 2): roll phi (right wing down
++), pitch theta (nose up +), yaw psi (nose right +), airspeed V, angle of
+attack alpha (nose up +), sideslip beta, flight-path angle gamma (climb +),
+altitude h (up +). The thesis' NED frames are x, -y, -z of ours:
+R_NED = D R D with D = diag(1, -1, -1).
+"""
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+_D = np.diag([1.0, -1.0, -1.0])
+
+
+def rotation_from_quat(quat_wxyz) -> np.ndarray:
+    """Body-to-world rotation matrix (3, 3) of a MuJoCo quaternion."""
+    mat = np.empty(9)
+    mujoco.mju_quat2Mat(mat, np.asarray(quat_wxyz, dtype=float))
+    return mat.reshape(3, 3)
+
+
+def quat_from_euler(roll_rad: float, pitch_rad: float, yaw_rad: float = 0.0) -> np.ndarray:
+    """MuJoCo quaternion (w, x, y, z) of aerospace 3-2-1 Euler angles."""
+    cr, sr = np.cos(roll_rad), np.sin(roll_rad)
+    cp, sp = np.cos(pitch_rad), np.sin(pitch_rad)
+    cy, sy = np.cos(yaw_rad), np.sin(yaw_rad)
+    r_ned = (np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+             @ np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+             @ np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]]))
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, (_D @ r_ned @ _D).ravel())
+    return quat
+
+
+def euler_from_rotation(R: np.ndarray) -> tuple[float, float, float]:
+    """Aerospace (roll, pitch, yaw) in rad of a body-to-world rotation (z-up world)."""
+    r = _D @ R @ _D
+    pitch = -np.arcsin(np.clip(r[2, 0], -1.0, 1.0))
+    roll = np.arctan2(r[2, 1], r[2, 2])
+    yaw = np.arctan2(r[1, 0], r[0, 0])
+    return float(roll), float(pitch), float(yaw)
+
+
+def euler_from_quat(quat_wxyz) -> tuple[float, float, float]:
+    """Aerospace (roll, pitch, yaw), rad, of a MuJoCo quaternion."""
+    return euler_from_rotation(rotation_from_quat(quat_wxyz))
+
+
+def air_data(vel_w, R_b_to_w, wind_w=(0.0, 0.0, 0.0)) -> dict:
+    """Airspeed, AoA, sideslip and flight-path angle of a velocity.
+
+    vel_w: (3,) velocity of the vehicle (m/s, world); R_b_to_w: (3, 3) body
+    attitude; wind_w: (3,) wind velocity, world. Angles in rad.
+    alpha = atan2(-w_b, u_b) (air from below the nose is positive),
+    beta = asin(v_air_b_y_right / V), gamma = asin(climb / V) (ground path,
+    equal to the air path with no wind).
+    """
+    v_air_w = np.asarray(vel_w, float) - np.asarray(wind_w, float)
+    v_b = R_b_to_w.T @ v_air_w
+    speed = float(np.linalg.norm(v_air_w))
+    if speed <= 0.0:
+        return dict(airspeed_mps=0.0, aoa_rad=0.0, sideslip_rad=0.0, flight_path_rad=0.0)
+    return dict(airspeed_mps=speed,
+                aoa_rad=float(np.arctan2(-v_b[2], v_b[0])),
+                sideslip_rad=float(np.arcsin(np.clip(-v_b[1] / speed, -1, 1))),
+                flight_path_rad=float(np.arcsin(np.clip(vel_w[2] / max(np.linalg.norm(vel_w), 1e-300), -1, 1))))

@@ -1,0 +1,122 @@
+"""Build the Cleo 1.1 MuJoCo model from its MJCF and its vehicle file (MjSpec).
+
+``models/cleo11/cleo11.xml`` holds the structure; every number comes from the
+vehicle file and reaches the model here, through MjSpec, at load time. Model
+variants (no tail, rigid body) are built here too, never by editing XML text.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from aero.geometry import ChordLaw
+from aero.mass_properties import rot_y, vehicle_parts
+
+MODEL_DIR = Path(__file__).resolve().parent.parent / "models" / "cleo11"
+VEHICLE_XML = MODEL_DIR / "cleo11.xml"
+SCENE_XML = MODEL_DIR / "scene.xml"
+
+WING_THICKNESS_M = 0.002   # drawn membrane thickness (visual only)
+TAIL_THICKNESS_M = 0.002
+FUSELAGE_RADIUS_M = 0.025  # drawn fuselage radius (visual only)
+
+
+def wing_planform_vertices(chord_law: ChordLaw, side: int, sections: int = 25) -> np.ndarray:
+    """Planform of one wing as a thin slab, wing frame (origin at the hinge on
+    the quarter-chord line): leading edge at +c/4, trailing edge at -3c/4.
+    Returns (4 * (sections + 1), 3) vertices, m."""
+    s = chord_law.section_edges(sections)
+    y = chord_law.y_of_section(s)
+    c = chord_law.chord_of_section(s)
+    verts = []
+    for yi, ci in zip(y, c):
+        for x in (0.25 * ci, -0.75 * ci):
+            for z in (-0.5 * WING_THICKNESS_M, 0.5 * WING_THICKNESS_M):
+                verts.append((x, side * yi, z))
+    return np.asarray(verts)
+
+
+def tail_planform_vertices(area_m2: float, aspect_ratio: float) -> np.ndarray:
+    """Delta tail as a thin slab, tail frame: apex at the hinge, trailing edge aft."""
+    span = np.sqrt(aspect_ratio * area_m2)
+    root = 2.0 * area_m2 / span
+    pts = [(0.0, 0.0), (-root, 0.5 * span), (-root, -0.5 * span)]
+    return np.asarray([(x, y, z) for x, y in pts for z in (-0.5 * TAIL_THICKNESS_M, 0.5 * TAIL_THICKNESS_M)])
+
+
+def _set_inertial(body, mass_kg: float, com_m, inertia_kgm2) -> None:
+    body.explicitinertial = True
+    body.mass = mass_kg
+    body.ipos = np.asarray(com_m, dtype=float)
+    body.iquat = [1.0, 0.0, 0.0, 0.0]
+    I = np.asarray(inertia_kgm2)
+    body.fullinertia = [I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]
+
+
+@dataclass(frozen=True)
+class ModelOptions:
+    """What varies between models built from one vehicle file.
+
+    timestep_s: MuJoCo timestep. with_tail: keep the tail body and servo.
+    """
+    timestep_s: float = 1e-3
+    with_tail: bool = True
+    scene: bool = False  # include the floor, light and sky of scene.xml
+
+
+def build_spec(vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjSpec:
+    """MjSpec of the vehicle with every number set from ``vehicle``."""
+    spec = mujoco.MjSpec.from_file(str(SCENE_XML if options.scene else VEHICLE_XML))
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    spec.option.timestep = options.timestep_s
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.gravity = [0.0, 0.0, -vehicle.environment.gravity_mps2]
+
+    chord_law = ChordLaw.from_vehicle(vehicle)
+    strips = chord_law.strips(vehicle.wing.strips_per_wing)
+    parts = vehicle_parts(vehicle, strips.mean_chord_m, with_tail=options.with_tail)
+    w = vehicle.wing
+
+    fus = spec.body("fuselage")
+    _set_inertial(fus, parts["fuselage"].mass_kg, parts["fuselage"].com_m, parts["fuselage"].inertia_kgm2)
+    half = 0.5 * vehicle.fuselage.length_m - FUSELAGE_RADIUS_M
+    g = spec.geom("fuselage_body")
+    g.fromto = [-half, 0.0, 0.0, half, 0.0, 0.0]
+    g.size = [FUSELAGE_RADIUS_M, 0.0, 0.0]
+
+    for name, side in (("wing_left", +1), ("wing_right", -1)):
+        body = spec.body(name)
+        body.pos = [w.hinge_x_m, side * w.hinge_y_m, w.hinge_z_m]
+        part = parts[name]
+        _set_inertial(body, part.mass_kg, part.com_m - np.asarray(body.pos), part.inertia_kgm2)
+        spec.add_mesh(name=name, uservert=wing_planform_vertices(chord_law, side).ravel().tolist())
+
+    a = vehicle.actuators
+    for side in ("left", "right"):
+        spec.actuator(f"flap_{side}").set_to_position(kp=a.flap_kp_nm_per_rad, kv=0.0)
+        spec.actuator(f"flap_{side}_rate").set_to_velocity(kv=a.flap_kv_nms_per_rad)
+
+    tail = spec.body("tail")
+    if options.with_tail:
+        t = vehicle.tail
+        tail.pos = [-t.arm_m, 0.0, 0.0]
+        part = parts["tail"]
+        # parts["tail"] is in body axes at the setting angle; the body holds it
+        # in its own (tail) frame.
+        R = rot_y(-np.radians(t.setting_deg))
+        _set_inertial(tail, part.mass_kg, np.zeros(3), R.T @ part.inertia_kgm2 @ R)
+        spec.add_mesh(name="tail", uservert=tail_planform_vertices(t.area_m2, t.aspect_ratio).ravel().tolist())
+        spec.actuator("tail_pitch").set_to_position(kp=a.tail_kp_nm_per_rad, kv=a.tail_kv_nms_per_rad)
+        spec.joint("tail_pitch").ref = 0.0
+    else:
+        spec.delete(spec.actuator("tail_pitch"))
+        spec.delete(tail)
+    return spec
+
+
+def build_model(vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjModel:
+    """Compiled MjModel of the vehicle (see build_spec)."""
+    return build_spec(vehicle, options).compile()

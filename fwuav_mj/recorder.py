@@ -1,0 +1,76 @@
+"""Per-step recording of a run into one preallocated array.
+
+Channels are named column ranges; a numba function writes a whole row per
+step in one call, so recording costs about a microsecond a step.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# name -> width. Order is the column order.
+CHANNELS = {
+    "t_s": 1,
+    "com_w_m": 3,            # whole-vehicle centre of mass, world
+    "com_vel_w_mps": 3,      # its velocity, world
+    "fus_pos_w_m": 3,        # fuselage frame origin, world
+    "quat_wxyz": 4,          # fuselage attitude
+    "omega_b_radps": 3,      # fuselage angular velocity, body (free joint qvel[3:6])
+    "flap_angle_rad": 2,     # hinge angles, left and right (phi_w up +)
+    "flap_rate_radps": 2,
+    "tail_joint_rad": 1,     # tail hinge angle (0 without a tail)
+    "aero_scalars": 7,       # aero_kernel sc: phi, phi_dot, phi_ddot, w_down, tail angle, tail lift, tail speed
+    "wrench_w": 36,          # aero_kernel wrench (4 x 9): wings, tail, fuselage (force, torque, point)
+    "actuator_force": 5,     # flap_left, flap_left_rate, flap_right, flap_right_rate, tail (N m)
+}
+
+
+def _slices():
+    out, i = {}, 0
+    for name, width in CHANNELS.items():
+        out[name] = slice(i, i + width)
+        i += width
+    return out, i
+
+
+SLICES, WIDTH = _slices()
+
+
+@njit(cache=True)
+def _write_row(row, t, com, com_vel, fus_pos, quat, omega, flap, flap_rate, tail_q,
+               scalars, wrench, act_force):
+    row[0] = t
+    j = 1
+    for src in (com, com_vel, fus_pos, quat, omega, flap, flap_rate):
+        for k in range(src.shape[0]):
+            row[j] = src[k]
+            j += 1
+    row[j] = tail_q
+    j += 1
+    for k in range(scalars.shape[0]):
+        row[j] = scalars[k]
+        j += 1
+    for a in range(wrench.shape[0]):
+        for b in range(wrench.shape[1]):
+            row[j] = wrench[a, b]
+            j += 1
+    for k in range(5):
+        row[j] = act_force[k] if k < act_force.shape[0] else 0.0
+        j += 1
+
+
+class Recorder:
+    """Rows of CHANNELS for up to ``capacity`` steps."""
+
+    def __init__(self, capacity: int):
+        self.data = np.zeros((capacity, WIDTH))
+        self.count = 0
+
+    def write(self, *values) -> None:
+        _write_row(self.data[self.count], *values)
+        self.count += 1
+
+    def channel(self, name: str) -> np.ndarray:
+        """(count, width) view of one channel (1-wide channels squeezed)."""
+        a = self.data[: self.count, SLICES[name]]
+        return a[:, 0] if a.shape[1] == 1 else a

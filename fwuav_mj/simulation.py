@@ -1,0 +1,258 @@
+"""Headless free flight of the vehicle in MuJoCo.
+
+:class:`Simulation` builds the model from the vehicle file, sets the initial
+state of a case (airspeed V0, angle of attack alpha0, pitch theta0 = alpha0
+unless given, altitude), drives both flap servos with phi_w(t) and
+phi_w_dot(t) of eq 3.1, holds the tail at its setting angle, installs the
+aero passive callback for the run and removes it afterwards (also on error).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+import time as _time
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from aero.errors import InputError, check_range
+from aero.kinematics import flap_state
+from aero.wing import WingPair
+from fwuav_mj import aero_kernel as K
+from fwuav_mj.callback import AeroCallback
+from fwuav_mj.frames import quat_from_euler
+from fwuav_mj.model import ModelOptions, build_model
+from fwuav_mj.recorder import Recorder
+from fwuav_mj.summary import FlightResult
+
+MAX_DT_S = 0.01
+STATUS_OK, STATUS_DIVERGED, STATUS_GROUND, STATUS_INTERRUPTED = "ok", "diverged", "ground", "interrupted"
+# A run is declared diverged beyond these (Cleo 1.1 cannot get there in flight).
+DIVERGED_RATE_RADPS = 60.0
+DIVERGED_SPEED_MPS = 60.0
+_BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
+                 mujoco.mjtWarning.mjWARN_BADQVEL)
+
+
+@dataclass(frozen=True)
+class FlightConfig:
+    """Everything that defines a free-flight run. Units: SI, angles in deg.
+
+    pitch_deg None: theta0 = alpha0 (thesis). tail_pitch_deg None: the
+    vehicle file's tail setting. strips None: the vehicle file's count.
+    """
+    case: str | None
+    freq_hz: float
+    speed_mps: float
+    aoa_deg: float
+    duration_s: float
+    with_tail: bool = True
+    pitch_deg: float | None = None
+    tail_pitch_deg: float | None = None
+    dt_s: float = 1e-3
+    strips: int | None = None
+    aero: bool = True
+    gravity: bool = True
+    altitude_m: float = 100.0
+    window_cycles: int = 5
+
+    def __post_init__(self):
+        check_range("freq", self.freq_hz, 0.0, 50.0, "Hz", low_open=True)
+        check_range("speed", self.speed_mps, 0.0, 100.0, "m/s")
+        check_range("aoa", self.aoa_deg, -90.0, 90.0, "deg")
+        check_range("duration", self.duration_s, 0.0, 3600.0, "s", low_open=True)
+        check_range("dt", self.dt_s, 0.0, MAX_DT_S, "s", low_open=True)
+        check_range("altitude", self.altitude_m, 0.0, 1e5, "m", low_open=True)
+        if self.pitch_deg is not None:
+            check_range("pitch", self.pitch_deg, -90.0, 90.0, "deg")
+        if self.tail_pitch_deg is not None:
+            check_range("tail-pitch", self.tail_pitch_deg, -45.0, 45.0, "deg")
+        if self.strips is not None:
+            check_range("strips", self.strips, 4, 2000)
+
+    @property
+    def initial_pitch_deg(self) -> float:
+        return self.aoa_deg if self.pitch_deg is None else self.pitch_deg
+
+    @classmethod
+    def from_case(cls, vehicle, case: str, **overrides) -> "FlightConfig":
+        """The vehicle file's case with overrides (None values are ignored)."""
+        flight_cases = {k: c for k, c in vehicle.cases.items() if k != "forces"}
+        if case not in flight_cases:
+            raise InputError(f"case: unknown case {case!r} (choose from {', '.join(flight_cases)})")
+        c = flight_cases[case]
+        base = dict(case=case, freq_hz=c.freq_hz, speed_mps=c.speed_mps, aoa_deg=c.aoa_deg,
+                    duration_s=c.duration_s, with_tail=c.tail, pitch_deg=c.pitch_deg)
+        base.update({k: v for k, v in overrides.items() if v is not None})
+        return cls(**base)
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+class Simulation:
+    """A free-flight run of one vehicle (see module docstring).
+
+    Use as ``with Simulation(vehicle, config) as sim: result = sim.run()``, or
+    call ``run()`` directly (it installs and removes the callback itself).
+    """
+
+    def __init__(self, vehicle, config: FlightConfig):
+        self.vehicle, self.config = vehicle, config
+        self.model = build_model(vehicle, ModelOptions(timestep_s=config.dt_s, with_tail=config.with_tail))
+        if not config.gravity:
+            self.model.opt.gravity[:] = 0.0
+        self.data = mujoco.MjData(self.model)
+        self.wing = WingPair(vehicle, config.freq_hz, config.strips)
+        self.kin = self.wing.kinematics
+        self.callback = AeroCallback(self.model, self.data, self.wing, vehicle, apply=config.aero)
+        m = self.model
+        self.fuselage_id = m.body("fuselage").id
+        self._free_qpos = m.joint("root").qposadr[0]
+        self._free_qvel = m.joint("root").dofadr[0]
+        self._flap_qpos = np.array([m.joint("flap_left").qposadr[0], m.joint("flap_right").qposadr[0]])
+        self._flap_qvel = np.array([m.joint("flap_left").dofadr[0], m.joint("flap_right").dofadr[0]])
+        self._act = {n: m.actuator(n).id for n in ("flap_left", "flap_left_rate", "flap_right", "flap_right_rate")}
+        self.has_tail = config.with_tail
+        if self.has_tail:
+            self._tail_qpos = m.joint("tail_pitch").qposadr[0]
+            self._tail_qvel = m.joint("tail_pitch").dofadr[0]
+            self._act["tail_pitch"] = m.actuator("tail_pitch").id
+        setting = config.tail_pitch_deg if config.tail_pitch_deg is not None else vehicle.tail.setting_deg
+        self.tail_setting_rad = math.radians(setting)
+        self.status = None
+        self.message = ""
+        self.reset()
+
+    # -- state -------------------------------------------------------------
+    def reset(self) -> None:
+        """Initial state of the config at t = 0 (top of the stroke)."""
+        c, m, d = self.config, self.model, self.data
+        mujoco.mj_resetData(m, d)
+        alpha, theta = math.radians(c.aoa_deg), math.radians(c.initial_pitch_deg)
+        gamma = theta - alpha
+        d.qpos[self._free_qpos:self._free_qpos + 3] = (0.0, 0.0, c.altitude_m)
+        d.qpos[self._free_qpos + 3:self._free_qpos + 7] = quat_from_euler(0.0, theta, 0.0)
+        # Free joint: linear velocity in world axes, angular in body axes.
+        d.qvel[self._free_qvel:self._free_qvel + 3] = c.speed_mps * np.array([math.cos(gamma), 0.0, math.sin(gamma)])
+        phi, phi_dot, _ = self.kin.state(0.0)
+        d.qpos[self._flap_qpos] = phi
+        d.qvel[self._flap_qvel] = phi_dot
+        if self.has_tail:
+            d.qpos[self._tail_qpos] = self.tail_setting_rad
+        self._set_controls(0.0)
+        mujoco.mj_forward(m, d)
+
+    def _set_controls(self, t_s: float) -> None:
+        phi, phi_dot, _ = flap_state(t_s, self.kin.a_array, self.kin.b_array, self.kin.omega_radps)
+        ctrl, a = self.data.ctrl, self._act
+        ctrl[a["flap_left"]] = ctrl[a["flap_right"]] = phi
+        ctrl[a["flap_left_rate"]] = ctrl[a["flap_right_rate"]] = phi_dot
+        if self.has_tail:
+            ctrl[a["tail_pitch"]] = self.tail_setting_rad
+
+    def com_position_w(self) -> np.ndarray:
+        """Whole-vehicle centre of mass, world, m (current forward pass)."""
+        return self.data.subtree_com[self.fuselage_id].copy()
+
+    # -- running -------------------------------------------------------------
+    def __enter__(self):
+        self.callback.install()
+        return self
+
+    def __exit__(self, *exc):
+        self.callback.remove()
+        return False
+
+    def run(self, progress: bool | None = None, on_step=None) -> FlightResult:
+        """Fly the configured duration; returns the recorded FlightResult.
+
+        progress: show a progress bar (default: when stderr is a terminal).
+        on_step(sim): called after every step's forward pass (logging).
+        """
+        own_callback = not self.callback.installed
+        if own_callback:
+            self.callback.install()
+        try:
+            return self._run(progress, on_step)
+        finally:
+            if own_callback:
+                self.callback.remove()
+
+    def _run(self, progress, on_step) -> FlightResult:
+        m, d, c = self.model, self.data, self.config
+        n_steps = int(round(c.duration_s / c.dt_s))
+        rec = Recorder(n_steps + 1)
+        bar = _progress_bar(n_steps, c.case or "flight", progress)
+        fid = self.fuselage_id
+        com, com_vel = d.subtree_com[fid], d.subtree_linvel[fid]
+        fus_pos, quat = d.xpos[fid], d.xquat[fid]
+        omega = d.qvel[self._free_qvel + 3:self._free_qvel + 6]
+        flap_q, flap_v = self._flap_qpos, self._flap_qvel
+        tail_q = self._tail_qpos if self.has_tail else -1
+        cb = self.callback
+        warn0 = sum(d.warning[w].number for w in _BAD_WARNINGS)
+        self.status, self.message = STATUS_OK, "completed"
+        wall0 = _time.perf_counter()
+        i = 0
+        try:
+            for i in range(n_steps + 1):
+                mujoco.mj_step1(m, d)          # positions, velocities, passive (aero) at d.time
+                mujoco.mj_subtreeVel(m, d)
+                t = d.time
+                rec.write(t, com, com_vel, fus_pos, quat, omega, d.qpos[flap_q], d.qvel[flap_v],
+                          d.qpos[tail_q] if tail_q >= 0 else 0.0, cb.scalars, cb.wrench, d.actuator_force)
+                if on_step is not None:
+                    on_step(self)
+                if i % 10 == 0:
+                    bad = self._check(warn0)
+                    if bad:
+                        break
+                if i == n_steps:
+                    break
+                self._set_controls(t)
+                mujoco.mj_step2(m, d)          # actuation, acceleration, integration
+                if bar is not None and i % 200 == 0:
+                    bar.update(min(200, n_steps - bar.n))
+        except KeyboardInterrupt:
+            self.status, self.message = STATUS_INTERRUPTED, f"interrupted by the user at t = {d.time:.3f} s"
+        finally:
+            if bar is not None:
+                bar.close()
+        wall = _time.perf_counter() - wall0
+        return FlightResult.from_recorder(rec, self, wall_time_s=wall)
+
+    def _check(self, warn0: int) -> bool:
+        """Set status on divergence or ground contact; True to stop."""
+        d = self.data
+        t = d.time
+        warn = sum(d.warning[w].number for w in _BAD_WARNINGS)
+        if warn > warn0 or not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            self.status = STATUS_DIVERGED
+            self.message = f"diverged at t = {t:.3f} s: MuJoCo state became non-finite (bad qacc/qpos/qvel)"
+            return True
+        omega = d.qvel[self._free_qvel + 3:self._free_qvel + 6]
+        rate = float(np.sqrt(omega @ omega))
+        vel = d.subtree_linvel[self.fuselage_id]
+        speed = float(np.sqrt(vel @ vel))
+        if rate > DIVERGED_RATE_RADPS or speed > DIVERGED_SPEED_MPS:
+            self.status = STATUS_DIVERGED
+            self.message = (f"diverged at t = {t:.3f} s: body rate {rate:.1f} rad/s, speed {speed:.1f} m/s "
+                            f"(limits {DIVERGED_RATE_RADPS:g} rad/s, {DIVERGED_SPEED_MPS:g} m/s)")
+            return True
+        if d.subtree_com[self.fuselage_id][2] <= 0.0:
+            self.status = STATUS_GROUND
+            self.message = f"reached the ground at t = {t:.3f} s"
+            return True
+        return False
+
+
+def _progress_bar(total: int, label: str, enabled: bool | None):
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    if not enabled:
+        return None
+    from tqdm import tqdm
+    return tqdm(total=total, desc=label, unit="step", unit_scale=True, leave=False, file=sys.stderr)
