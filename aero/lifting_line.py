@@ -31,6 +31,26 @@ from aero.errors import check_range
 TWO_PI = 2.0 * np.pi
 
 
+def mirror_halves(M: np.ndarray) -> np.ndarray:
+    """Symmetric and antisymmetric blocks of a mirror-symmetric (2N, 2N) matrix.
+
+    For two identical wings, M[P k, P j] = M[k, j] with P the mirror
+    k -> 2N - 1 - k. On the left half L (first N stations), with
+    A = M[L, L] and C = M[L, P L], and x split into s = x_L + x_P and
+    a = x_L - x_P (x_P the mirror stations in L order):
+        (M x)_L = S s + D a,   (M x)_P = S s - D a,
+    S = (A + C) / 2, D = (A - C) / 2. Half the work of the full product,
+    exact for any (also asymmetric) loading. Returns (2, N, N): S, D.
+    """
+    n2 = M.shape[0]
+    n = n2 // 2
+    mirror = np.arange(n2)[::-1]
+    Ms = 0.5 * (M + M[np.ix_(mirror, mirror)])  # enforce the symmetry to rounding
+    A = Ms[:n, :n]
+    C = Ms[:n, mirror[:n]]
+    return np.ascontiguousarray(np.stack([0.5 * (A + C), 0.5 * (A - C)]))
+
+
 class LiftingLine:
     """Prepared full-span lifting-line solver.
 
@@ -41,6 +61,8 @@ class LiftingLine:
         theta_rad: Glauert angles of the stations
         G: (2N, 2N) matrix, Gamma [m^2/s] = G @ (alpha_g [rad] * V [m/s])
         W: (2N, 2N) matrix, w [m/s] = W @ (alpha_g * V)
+        G_halves, W_halves: (2, N, N) mirror blocks of G and W (mirror_halves),
+            used by the per-step kernel
     """
 
     def __init__(self, semi_span_m: float, edges_m, chord_m, lift_slope_per_rad: float = TWO_PI):
@@ -76,6 +98,8 @@ class LiftingLine:
         self._S = S
         self.G = np.ascontiguousarray(2.0 * span * S @ Minv)
         self.W = np.ascontiguousarray((S * n[None, :] / np.sin(theta)[:, None]) @ Minv)
+        self.G_halves = mirror_halves(self.G)
+        self.W_halves = mirror_halves(self.W)
 
     @classmethod
     def from_chord(cls, semi_span_m: float, chord_of_y, strips_per_wing: int = 50,

@@ -9,7 +9,8 @@ normal. A station's air velocity relative to it, with the spanwise part
 dropped, is (u_x, u_z); V = |(u_x, u_z)|.
   inflow  = atan2(u_z, -u_x)                   (positive with air from below)
   alpha_g = inflow + theta_gt
-  Gamma   = G (alpha_g V),  w = W (alpha_g V)  (lifting line, aero.lifting_line)
+  Gamma   = G (alpha_g V),  w = W (alpha_g V)  (lifting line, aero.lifting_line,
+            evaluated through its mirror blocks)
   drag direction e_D = (u_x, u_z) / V (along the air's motion)
   lift direction e_L = (u_z, -u_x) / V (normal to it, up for air from ahead)
 Per span, Kutta-Joukowski with the downwash w tilting the lift back by
@@ -56,40 +57,65 @@ def twist_at_stations(phi_rad, w_down, phi_down, table_down, phi_up, table_up, o
                 out[k] += weight * v
 
 
+@njit(cache=True, fastmath={"reassoc", "contract"})
+def mirror_matvec2(G_halves, W_halves, x, g_out, w_out):
+    """g_out = G x and w_out = W x from the mirror blocks of G and W.
+
+    G_halves, W_halves: (2, N, N) from aero.lifting_line.mirror_halves; x and
+    the outputs (2N,) in lifting-line station order. Reassociation lets the
+    inner loops vectorise.
+    """
+    n2 = x.shape[0]
+    n = n2 // 2
+    s = np.empty(n)
+    a = np.empty(n)
+    for j in range(n):
+        s[j] = x[j] + x[n2 - 1 - j]
+        a[j] = x[j] - x[n2 - 1 - j]
+    for k in range(n):
+        gs = 0.0
+        ga = 0.0
+        ws = 0.0
+        wa = 0.0
+        for j in range(n):
+            gs += G_halves[0, k, j] * s[j]
+            ga += G_halves[1, k, j] * a[j]
+            ws += W_halves[0, k, j] * s[j]
+            wa += W_halves[1, k, j] * a[j]
+        g_out[k] = gs + ga
+        g_out[n2 - 1 - k] = gs - ga
+        w_out[k] = ws + wa
+        w_out[n2 - 1 - k] = ws - wa
+
+
 @njit(cache=True)
-def strip_loads(u_x, u_z, twist_rad, G, W, chord_m, width_m, rho, cd0, hddot_mps2,
-                f_aero, f_am, gamma, alpha_i, alpha_e, speed):
-    """Loads on all 2N lifting-line stations, wing frames.
+def strip_loads(u_x, u_z, twist_rad, G_halves, W_halves, chord_m, width_m, rho, cd0, hddot_mps2,
+                f_x, f_z, am_z, gamma, alpha_i, alpha_e, speed):
+    """Loads on all 2N lifting-line stations, each in its wing frame.
 
     Inputs, (2N,): u_x, u_z air velocity [m/s], twist_rad [rad], chord_m,
     width_m [m], hddot_mps2 heave acceleration along the wing normal [m/s^2].
-    G, W: (2N, 2N) lifting-line matrices. rho [kg/m^3], cd0 [-].
-    Outputs, written in place: f_aero, f_am (2N, 2) strip forces (x, z) [N]
-    (per strip, i.e. times the width); gamma [m^2/s], alpha_i, alpha_e [rad],
-    speed [m/s], all (2N,).
+    G_halves, W_halves: (2, N, N) mirror blocks of the lifting-line matrices
+    (LiftingLine.G_halves, W_halves). rho [kg/m^3], cd0 [-].
+    Outputs, (2N,), written in place: f_x, f_z aerodynamic strip force
+    (chordwise, normal) [N] (per strip: times the width); am_z added-mass
+    force along the normal [N]; gamma [m^2/s]; alpha_i, alpha_e [rad];
+    speed [m/s]. alpha_e and f_x are used as scratch before their final values.
     """
     n = u_x.shape[0]
-    rhs = np.empty(n)
     for k in range(n):
         v = math.sqrt(u_x[k] * u_x[k] + u_z[k] * u_z[k])
         speed[k] = v
         alpha_g = math.atan2(u_z[k], -u_x[k]) + twist_rad[k]
         alpha_e[k] = alpha_g
-        rhs[k] = alpha_g * v
-    wdown = np.empty(n)
-    for k in range(n):
-        g = 0.0
-        w = 0.0
-        for j in range(n):
-            g += G[k, j] * rhs[j]
-            w += W[k, j] * rhs[j]
-        gamma[k] = g
-        wdown[k] = w
+        f_x[k] = alpha_g * v                      # right-hand side alpha_g V
+    mirror_matvec2(G_halves, W_halves, f_x, gamma, alpha_i)  # alpha_i holds the downwash w for now
     for k in range(n):
         v = speed[k]
+        w = alpha_i[k]
         if v > 1e-9:
-            ai = wdown[k] / v
-            drag_over_v = rho * gamma[k] * wdown[k] / v + 0.5 * rho * v * chord_m[k] * cd0
+            ai = w / v
+            drag_over_v = rho * gamma[k] * w / v + 0.5 * rho * v * chord_m[k] * cd0
         else:
             ai = 0.0
             drag_over_v = 0.0
@@ -97,10 +123,9 @@ def strip_loads(u_x, u_z, twist_rad, G, W, chord_m, width_m, rho, cd0, hddot_mps
         alpha_e[k] -= ai
         dy = width_m[k]
         # rho Gamma V e_L = rho Gamma (u_z, -u_x); drag terms along (u_x, u_z)
-        f_aero[k, 0] = (rho * gamma[k] * u_z[k] + drag_over_v * u_x[k]) * dy
-        f_aero[k, 1] = (-rho * gamma[k] * u_x[k] + drag_over_v * u_z[k]) * dy
-        f_am[k, 0] = 0.0
-        f_am[k, 1] = -QUARTER_PI * rho * chord_m[k] * chord_m[k] * hddot_mps2[k] * dy
+        f_x[k] = (rho * gamma[k] * u_z[k] + drag_over_v * u_x[k]) * dy
+        f_z[k] = (-rho * gamma[k] * u_x[k] + drag_over_v * u_z[k]) * dy
+        am_z[k] = -QUARTER_PI * rho * chord_m[k] * chord_m[k] * hddot_mps2[k] * dy
 
 
 @njit(cache=True)

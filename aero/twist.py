@@ -79,6 +79,12 @@ class TwistTable:
         self.strokes = (down, up)
         self.top_phase, self.bottom_phase = (float(p) for p in reversal_phases)
         self.blend_fraction = float(blend_fraction)
+        down_len = (self.bottom_phase - self.top_phase) % 1.0
+        shortest = min(down_len, 1.0 - down_len)
+        if not 0.0 <= self.blend_fraction < shortest:
+            # Two reversal windows would overlap inside the shorter stroke.
+            raise InputError(f"twist.blend_fraction: must be in [0, {shortest:.3f}) (the shorter stroke's "
+                             f"share of the cycle), got {self.blend_fraction:g}")
 
     def query(self, stroke: int, phi_rad, y_m):
         """Bilinear theta_gt of one stroke at (phi_rad, y_m) (broadcast), rad."""
@@ -158,9 +164,9 @@ def prescribed_twist(kin_design, station_y_m, design_speed_mps, design_aoa_rad,
     y = np.unique(np.concatenate([[0.0], np.asarray(station_y_m, float), [semi_span_m]]))
     tables = []
     for stroke in (DOWN, UP):
-        phi_s, phi_dot_s = _stroke_samples(kin_design, stroke, 4001)
-        phi_grid = np.linspace(phi_s[0], phi_s[-1], int(phi_points))
-        phi_dot = np.interp(phi_grid, phi_s, phi_dot_s)
+        # Nodes uniform in phase: dense near the reversals, where phi_dot
+        # changes fastest with phi, so the table stays close to the law there.
+        phi_grid, phi_dot = _stroke_samples(kin_design, stroke, int(phi_points))
         root, tip = root_tip_aoa_rad[stroke]
         alpha_des = root + (tip - root) * y / semi_span_m
         u_x, u_z = held_fixed_strip_air_velocity(design_speed_mps, design_aoa_rad,

@@ -149,11 +149,15 @@ SOURCE_PREFIXES = ("thesis:", "standard:", "estimate:", "calibrated:")
 
 @dataclass(frozen=True)
 class Param:
-    """One parameter as written in the file."""
+    """One parameter as written in the file.
+
+    estimate: for calibrated values, the estimate calibration started from.
+    """
     value: object
     unit: str
     source: str
     bounds: tuple[float, float] | None
+    estimate: float | None = None
 
 
 @dataclass(frozen=True)
@@ -249,9 +253,9 @@ def _check_bounds(name: str, value, bounds, unit: str) -> None:
 def _parse_param(name: str, raw, meta: dict) -> Param:
     if not isinstance(raw, dict):
         raise InputError(f"{name}: expected {{ value, unit, source }}, got {raw!r}")
-    extra = set(raw) - {"value", "unit", "source", "bounds"}
+    extra = set(raw) - {"value", "unit", "source", "bounds", "estimate"}
     if extra:
-        raise InputError(f"{name}: unknown field {sorted(extra)[0]!r} (allowed: value, unit, source, bounds)")
+        raise InputError(f"{name}: unknown field {sorted(extra)[0]!r} (allowed: value, unit, source, bounds, estimate)")
     for req in ("value", "unit", "source"):
         if req not in raw:
             raise InputError(f"{name}: missing field {req!r}")
@@ -273,7 +277,11 @@ def _parse_param(name: str, raw, meta: dict) -> Param:
         _check_bounds(name, value, bounds, meta["unit"])
     elif needs_bounds and source.startswith("calibrated:"):
         raise InputError(f"{name}: a calibrated value needs its bounds")
-    return Param(value, raw["unit"], source, bounds)
+    estimate = raw.get("estimate")
+    if estimate is not None:
+        estimate = _check_value(f"{name}.estimate", estimate, meta)
+        _check_bounds(f"{name}.estimate", estimate, bounds, meta["unit"])
+    return Param(value, raw["unit"], source, bounds, estimate)
 
 
 def _parse_section(sec_name: str, raw, cls, params: dict, optional: set[str] = frozenset()):
@@ -327,7 +335,10 @@ def _build(path: Path, raw: dict) -> Vehicle:
             raise InputError(f"{name}: missing section")
         sections[name] = _parse_section(name, raw[name], cls, params)
     cases = {}
-    for case_name, case_raw in raw.get("cases", {}).items():
+    raw_cases = raw.get("cases", {})
+    if not isinstance(raw_cases, dict):
+        raise InputError("cases: expected a table of [cases.<name>] tables")
+    for case_name, case_raw in raw_cases.items():
         cases[case_name] = _parse_section(f"cases.{case_name}", case_raw, Case, params, _CASE_OPTIONAL)
     tw = sections["twist"]
     if tw.source not in ("prescribed", "table"):

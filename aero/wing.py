@@ -62,7 +62,7 @@ class WingPair:
         self.cd0 = w.profile_drag_coeff
         self.chord_m = np.ascontiguousarray(self.line.chord_m)
         self.width_m = np.ascontiguousarray(self.line.width_m)
-        self.G, self.W = self.line.G, self.line.W
+        self.G_halves, self.W_halves = self.line.G_halves, self.line.W_halves
 
     @property
     def n_stations(self) -> int:
@@ -86,12 +86,13 @@ class WingPair:
         speed [m/s].
         """
         n = self.n_stations
-        out = dict(f_aero=np.empty((n, 2)), f_am=np.empty((n, 2)), gamma=np.empty(n),
-                   alpha_i=np.empty(n), alpha_e=np.empty(n), speed=np.empty(n))
+        f_x, f_z, am_z = np.empty(n), np.empty(n), np.empty(n)
+        out = dict(gamma=np.empty(n), alpha_i=np.empty(n), alpha_e=np.empty(n), speed=np.empty(n))
         hddot = self.span_y_m * phi_ddot_radps2
         loads.strip_loads(np.ascontiguousarray(u_x, dtype=float), np.ascontiguousarray(u_z, dtype=float),
-                          np.ascontiguousarray(twist_rad, dtype=float), self.G, self.W,
+                          np.ascontiguousarray(twist_rad, dtype=float), self.G_halves, self.W_halves,
                           self.chord_m, self.width_m, self.rho, self.cd0, hddot,
-                          out["f_aero"], out["f_am"], out["gamma"], out["alpha_i"],
-                          out["alpha_e"], out["speed"])
+                          f_x, f_z, am_z, out["gamma"], out["alpha_i"], out["alpha_e"], out["speed"])
+        out["f_aero"] = np.column_stack([f_x, f_z])
+        out["f_am"] = np.column_stack([np.zeros(n), am_z])
         return out

@@ -1,15 +1,28 @@
 """The per-step aerodynamics kernel of the passive callback (numba).
 
 From MuJoCo's state of the wing, tail and fuselage bodies it forms every
-strip's air velocity, runs the shared strip-load code of ``aero.loads`` and
-returns one wrench (force, torque, point; world frame) per wing, one for the
-tail and one for the fuselage drag.
+strip's air velocity, runs the shared strip-load code of ``aero.loads``, sums
+one wrench per wing (about its hinge), one for the tail and one for the
+fuselage drag, and adds each to ``qfrc_passive`` as J^T [f; tau].
 
 MuJoCo facts relied on (tests/test_mujoco_conventions.py proves them):
 - xpos[b], xmat[b]: body frame origin and body-to-world rotation (row-major).
 - cvel[b] = [omega; v] in world axes, v being the velocity of the point of b
   at subtree_com[body_rootid[b]]: a point p of b moves with
   v + omega x (p - subtree_com[root]).
+- cdof[j] is dof j's motion in the same com-based form, so a wrench (f at p,
+  tau) on a body does generalized work
+  qfrc[j] = cdof[j, 3:] . f + cdof[j, :3] . (tau + (p - com) x f)
+  over the body's chain of dofs (what mj_jac / mj_applyFT compute; doing it
+  here saves four Python-to-C calls, ~6 us a step, and a test shows the
+  result equals mj_applyFT).
+
+Inputs are packed into few arrays because numba's per-call cost grows with
+the number of arguments (~0.1 us each): ``static`` holds, in order, prm
+(N_PRM), stat (N_STAT, 2N), the mirror blocks of G and W (2, 2, N, N), the
+twist grids (2, nphi) and tables (2, nphi, 2N); ``ints`` holds the body ids
+(5) and the wrench rows' dof chains (4, nv); ``out`` holds wrench (4, 9),
+st (N_ST, 2N) and sc (N_SC). fwuav_mj.callback builds them.
 """
 from __future__ import annotations
 
@@ -20,19 +33,26 @@ from aero.kinematics import flap_state
 from aero.loads import fuselage_drag, strip_loads, tail_lift, twist_at_stations
 from aero.twist import downstroke_weight
 
-# Layout of the float parameter vector ``prm``.
+# Float parameter vector ``prm``.
 P_RHO, P_CD0, P_OMEGA, P_TOP, P_BOT, P_BLEND = 0, 1, 2, 3, 4, 5
 P_TAIL_AC_X, P_TAIL_AREA, P_TAIL_CL0, P_TAIL_CLA, P_TAIL_AV = 6, 7, 8, 9, 10
 P_FUS_CDA, P_WIND_X, P_WIND_Y, P_WIND_Z = 11, 12, 13, 14
-N_PRM = 15
-# Layout of the integer id vector ``ids``.
+P_APPLY, P_N_PHI_DOWN, P_N_PHI_UP, P_N_HARM = 15, 16, 17, 18
+P_N_STATIONS, P_N_PHI_MAX = 19, 20
+P_FOURIER = 21            # a0, a1..an, b1..bn follow
+MAX_HARMONICS = 8
+N_PRM = P_FOURIER + 1 + 2 * MAX_HARMONICS
+# Integer ids ``ids``.
 I_ROOT, I_WING_L, I_WING_R, I_TAIL, I_FUS = 0, 1, 2, 3, 4  # I_TAIL < 0: no tail
-# Rows of the wrench output (force 0:3, torque 3:6, point 6:9, world frame).
+# Static station rows ``stat`` (N_STAT, 2N).
+T_RY, T_WING, T_SPAN_Y, T_CHORD, T_WIDTH = range(5)
+N_STAT = 5
+# Wrench rows (force 0:3, torque 3:6, point 6:9; world), and their dof chains.
 W_WING_L, W_WING_R, W_TAIL, W_FUS = 0, 1, 2, 3
-# Columns of the per-station output ``st``.
-S_UX, S_UZ, S_TWIST, S_FX, S_FZ, S_AMX, S_AMZ, S_GAMMA, S_AI, S_AE, S_V = range(11)
+# Per-station output rows ``st`` (N_ST, 2N).
+S_UX, S_UZ, S_TWIST, S_FX, S_FZ, S_AMZ, S_GAMMA, S_AI, S_AE, S_V, S_HDDOT = range(11)
 N_ST = 11
-# Entries of the scalar output ``sc``.
+# Scalar outputs ``sc``.
 C_PHI, C_PHI_DOT, C_PHI_DDOT, C_W_DOWN, C_TAIL_ANGLE, C_TAIL_LIFT, C_TAIL_SPEED = range(7)
 N_SC = 7
 
@@ -47,17 +67,35 @@ def _point_velocity(cvel, b, com, p, out):
 
 
 @njit(cache=True)
-def strip_air_velocity(xpos, xmat, cvel, subtree_com, ids, strip_r, strip_wing, wind, u_x, u_z):
-    """Air velocity at every strip in its wing frame (chordwise u_x, normal u_z)."""
-    com = subtree_com[ids[I_ROOT]]
+def apply_wrench(cdof, com, chain, wrench_row, qfrc):
+    """qfrc += J^T [f; tau] for a wrench row (f, tau, point) on a dof chain."""
+    f0, f1, f2 = wrench_row[0], wrench_row[1], wrench_row[2]
+    r0, r1, r2 = wrench_row[6] - com[0], wrench_row[7] - com[1], wrench_row[8] - com[2]
+    m0 = wrench_row[3] + r1 * f2 - r2 * f1
+    m1 = wrench_row[4] + r2 * f0 - r0 * f2
+    m2 = wrench_row[5] + r0 * f1 - r1 * f0
+    for i in range(chain.shape[0]):
+        j = chain[i]
+        if j < 0:
+            break
+        qfrc[j] += (cdof[j, 0] * m0 + cdof[j, 1] * m1 + cdof[j, 2] * m2
+                    + cdof[j, 3] * f0 + cdof[j, 4] * f1 + cdof[j, 5] * f2)
+
+
+@njit(cache=True)
+def strip_air_velocity(xpos, xmat, cvel, com, ids, stat, wind, u_x, u_z):
+    """Air velocity at every strip in its wing frame (chordwise u_x, normal u_z).
+
+    Strip quarter-chord points sit at (0, r_y, 0) in their wing frame.
+    """
     p = np.empty(3)
     v = np.empty(3)
-    for k in range(strip_r.shape[0]):
-        b = ids[I_WING_L] if strip_wing[k] == 0 else ids[I_WING_R]
+    for k in range(stat.shape[1]):
+        b = ids[I_WING_L] if stat[T_WING, k] == 0.0 else ids[I_WING_R]
         R = xmat[b]
-        rx, ry, rz = strip_r[k, 0], strip_r[k, 1], strip_r[k, 2]
+        ry = stat[T_RY, k]
         for i in range(3):
-            p[i] = xpos[b, i] + R[3 * i] * rx + R[3 * i + 1] * ry + R[3 * i + 2] * rz
+            p[i] = xpos[b, i] + R[3 * i + 1] * ry
         _point_velocity(cvel, b, com, p, v)
         a0, a1, a2 = wind[0] - v[0], wind[1] - v[1], wind[2] - v[2]
         # R^T (world -> wing frame); keep chordwise (x) and normal (z).
@@ -65,78 +103,90 @@ def strip_air_velocity(xpos, xmat, cvel, subtree_com, ids, strip_r, strip_wing, 
         u_z[k] = R[2] * a0 + R[5] * a1 + R[8] * a2
 
 
-@njit(cache=True)
-def vehicle_loads(t, xpos, xmat, cvel, subtree_com, ids, prm, fourier_a, fourier_b,
-                  strip_r, strip_wing, span_y, chord, width, G, W,
-                  phi_down, table_down, phi_up, table_up, wrench, st, sc):
-    """All aerodynamic wrenches of the vehicle at time t (see module docstring).
+def static_size(n_stations: int, n_phi: int) -> int:
+    """Length of the ``static`` buffer."""
+    half = n_stations // 2
+    return N_PRM + N_STAT * n_stations + 4 * half * half + 2 * n_phi + 2 * n_phi * n_stations
 
-    strip_r (2N, 3): strip quarter-chord points in their wing frame, m;
-    strip_wing (2N,): 0 left, 1 right; span_y, chord, width (2N,), m.
-    Outputs in place: wrench (4, 9), st (2N, N_ST), sc (N_SC,).
+
+def out_size(n_stations: int) -> int:
+    """Length of the ``out`` buffer."""
+    return 36 + N_ST * n_stations + N_SC
+
+
+@njit(cache=True)
+def vehicle_loads(t, xpos, xmat, cvel, subtree_com, cdof, qfrc, ints, static, out):
+    """All aerodynamic wrenches of the vehicle at time t (module docstring).
+
+    MuJoCo arrays: xpos, xmat, cvel, subtree_com, cdof, qfrc (qfrc_passive,
+    receives the wrenches when prm[P_APPLY] != 0). ints, static, out: the
+    packed buffers of the module docstring.
     """
-    n = strip_r.shape[0]
-    wind = prm[P_WIND_X:P_WIND_Z + 1]
-    phi, phi_dot, phi_ddot = flap_state(t, fourier_a, fourier_b, prm[P_OMEGA])
+    prm = static[:N_PRM]
+    n = int(prm[P_N_STATIONS])
+    half = n // 2
+    n_phi = int(prm[P_N_PHI_MAX])
+    o = N_PRM
+    stat = static[o:o + N_STAT * n].reshape((N_STAT, n))
+    o += N_STAT * n
+    G_halves = static[o:o + 2 * half * half].reshape((2, half, half))
+    o += 2 * half * half
+    W_halves = static[o:o + 2 * half * half].reshape((2, half, half))
+    o += 2 * half * half
+    tw_grid = static[o:o + 2 * n_phi].reshape((2, n_phi))
+    o += 2 * n_phi
+    tw_tab = static[o:o + 2 * n_phi * n].reshape((2, n_phi, n))
+    ids = ints[:5]
+    nv = (ints.shape[0] - 5) // 4
+    chains = ints[5:].reshape((4, nv))
+    wrench = out[:36].reshape((4, 9))
+    st = out[36:36 + N_ST * n].reshape((N_ST, n))
+    sc = out[36 + N_ST * n:]
+
+    nh = int(prm[P_N_HARM])
+    fa = prm[P_FOURIER:P_FOURIER + nh + 1]
+    fb = prm[P_FOURIER + nh + 1:P_FOURIER + 2 * nh + 1]
+    phi, phi_dot, phi_ddot = flap_state(t, fa, fb, prm[P_OMEGA])
     phase = (t * prm[P_OMEGA] / (2.0 * np.pi)) % 1.0
     w_down = downstroke_weight(phase, prm[P_TOP], prm[P_BOT], prm[P_BLEND])
     sc[C_PHI], sc[C_PHI_DOT], sc[C_PHI_DDOT], sc[C_W_DOWN] = phi, phi_dot, phi_ddot, w_down
 
-    u_x = np.empty(n)
-    u_z = np.empty(n)
-    strip_air_velocity(xpos, xmat, cvel, subtree_com, ids, strip_r, strip_wing, wind, u_x, u_z)
-    twist = np.empty(n)
-    twist_at_stations(phi, w_down, phi_down, table_down, phi_up, table_up, twist)
-    hddot = np.empty(n)
+    wind = prm[P_WIND_X:P_WIND_Z + 1]
+    com = subtree_com[ids[I_ROOT]]
+    strip_air_velocity(xpos, xmat, cvel, com, ids, stat, wind, st[S_UX], st[S_UZ])
+    n_dn, n_up = int(prm[P_N_PHI_DOWN]), int(prm[P_N_PHI_UP])
+    twist_at_stations(phi, w_down, tw_grid[0, :n_dn], tw_tab[0, :n_dn], tw_grid[1, :n_up],
+                      tw_tab[1, :n_up], st[S_TWIST])
+    hddot = st[S_HDDOT]
+    span_y = stat[T_SPAN_Y]
     for k in range(n):
         hddot[k] = span_y[k] * phi_ddot
-    f_aero = np.empty((n, 2))
-    f_am = np.empty((n, 2))
-    gamma = np.empty(n)
-    a_i = np.empty(n)
-    a_e = np.empty(n)
-    speed = np.empty(n)
-    strip_loads(u_x, u_z, twist, G, W, chord, width, prm[P_RHO], prm[P_CD0], hddot,
-                f_aero, f_am, gamma, a_i, a_e, speed)
+    strip_loads(st[S_UX], st[S_UZ], st[S_TWIST], G_halves, W_halves, stat[T_CHORD], stat[T_WIDTH],
+                prm[P_RHO], prm[P_CD0], hddot, st[S_FX], st[S_FZ], st[S_AMZ], st[S_GAMMA],
+                st[S_AI], st[S_AE], st[S_V])
 
-    # One wrench per wing about its hinge (body origin): sum in the wing frame,
-    # then rotate to world once.
+    # One wrench per wing about its hinge (body origin): sum in the wing frame
+    # (strip at (0, r_y, 0), force (f_x, 0, f_z)), rotate to world once.
     for wing in range(2):
-        fx = fz = tx = ty = tz = 0.0
+        fx = fz = tx = tz = 0.0
         for k in range(n):
-            if strip_wing[k] != wing:
+            if stat[T_WING, k] != wing:
                 continue
-            gx = f_aero[k, 0] + f_am[k, 0]
-            gz = f_aero[k, 1] + f_am[k, 1]
-            rx, ry, rz = strip_r[k, 0], strip_r[k, 1], strip_r[k, 2]
+            gx = st[S_FX, k]
+            gz = st[S_FZ, k] + st[S_AMZ, k]
+            ry = stat[T_RY, k]
             fx += gx
             fz += gz
-            # r x (gx, 0, gz)
             tx += ry * gz
-            ty += rz * gx - rx * gz
-            tz += -ry * gx
+            tz -= ry * gx
         b = ids[I_WING_L] if wing == 0 else ids[I_WING_R]
         R = xmat[b]
         row = W_WING_L if wing == 0 else W_WING_R
         for i in range(3):
             wrench[row, i] = R[3 * i] * fx + R[3 * i + 2] * fz
-            wrench[row, 3 + i] = R[3 * i] * tx + R[3 * i + 1] * ty + R[3 * i + 2] * tz
+            wrench[row, 3 + i] = R[3 * i] * tx + R[3 * i + 2] * tz
             wrench[row, 6 + i] = xpos[b, i]
 
-    for k in range(n):
-        st[k, S_UX] = u_x[k]
-        st[k, S_UZ] = u_z[k]
-        st[k, S_TWIST] = twist[k]
-        st[k, S_FX] = f_aero[k, 0]
-        st[k, S_FZ] = f_aero[k, 1]
-        st[k, S_AMX] = f_am[k, 0]
-        st[k, S_AMZ] = f_am[k, 1]
-        st[k, S_GAMMA] = gamma[k]
-        st[k, S_AI] = a_i[k]
-        st[k, S_AE] = a_e[k]
-        st[k, S_V] = speed[k]
-
-    com = subtree_com[ids[I_ROOT]]
     p = np.empty(3)
     v = np.empty(3)
     for i in range(9):
@@ -171,9 +221,12 @@ def vehicle_loads(t, xpos, xmat, cvel, subtree_com, ids, prm, fourier_a, fourier
     u = np.empty(3)
     for i in range(3):
         u[i] = wind[i] - v[i]
-    fd = np.empty(3)
-    fuselage_drag(u, prm[P_RHO], prm[P_FUS_CDA], fd)
+    fuselage_drag(u, prm[P_RHO], prm[P_FUS_CDA], v)
     for i in range(3):
-        wrench[W_FUS, i] = fd[i]
+        wrench[W_FUS, i] = v[i]
         wrench[W_FUS, 3 + i] = 0.0
         wrench[W_FUS, 6 + i] = p[i]
+
+    if prm[P_APPLY] != 0.0:
+        for row in range(4):
+            apply_wrench(cdof, com, chains[row], wrench[row], qfrc)

@@ -4,8 +4,9 @@
 callback serves every model in the process. :class:`AeroCallback` is installed
 after the model is compiled, removed when the run ends (also on error), and a
 second one is refused while one is installed. Forces are added to
-``d.qfrc_passive`` with one ``mj_applyFT`` per wrench (two wings, tail,
-fuselage), never written over it.
+``d.qfrc_passive`` (never written over), one wrench per wing, one for the
+tail and one for the fuselage, as J^T [f; tau] inside the kernel (see
+fwuav_mj.aero_kernel for why not mj_applyFT).
 """
 from __future__ import annotations
 
@@ -19,33 +20,68 @@ class CallbackBusyError(RuntimeError):
     """Another simulation already owns MuJoCo's process-global passive callback."""
 
 
+def dof_chain(model: mujoco.MjModel, body_id: int) -> np.ndarray:
+    """The dofs that move ``body_id``, from its own up to the root (nv,), -1 padded."""
+    chain = np.full(model.nv, -1, dtype=np.int64)
+    if body_id < 0:
+        return chain
+    b = body_id
+    while b > 0 and model.body_dofnum[b] == 0:
+        b = model.body_parentid[b]
+    j = model.body_dofadr[b] + model.body_dofnum[b] - 1 if b > 0 else -1
+    i = 0
+    while j >= 0:
+        chain[i] = j
+        i += 1
+        j = model.dof_parentid[j]
+    return chain
+
+
 class AeroCallback:
     """Aerodynamic loads of one vehicle model, ready to install.
 
     wing: aero.wing.WingPair; model/data: the compiled vehicle; vehicle: the
-    vehicle file. Per-step outputs are kept in ``wrench`` (4, 9), ``stations``
-    (2N, N_ST) and ``scalars`` (N_SC,) for logging (see aero_kernel).
+    vehicle file; apply: add the loads to qfrc_passive (False evaluates them
+    for logging only). Per-step outputs are kept in ``wrench`` (4, 9),
+    ``stations`` (N_ST, 2N) and ``scalars`` (N_SC,) (see aero_kernel).
     """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, wing, vehicle,
                  wind_w=(0.0, 0.0, 0.0), apply=True):
         self.model, self.data, self.wing = model, data, wing
-        self.apply = apply
         name2id = lambda n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n)
         fus = name2id("fuselage")
         tail = name2id("tail")
-        self.body_ids = np.array([model.body_rootid[fus], name2id("wing_left"), name2id("wing_right"),
-                                  tail, fus], dtype=np.int64)
+        wl, wr = name2id("wing_left"), name2id("wing_right")
+        self.body_ids = np.array([model.body_rootid[fus], wl, wr, tail, fus], dtype=np.int64)
+        chains = np.stack([dof_chain(model, b) for b in (wl, wr, tail, fus)])
+        self.ints = np.concatenate([self.body_ids, chains.ravel()])
         self.has_tail = tail >= 0
         n = wing.n_stations
-        # Station quarter-chord points in their own wing frame: (0, +-y, 0).
-        self.strip_r = np.zeros((n, 3))
-        self.strip_r[:, 1] = wing.side * wing.span_y_m
-        self.strip_wing = np.where(wing.side > 0, 0, 1).astype(np.int64)
+        n_phi = max(wing.phi_down.size, wing.phi_up.size)
         kin = wing.kinematics
+        if len(kin.fourier_b_rad) > K.MAX_HARMONICS:
+            raise ValueError(f"kinematics: at most {K.MAX_HARMONICS} harmonics")
+        self.static = np.zeros(K.static_size(n, n_phi))
+        views, o = [], 0
+        for shape in ((K.N_PRM,), (K.N_STAT, n), wing.G_halves.shape, wing.W_halves.shape,
+                      (2, n_phi), (2, n_phi, n)):
+            size = int(np.prod(shape))
+            views.append(self.static[o:o + size].reshape(shape))
+            o += size
+        prm, stat, g_halves, w_halves, tw_grid, tw_tab = views
+        stat[K.T_RY] = wing.side * wing.span_y_m    # strip point (0, +-y, 0) in its wing frame
+        stat[K.T_WING] = np.where(wing.side > 0, 0.0, 1.0)
+        stat[K.T_SPAN_Y] = wing.span_y_m
+        stat[K.T_CHORD] = wing.chord_m
+        stat[K.T_WIDTH] = wing.width_m
+        g_halves[:] = wing.G_halves
+        w_halves[:] = wing.W_halves
+        for s, (grid, tab) in enumerate(((wing.phi_down, wing.table_down), (wing.phi_up, wing.table_up))):
+            tw_grid[s, :grid.size] = grid
+            tw_tab[s, :grid.size] = tab
         tw = wing.twist_table
         t = vehicle.tail
-        prm = np.zeros(K.N_PRM)
         prm[K.P_RHO] = vehicle.environment.air_density_kgpm3
         prm[K.P_CD0] = vehicle.wing.profile_drag_coeff
         prm[K.P_OMEGA] = kin.omega_radps
@@ -55,40 +91,44 @@ class AeroCallback:
         prm[K.P_TAIL_CLA], prm[K.P_TAIL_AV] = t.lift_slope_per_rad, t.wake_factor
         prm[K.P_FUS_CDA] = vehicle.fuselage.drag_area_m2
         prm[K.P_WIND_X:K.P_WIND_Z + 1] = wind_w
+        prm[K.P_APPLY] = 1.0 if apply else 0.0
+        prm[K.P_N_PHI_DOWN], prm[K.P_N_PHI_UP] = wing.phi_down.size, wing.phi_up.size
+        prm[K.P_N_STATIONS], prm[K.P_N_PHI_MAX] = n, n_phi
+        nh = len(kin.fourier_b_rad)
+        prm[K.P_N_HARM] = nh
+        prm[K.P_FOURIER:K.P_FOURIER + nh + 1] = kin.a_array
+        prm[K.P_FOURIER + nh + 1:K.P_FOURIER + 2 * nh + 1] = kin.b_array
         self.prm = prm
-        self.fourier_a, self.fourier_b = kin.a_array, kin.b_array
-        self.wrench = np.zeros((4, 9))
-        self.stations = np.zeros((n, K.N_ST))
-        self.scalars = np.zeros(K.N_SC)
+        self.out = np.zeros(K.out_size(n))
+        self.wrench = self.out[:36].reshape(4, 9)
+        self.stations = self.out[36:36 + K.N_ST * n].reshape(K.N_ST, n)
+        self.scalars = self.out[36 + K.N_ST * n:]
         # Views into MjData stay valid for the data's lifetime: take them once.
-        self._xpos, self._xmat, self._cvel = data.xpos, data.xmat, data.cvel
-        self._com, self._qfrc = data.subtree_com, data.qfrc_passive
-        targets = [self.body_ids[K.I_WING_L], self.body_ids[K.I_WING_R], tail, fus]
-        self._applies = [(self.wrench[i, 0:3], self.wrench[i, 3:6], self.wrench[i, 6:9], int(b))
-                         for i, b in enumerate(targets) if b >= 0]
-        self._args = (self._xpos, self._xmat, self._cvel, self._com, self.body_ids, self.prm,
-                      self.fourier_a, self.fourier_b, self.strip_r, self.strip_wing,
-                      wing.span_y_m, wing.chord_m, wing.width_m, wing.G, wing.W,
-                      wing.phi_down, wing.table_down, wing.phi_up, wing.table_up,
-                      self.wrench, self.stations, self.scalars)
+        self._args = (data.xpos, data.xmat, data.cvel, data.subtree_com, data.cdof, data.qfrc_passive,
+                      self.ints, self.static, self.out)
+        self._kernel = K.vehicle_loads
         self.installed = False
 
+    @property
+    def apply(self) -> bool:
+        return self.prm[K.P_APPLY] != 0.0
+
     def compute(self) -> None:
-        """Evaluate the loads at the data's current state (no forces applied)."""
-        K.vehicle_loads(self.data.time, *self._args)
+        """Evaluate the loads at the data's current state, applying nothing."""
+        keep = self.prm[K.P_APPLY]
+        self.prm[K.P_APPLY] = 0.0
+        try:
+            K.vehicle_loads(self.data.time, *self._args)
+        finally:
+            self.prm[K.P_APPLY] = keep
 
     def __call__(self, m, d) -> None:
-        if d is not self.data:
-            return  # another model's step: not ours to load
-        K.vehicle_loads(d.time, *self._args)
-        if self.apply:
-            for force, torque, point, body in self._applies:
-                mujoco.mj_applyFT(m, d, force, torque, point, body, self._qfrc)
+        if d is self.data:  # another model's step is not ours to load
+            self._kernel(d.time, *self._args)
 
     def install(self) -> None:
         """Become MuJoCo's passive callback (after the model is compiled)."""
-        current = mujoco.get_mjcb_passive()
-        if current is not None:
+        if mujoco.get_mjcb_passive() is not None:
             raise CallbackBusyError(
                 "another simulation is running in this process (MuJoCo's passive callback is "
                 "process-global); run simulations one after another or in separate processes")

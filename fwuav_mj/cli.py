@@ -13,6 +13,7 @@ from aero.errors import InputError
 # matplotlib load only for the commands that need them)
 COMMANDS = {
     "forces": "forces",
+    "fly": "fly",
 }
 
 

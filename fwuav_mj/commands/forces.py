@@ -39,6 +39,7 @@ def add_arguments(p):
 def run(args) -> int:
     from pathlib import Path
 
+    from aero.errors import InputError
     from aero.held_fixed import held_fixed_forces
     from aero.vehicle import load_vehicle
     from aero.wing import WingPair
@@ -46,6 +47,8 @@ def run(args) -> int:
 
     vehicle = load_vehicle(args.vehicle)
     case = vehicle.cases.get("forces")
+    if case is None and None in (args.freq, args.speed, args.aoa):
+        raise InputError("--freq, --speed, --aoa: required, the vehicle file has no [cases.forces] defaults")
     freq = args.freq if args.freq is not None else case.freq_hz
     speed = args.speed if args.speed is not None else case.speed_mps
     aoa = args.aoa if args.aoa is not None else case.aoa_deg

@@ -1,0 +1,199 @@
+"""Calibration of the estimated parameters on the thesis' 3 Hz trim.
+
+Only parameters whose source is an estimate (or an earlier calibration) and
+that have bounds in the vehicle file are tuned, and only inside those bounds
+(DESIGN.md section 7). Two stages:
+
+1. Steady balance: bounded least squares (scipy) on the cycle-mean wrench of
+   the vehicle held at a target state (fwuav_mj.quasi_trim): force along and
+   normal to the flight path and pitching moment, each zero. A weak pull
+   towards the starting estimates picks one solution of the underdetermined
+   problem.
+2. Free flight: fly the case and compare its window means with the thesis.
+   The held state that balances is not exactly the free-flight mean (the
+   vehicle pitches and heaves at the flap frequency), so the stage-1 target
+   is shifted by the free-flight error and stage 1 repeated.
+
+The result is reproducible: it starts from each parameter's recorded
+``estimate`` (or its value when it has none) and is deterministic.
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from aero.geometry import ChordLaw
+from fwuav_mj.quasi_trim import mean_loads
+
+CASE = "trim-3hz"
+FREE = (
+    "twist.down_root_aoa_deg", "twist.down_tip_aoa_deg", "twist.up_root_aoa_deg", "twist.up_tip_aoa_deg",
+    "twist.compliance", "wing.profile_drag_coeff", "fuselage.drag_area_m2", "wing.hinge_x_m",
+    "tail.lift_slope_per_rad", "tail.wake_factor",
+)
+# Thesis tolerances (issue 3): V within 3 %, angles within 1 deg, |climb| < 0.15 m/s.
+TOLERANCES = dict(mean_airspeed_mps=("rel", 0.03), mean_pitch_deg=("abs", 1.0), mean_aoa_deg=("abs", 1.0),
+                  mean_tail_angle_deg=("abs", 1.0), mean_climb_rate_mps=("abs", 0.15))
+REGULARISATION = 0.02
+
+
+@dataclass
+class CalibrationResult:
+    values: dict
+    summary: dict
+    targets: dict
+    errors: dict
+    met: dict
+    binding: list
+    history: list = field(default_factory=list)
+
+    @property
+    def all_met(self) -> bool:
+        return all(self.met.values())
+
+
+def thesis_targets(vehicle) -> dict:
+    c = vehicle.cases[CASE]
+    gamma = c.thesis_pitch_deg - c.thesis_aoa_deg
+    return dict(mean_airspeed_mps=c.thesis_airspeed_mps, mean_pitch_deg=c.thesis_pitch_deg,
+                mean_aoa_deg=c.thesis_aoa_deg, mean_tail_angle_deg=c.thesis_tail_angle_deg,
+                mean_climb_rate_mps=c.thesis_airspeed_mps * math.sin(math.radians(gamma)))
+
+
+def start_values(vehicle, names=FREE) -> dict:
+    out = {}
+    for n in names:
+        p = vehicle.params[n]
+        out[n] = p.estimate if p.estimate is not None else p.value
+    return out
+
+
+def steady_balance(vehicle, start: dict, state: tuple[float, float, float], freq_hz: float,
+                   samples: int = 48):
+    """Stage 1: parameters that zero the held-state mean wrench at state (V, alpha, gamma)."""
+    from scipy.optimize import least_squares
+
+    names = list(start)
+    lo = np.array([vehicle.params[n].bounds[0] for n in names])
+    hi = np.array([vehicle.params[n].bounds[1] for n in names])
+    x0 = np.clip(np.array([start[n] for n in names]), lo, hi)
+    scale = hi - lo
+    weight = vehicle.total_mass_kg * vehicle.environment.gravity_mps2
+    chord = ChordLaw.from_vehicle(vehicle).strips(vehicle.wing.strips_per_wing).mean_chord_m
+
+    def residual(z):
+        x = lo + z * scale
+        v = vehicle.replace(**dict(zip(names, x)))
+        ml = mean_loads(v, freq_hz, *state, samples=samples)
+        r = [ml.along_path_N / weight, ml.normal_to_path_N / weight, ml.pitch_moment_Nm / (weight * chord)]
+        return np.concatenate([r, REGULARISATION * (z - (x0 - lo) / scale)])
+
+    sol = least_squares(residual, (x0 - lo) / scale, bounds=(0.0, 1.0), x_scale=1.0,
+                        diff_step=1e-3, xtol=1e-10, ftol=1e-10, max_nfev=400)
+    x = lo + sol.x * scale
+    return dict(zip(names, x)), float(np.linalg.norm(sol.fun[:3]))
+
+
+def free_flight(vehicle, duration_s=None):
+    from fwuav_mj.simulation import FlightConfig, Simulation
+    cfg = FlightConfig.from_case(vehicle, CASE, duration_s=duration_s)
+    return Simulation(vehicle, cfg).run(progress=False).summary()
+
+
+def errors_and_met(summary: dict, targets: dict):
+    errors, met = {}, {}
+    for key, (kind, tol) in TOLERANCES.items():
+        value = summary.get(key)
+        if value is None:
+            errors[key], met[key] = None, False
+            continue
+        if key == "mean_climb_rate_mps":
+            errors[key] = value
+            met[key] = abs(value) < tol
+        elif kind == "rel":
+            errors[key] = value / targets[key] - 1.0
+            met[key] = abs(errors[key]) <= tol
+        else:
+            errors[key] = value - targets[key]
+            met[key] = abs(errors[key]) <= tol
+    return errors, met
+
+
+def calibrate(vehicle, iterations: int = 5, log=print) -> CalibrationResult:
+    """Run both stages (module docstring); returns the chosen values and checks."""
+    targets = thesis_targets(vehicle)
+    freq = vehicle.cases[CASE].freq_hz
+    start = start_values(vehicle)
+    state = [targets["mean_airspeed_mps"], targets["mean_aoa_deg"],
+             targets["mean_pitch_deg"] - targets["mean_aoa_deg"]]
+    history = []
+    best = None
+    values = dict(start)
+    for it in range(iterations):
+        values, res = steady_balance(vehicle, values, tuple(state), freq)
+        cal = vehicle.replace(**values)
+        summary = free_flight(cal)
+        errors, met = errors_and_met(summary, targets)
+        score = sum(abs(errors[k] or 1e9) / TOLERANCES[k][1] for k in TOLERANCES)
+        history.append(dict(iteration=it, held_state=list(state), balance_residual=res, values=dict(values),
+                            summary={k: summary.get(k) for k in TOLERANCES}, met=met, score=score))
+        log(f"iteration {it}: held V {state[0]:.3f} m/s, alpha {state[1]:.2f} deg, gamma {state[2]:.2f} deg "
+            f"(balance {res:.1e}) -> flight V {summary['mean_airspeed_mps']:.3f}, "
+            f"pitch {summary['mean_pitch_deg']:.2f}, AoA {summary['mean_aoa_deg']:.2f}, "
+            f"tail {summary['mean_tail_angle_deg']:.2f}, climb {summary['mean_climb_rate_mps']:.3f}"
+            f"  [{sum(met.values())}/{len(met)} met]")
+        if best is None or score < best[0]:
+            best = (score, dict(values), summary, errors, met)
+        if all(met.values()):
+            break
+        # Shift the held state by the free-flight error (secant-free correction).
+        state[0] += targets["mean_airspeed_mps"] - summary["mean_airspeed_mps"]
+        state[1] += targets["mean_aoa_deg"] - summary["mean_aoa_deg"]
+        gamma_ff = summary["mean_pitch_deg"] - summary["mean_aoa_deg"]
+        state[2] += (targets["mean_pitch_deg"] - targets["mean_aoa_deg"]) - gamma_ff
+    _, values, summary, errors, met = best
+    binding = [n for n, x in values.items()
+               if min(x - vehicle.params[n].bounds[0], vehicle.params[n].bounds[1] - x)
+               <= 1e-6 * (vehicle.params[n].bounds[1] - vehicle.params[n].bounds[0])]
+    return CalibrationResult(values, summary, targets, errors, met, binding, history)
+
+
+_VALUE_RE = r"(?P<head>^{key}\s*=\s*\{{\s*value\s*=\s*)(?P<value>[^,]+)(?P<mid>,\s*unit\s*=\s*\"[^\"]*\",\s*source\s*=\s*)\"(?P<source>[^\"]*)\"(?P<tail>.*)$"
+
+
+def write_values(path, values: dict, vehicle, command: str) -> None:
+    """Write calibrated values into a vehicle file in place, keeping its layout.
+
+    Each line becomes value = <new>, source = "calibrated: <command>; was
+    estimate: ...", and keeps its bounds; the starting estimate is kept as
+    ``estimate`` so the calibration stays reproducible.
+    """
+    path = Path(path)
+    lines = path.read_text().splitlines()
+    section = None
+    for i, line in enumerate(lines):
+        m = re.match(r"^\[(.+)\]\s*$", line)
+        if m:
+            section = m.group(1).strip()
+            continue
+        for dotted, value in values.items():
+            sec, key = dotted.split(".", 1)
+            if sec != section:
+                continue
+            mm = re.match(_VALUE_RE.format(key=re.escape(key)), line)
+            if not mm:
+                continue
+            p = vehicle.params[dotted]
+            estimate = p.estimate if p.estimate is not None else p.value
+            reason = p.source
+            if reason.startswith("calibrated:"):
+                reason = reason.split("; from ", 1)[1] if "; from " in reason else reason
+            tail = re.sub(r",\s*estimate\s*=\s*[^,}]+", "", mm.group("tail"))
+            tail = tail.replace(" }", f", estimate = {estimate!r} }}", 1) if tail.rstrip().endswith("}") else tail
+            lines[i] = (f"{mm.group('head')}{float(value)!r}{mm.group('mid')}"
+                        f"\"calibrated: {command}; from {reason}\"{tail}")
+    path.write_text("\n".join(lines) + "\n")

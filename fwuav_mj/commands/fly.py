@@ -1,0 +1,111 @@
+"""``fwuav fly``: a headless free-flight run of a thesis case."""
+from __future__ import annotations
+
+import math
+
+from fwuav_mj.commands.common import bounded, write_json
+
+HELP = "free flight of a thesis case in MuJoCo (headless), with a summary"
+DESCRIPTION = """\
+Fly the vehicle headless in MuJoCo with the per-strip lifting-line aero in the
+passive callback. Cases (thesis chapter 5): tailless (2.85 Hz), trim-3hz,
+climb-3.5hz, freeflight-4.7hz; every input can be overridden.
+
+Units: speeds m/s, angles deg (pitch and AoA nose up +, tail angle trailing
+edge down +), frequency Hz, times s. Means in the summary are over the last 5
+flap cycles (window_s). Status: ok, diverged, ground, interrupted."""
+
+CASES = ("tailless", "trim-3hz", "climb-3.5hz", "freeflight-4.7hz")
+
+
+def add_flight_arguments(p, duration_default_help="the case's"):
+    """Options shared by fly, bench and other commands that fly a case."""
+    p.add_argument("--case", default="trim-3hz", metavar="NAME",
+                   help=f"flight case: {', '.join(CASES)} (default trim-3hz)")
+    p.add_argument("--vehicle", metavar="PATH", help="vehicle file (default models/cleo11/cleo11.toml)")
+    p.add_argument("--freq", type=bounded("freq", 0.0, 50.0, "Hz", low_open=True), metavar="HZ",
+                   help="flapping frequency, Hz (0 < f <= 50)")
+    p.add_argument("--speed", type=bounded("speed", 0.0, 100.0, "m/s"), metavar="MPS",
+                   help="initial airspeed V0, m/s (0 ... 100)")
+    p.add_argument("--aoa", type=bounded("aoa", -90.0, 90.0, "deg"), metavar="DEG",
+                   help="initial angle of attack alpha0, deg")
+    p.add_argument("--pitch", type=bounded("pitch", -90.0, 90.0, "deg"), metavar="DEG",
+                   help="initial pitch theta0, deg (default: equal to alpha0, as the thesis)")
+    p.add_argument("--tail-pitch", type=bounded("tail-pitch", -45.0, 45.0, "deg"), metavar="DEG",
+                   help="tail setting angle theta_ti, deg (default: the vehicle file's, -16)")
+    p.add_argument("--no-tail", action="store_true", help="fly without the tail")
+    p.add_argument("--duration", type=bounded("duration", 0.0, 3600.0, "s", low_open=True), metavar="S",
+                   help=f"simulated time, s (0 < T <= 3600; default {duration_default_help})")
+    p.add_argument("--dt", type=bounded("dt", 0.0, 0.01, "s", low_open=True), default=1e-3, metavar="S",
+                   help="MuJoCo timestep, s (0 < dt <= 0.01, default 0.001)")
+    p.add_argument("--strips", type=bounded("strips", 4, 2000, integer=True), metavar="N",
+                   help="strips per wing (default: the vehicle file's, 50)")
+    p.add_argument("--altitude", type=bounded("altitude", 0.0, 1e5, "m", low_open=True), default=100.0,
+                   metavar="M", help="initial altitude of the centre of mass, m (default 100)")
+    p.add_argument("--no-aero", action="store_true", help="no aerodynamic forces (inertia and gravity only)")
+    p.add_argument("--no-gravity", action="store_true", help="switch gravity off")
+
+
+def config_from_args(vehicle, args, **extra):
+    from fwuav_mj.simulation import FlightConfig
+    overrides = dict(freq_hz=args.freq, speed_mps=args.speed, aoa_deg=args.aoa, pitch_deg=args.pitch,
+                     tail_pitch_deg=args.tail_pitch, duration_s=args.duration, dt_s=args.dt,
+                     strips=args.strips, altitude_m=args.altitude)
+    if args.no_tail:
+        overrides["with_tail"] = False
+    if args.no_aero:
+        overrides["aero"] = False
+    if args.no_gravity:
+        overrides["gravity"] = False
+    overrides.update(extra)
+    return FlightConfig.from_case(vehicle, args.case, **overrides)
+
+
+def add_arguments(p):
+    add_flight_arguments(p)
+    p.add_argument("--summary-json", metavar="PATH", help="write the summary as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress bar and no printed summary")
+    p.add_argument("--no-log", action="store_true", help="write no MCAP log")
+
+
+def format_summary(s: dict) -> str:
+    """The summary as a few aligned lines a person can read."""
+    def f(key, unit, fmt="{:.3f}"):
+        v = s.get(key)
+        return "n/a" if v is None else fmt.format(v) + (f" {unit}" if unit else "")
+    lines = [
+        f"status      {s['status']}: {s.get('message', '')}",
+        f"case        {s.get('case')}, {f('duration_s', 's', '{:.2f}')} simulated, "
+        f"means over the last {f('window_s', 's', '{:.2f}')}",
+        f"airspeed    {f('mean_airspeed_mps', 'm/s')}",
+        f"pitch       {f('mean_pitch_deg', 'deg', '{:.2f}')}   AoA {f('mean_aoa_deg', 'deg', '{:.2f}')}   "
+        f"flight path {f('mean_flight_path_deg', 'deg', '{:.2f}')}",
+        f"tail angle  {f('mean_tail_angle_deg', 'deg', '{:.2f}')}",
+        f"climb rate  {f('mean_climb_rate_mps', 'm/s')}   altitude change {f('altitude_change_m', 'm', '{:.2f}')}",
+        f"CG          start {_vec(s.get('cg_start_m'))} m, end {_vec(s.get('cg_end_m'))} m",
+        f"speed       {f('realtime_factor', 'x real time', '{:.1f}')} ({f('wall_time_s', 's wall', '{:.2f}')})",
+    ]
+    return "\n".join(lines)
+
+
+def _vec(v):
+    return "n/a" if v is None else "(" + ", ".join("n/a" if x is None else f"{x:.3f}" for x in v) + ")"
+
+
+def run(args) -> int:
+    from aero.vehicle import load_vehicle
+    from fwuav_mj.simulation import STATUS_OK, Simulation
+
+    vehicle = load_vehicle(args.vehicle)
+    config = config_from_args(vehicle, args)
+    sim = Simulation(vehicle, config)
+    result = sim.run(progress=None if not args.quiet else False)
+    summary = result.summary()
+    if args.summary_json:
+        write_json(args.summary_json, summary)
+    if not args.quiet:
+        print(format_summary(summary))
+    elif summary["status"] != STATUS_OK:
+        import sys
+        print(f"fwuav fly: {summary['status']}: {summary['message']}", file=sys.stderr)
+    return 0 if summary["status"] in (STATUS_OK, "ground") else 1
