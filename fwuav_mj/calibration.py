@@ -9,10 +9,10 @@ that have bounds in the vehicle file are tuned, and only inside those bounds
    normal to the flight path and pitching moment, each zero. A weak pull
    towards the starting estimates picks one solution of the underdetermined
    problem.
-2. Free flight: fly the case and compare its window means with the thesis.
-   The held state that balances is not exactly the free-flight mean (the
-   vehicle pitches and heaves at the flap frequency), so the stage-1 target
-   is shifted by the free-flight error and stage 1 repeated.
+2. Free flight: the held state that balances is not the free-flight mean
+   (the vehicle pitches about +-15 deg and heaves at the flap frequency, as in
+   thesis Fig 5.12), so the parameters stage 1 left inside their bounds are
+   tuned on the case's own 20 s flight and its window means.
 
 The result is reproducible: it starts from each parameter's recorded
 ``estimate`` (or its value when it has none) and is deterministic.
@@ -123,43 +123,84 @@ def errors_and_met(summary: dict, targets: dict):
     return errors, met
 
 
-def calibrate(vehicle, iterations: int = 5, log=print) -> CalibrationResult:
-    """Run both stages (module docstring); returns the chosen values and checks."""
+def _score(errors: dict) -> float:
+    """Sum of squared errors in units of their tolerances."""
+    return float(sum((1e3 if errors[k] is None else errors[k] / TOLERANCES[k][1]) ** 2 for k in TOLERANCES))
+
+
+class _Met(Exception):
+    pass
+
+
+def calibrate(vehicle, max_flights: int = 160, log=print) -> CalibrationResult:
+    """Both stages of the module docstring; returns the chosen values and checks.
+
+    Stage 1 balances the vehicle held at the thesis trim state. Stage 2 tunes
+    the parameters stage 1 left inside their bounds (those at a bound are
+    where the physics pushes them: more thrust than the bounds allow) with a
+    bounded Nelder-Mead search on the free flight's window means, stopping
+    once every tolerance is met with half of it to spare.
+    """
+    from scipy.optimize import minimize
+
     targets = thesis_targets(vehicle)
     freq = vehicle.cases[CASE].freq_hz
-    start = start_values(vehicle)
-    state = [targets["mean_airspeed_mps"], targets["mean_aoa_deg"],
-             targets["mean_pitch_deg"] - targets["mean_aoa_deg"]]
+    state = (targets["mean_airspeed_mps"], targets["mean_aoa_deg"],
+             targets["mean_pitch_deg"] - targets["mean_aoa_deg"])
+    values, res = steady_balance(vehicle, start_values(vehicle), state, freq)
+    log(f"stage 1: held at V {state[0]:.2f} m/s, alpha {state[1]:.2f} deg, gamma {state[2]:.2f} deg: "
+        f"balance residual {res:.1e}")
+    at_bound = [n for n, x in values.items() if _at_bound(vehicle, n, x)]
+    tuned = [n for n in values if n not in at_bound]
+    lo = np.array([vehicle.params[n].bounds[0] for n in tuned])
+    hi = np.array([vehicle.params[n].bounds[1] for n in tuned])
     history = []
-    best = None
-    values = dict(start)
-    for it in range(iterations):
-        values, res = steady_balance(vehicle, values, tuple(state), freq)
-        cal = vehicle.replace(**values)
-        summary = free_flight(cal)
+    best = {}
+
+    def flight(z):
+        x = lo + np.clip(z, 0.0, 1.0) * (hi - lo)
+        vals = dict(values, **dict(zip(tuned, x)))
+        summary = free_flight(vehicle.replace(**vals))
         errors, met = errors_and_met(summary, targets)
-        score = sum(abs(errors[k] or 1e9) / TOLERANCES[k][1] for k in TOLERANCES)
-        history.append(dict(iteration=it, held_state=list(state), balance_residual=res, values=dict(values),
-                            summary={k: summary.get(k) for k in TOLERANCES}, met=met, score=score))
-        log(f"iteration {it}: held V {state[0]:.3f} m/s, alpha {state[1]:.2f} deg, gamma {state[2]:.2f} deg "
-            f"(balance {res:.1e}) -> flight V {summary['mean_airspeed_mps']:.3f}, "
-            f"pitch {summary['mean_pitch_deg']:.2f}, AoA {summary['mean_aoa_deg']:.2f}, "
-            f"tail {summary['mean_tail_angle_deg']:.2f}, climb {summary['mean_climb_rate_mps']:.3f}"
-            f"  [{sum(met.values())}/{len(met)} met]")
-        if best is None or score < best[0]:
-            best = (score, dict(values), summary, errors, met)
-        if all(met.values()):
-            break
-        # Shift the held state by the free-flight error (secant-free correction).
-        state[0] += targets["mean_airspeed_mps"] - summary["mean_airspeed_mps"]
-        state[1] += targets["mean_aoa_deg"] - summary["mean_aoa_deg"]
-        gamma_ff = summary["mean_pitch_deg"] - summary["mean_aoa_deg"]
-        state[2] += (targets["mean_pitch_deg"] - targets["mean_aoa_deg"]) - gamma_ff
-    _, values, summary, errors, met = best
-    binding = [n for n, x in values.items()
-               if min(x - vehicle.params[n].bounds[0], vehicle.params[n].bounds[1] - x)
-               <= 1e-6 * (vehicle.params[n].bounds[1] - vehicle.params[n].bounds[0])]
-    return CalibrationResult(values, summary, targets, errors, met, binding, history)
+        score = _score(errors)
+        history.append(dict(flight=len(history), values=vals, score=score,
+                            summary={k: summary.get(k) for k in TOLERANCES}))
+        if not best or score < best["score"]:
+            best.update(score=score, values=vals, summary=summary, errors=errors, met=met)
+            log(f"flight {len(history):3d}: V {summary['mean_airspeed_mps']:.3f} m/s, pitch "
+                f"{summary['mean_pitch_deg']:.2f}, AoA {summary['mean_aoa_deg']:.2f}, tail "
+                f"{summary['mean_tail_angle_deg']:.2f} deg, climb {summary['mean_climb_rate_mps']:.3f} m/s"
+                f"  [{sum(met.values())}/{len(met)} met, score {score:.3f}]")
+        if all(abs(errors[k]) <= 0.5 * TOLERANCES[k][1] for k in TOLERANCES if errors[k] is not None) \
+                and all(met.values()):
+            raise _Met
+        return score
+
+    z0 = (np.array([values[n] for n in tuned]) - lo) / (hi - lo)
+    log(f"stage 2: free flight of {CASE}, tuning {', '.join(tuned)}")
+    try:
+        minimize(flight, z0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * len(tuned),
+                 options=dict(maxfev=max_flights, xatol=1e-4, fatol=1e-4, initial_simplex=_simplex(z0)))
+    except _Met:
+        pass
+    binding = at_bound + [n for n in tuned if _at_bound(vehicle, n, best["values"][n])]
+    return CalibrationResult(best["values"], best["summary"], targets, best["errors"], best["met"],
+                             binding, history)
+
+
+def _at_bound(vehicle, name: str, x: float) -> bool:
+    lo, hi = vehicle.params[name].bounds
+    return min(x - lo, hi - x) <= 1e-6 * (hi - lo)
+
+
+def _simplex(z0: np.ndarray, step: float = 0.05) -> np.ndarray:
+    """Initial Nelder-Mead simplex: z0 and a step along each axis, inside [0, 1]."""
+    pts = [z0]
+    for i in range(z0.size):
+        p = z0.copy()
+        p[i] = p[i] + step if p[i] + step <= 1.0 else p[i] - step
+        pts.append(p)
+    return np.array(pts)
 
 
 _VALUE_RE = r"(?P<head>^{key}\s*=\s*\{{\s*value\s*=\s*)(?P<value>[^,]+)(?P<mid>,\s*unit\s*=\s*\"[^\"]*\",\s*source\s*=\s*)\"(?P<source>[^\"]*)\"(?P<tail>.*)$"

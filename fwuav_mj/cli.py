@@ -14,6 +14,7 @@ from aero.errors import InputError
 COMMANDS = {
     "forces": "forces",
     "fly": "fly",
+    "calibrate": "calibrate",
 }
 
 

@@ -1,0 +1,57 @@
+"""``fwuav calibrate``: tune the estimated parameters on the 3 Hz trim."""
+from __future__ import annotations
+
+from fwuav_mj.commands.common import bounded, write_json
+
+HELP = "calibrate the estimated parameters on the thesis' 3 Hz trim (writes the vehicle file with --write)"
+DESCRIPTION = """\
+Tune the vehicle file's estimated parameters, inside their bounds only, until
+the trim-3hz free flight gives the thesis' trim: mean V within 3 % of
+7.36 m/s, pitch and AoA within 1 deg of 5 and 5.42 deg, tail angle within
+1 deg of -10.9 deg, |climb rate| < 0.15 m/s (means over the last 5 flap
+cycles of the 20 s flight). Stage 1 balances the vehicle held at the thesis
+trim state; stage 2 tunes on the free flight itself (about 2-3 minutes).
+It starts from each parameter's recorded estimate, so it reproduces the
+values in models/cleo11/cleo11.toml. --write puts the result into the file
+with 'calibrated:' sources."""
+
+
+def add_arguments(p):
+    p.add_argument("--vehicle", metavar="PATH", help="vehicle file (default models/cleo11/cleo11.toml)")
+    p.add_argument("--max-flights", type=bounded("max-flights", 1, 2000, integer=True), default=160,
+                   metavar="N", help="free flights allowed in stage 2 (default 160)")
+    p.add_argument("--write", action="store_true", help="write the calibrated values into the vehicle file")
+    p.add_argument("--json", metavar="PATH", help="write values, checks and history as JSON")
+    p.add_argument("--quiet", action="store_true", help="print only the result")
+
+
+def run(args) -> int:
+    from aero.vehicle import default_vehicle_path, load_vehicle
+    from fwuav_mj.calibration import TOLERANCES, calibrate, write_values
+
+    path = args.vehicle or default_vehicle_path()
+    vehicle = load_vehicle(path)
+    res = calibrate(vehicle, args.max_flights, log=(lambda *a: None) if args.quiet else print)
+    print(f"\n{'parameter':<28} {'estimate':>10} {'calibrated':>11}  bounds")
+    for name, value in res.values.items():
+        p = vehicle.params[name]
+        est = p.estimate if p.estimate is not None else p.value
+        flag = "  (at bound)" if name in res.binding else ""
+        print(f"{name:<28} {est:>10.5g} {value:>11.5g}  [{p.bounds[0]:g}, {p.bounds[1]:g}]{flag}")
+    print(f"\n{'trim-3hz':<22} {'thesis':>8} {'ours':>8} {'error':>8}  tolerance")
+    for key, (kind, tol) in TOLERANCES.items():
+        err = res.errors[key]
+        err_s = "n/a" if err is None else (f"{100 * err:+.1f} %" if kind == "rel" else f"{err:+.3f}")
+        tol_s = f"{100 * tol:g} %" if kind == "rel" else (f"|x| < {tol:g}" if key == "mean_climb_rate_mps" else f"{tol:g}")
+        print(f"{key:<22} {res.targets[key]:>8.3f} {res.summary.get(key) or float('nan'):>8.3f} {err_s:>8}  "
+              f"{tol_s} {'met' if res.met[key] else 'NOT met'}")
+    if res.binding:
+        print(f"at a bound: {', '.join(res.binding)}")
+    if args.write:
+        write_values(path, res.values, vehicle, "fwuav calibrate")
+        load_vehicle(path)  # the written file must load
+        print(f"wrote {len(res.values)} calibrated values into {path}")
+    if args.json:
+        write_json(args.json, dict(values=res.values, targets=res.targets, summary=res.summary,
+                                   errors=res.errors, met=res.met, binding=res.binding, history=res.history))
+    return 0 if res.all_met else 1
