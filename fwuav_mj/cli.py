@@ -15,6 +15,7 @@ COMMANDS = {
     "forces": "forces",
     "fly": "fly",
     "calibrate": "calibrate",
+    "bench": "bench",
 }
 
 

@@ -1,0 +1,62 @@
+"""Speed measurements, all in one run on one model (``fwuav bench``).
+
+aero_off_step_us / aero_on_step_us: mean wall time of one MuJoCo step of the
+same model at the same dt, with the flap servos driven, without and with the
+aero passive callback (best of ``repeats`` blocks). aero_step_ratio is their
+ratio. realtime_factor: simulated seconds per wall second of a whole
+``fwuav fly --case trim-3hz`` run (recording included, no log).
+"""
+from __future__ import annotations
+
+import time
+
+import mujoco
+
+from aero.kinematics import flap_state
+from fwuav_mj.simulation import FlightConfig, Simulation
+
+
+def _stepping_us(sim: Simulation, steps: int, repeats: int, with_aero: bool) -> float:
+    m, d, kin = sim.model, sim.data, sim.kin
+    a, b, w = kin.a_array, kin.b_array, kin.omega_radps
+    ctrl = d.ctrl
+    acts = sim._act
+    best = float("inf")
+    for _ in range(repeats):
+        sim.reset()
+        if with_aero:
+            sim.callback.install()
+        try:
+            t0 = time.perf_counter()
+            for _ in range(steps):
+                phi, phi_dot, _ = flap_state(d.time, a, b, w)
+                ctrl[acts["flap_left"]] = ctrl[acts["flap_right"]] = phi
+                ctrl[acts["flap_left_rate"]] = ctrl[acts["flap_right_rate"]] = phi_dot
+                mujoco.mj_step(m, d)
+            best = min(best, (time.perf_counter() - t0) / steps)
+        finally:
+            if with_aero:
+                sim.callback.remove()
+    return best * 1e6
+
+
+def run_bench(vehicle, case: str = "trim-3hz", dt_s: float = 1e-3, steps: int = 4000, repeats: int = 5) -> dict:
+    cfg = FlightConfig.from_case(vehicle, case, dt_s=dt_s)
+    sim = Simulation(vehicle, cfg)
+    sim.run(progress=False)          # warm-up: numba compilation and caches
+    off = _stepping_us(sim, steps, repeats, with_aero=False)
+    on = _stepping_us(sim, steps, repeats, with_aero=True)
+    sim.reset()
+    t0 = time.perf_counter()
+    res = sim.run(progress=False)
+    wall = time.perf_counter() - t0
+    sim.reset()
+    kernel_t0 = time.perf_counter()
+    for _ in range(steps):
+        sim.callback.compute()
+    kernel = (time.perf_counter() - kernel_t0) / steps * 1e6
+    return dict(case=case, dt_s=dt_s, strips_per_wing=sim.wing.n_per_wing,
+                aero_off_step_us=off, aero_on_step_us=on, aero_step_ratio=on / off,
+                aero_kernel_call_us=kernel,
+                realtime_factor=cfg.duration_s / wall, run_wall_s=wall, run_status=res.status,
+                mujoco_version=mujoco.__version__)

@@ -1,0 +1,37 @@
+"""``fwuav bench``: speed of the aero callback and of a whole run."""
+from __future__ import annotations
+
+from fwuav_mj.commands.common import bounded, write_json
+
+HELP = "benchmark: MuJoCo step time with and without aero, and the real-time factor"
+DESCRIPTION = """\
+Times, in one run on the same model at the same dt: one MuJoCo step with the
+flap servos driven, without aero (aero_off_step_us) and with the aero passive
+callback (aero_on_step_us), their ratio (aero_step_ratio, target <= 3), and
+the real-time factor of a whole trim-3hz run (simulated s per wall s, target
+>= 10). Times in microseconds, best of several blocks."""
+
+
+def add_arguments(p):
+    p.add_argument("--vehicle", metavar="PATH", help="vehicle file (default models/cleo11/cleo11.toml)")
+    p.add_argument("--dt", type=bounded("dt", 0.0, 0.01, "s", low_open=True), default=1e-3, metavar="S",
+                   help="MuJoCo timestep, s (default 0.001)")
+    p.add_argument("--steps", type=bounded("steps", 100, 10 ** 7, integer=True), default=4000, metavar="N",
+                   help="steps per timing block (default 4000)")
+    p.add_argument("--json", metavar="PATH", help="write the results as JSON")
+
+
+def run(args) -> int:
+    from aero.vehicle import load_vehicle
+    from fwuav_mj.bench import run_bench
+
+    res = run_bench(load_vehicle(args.vehicle), dt_s=args.dt, steps=args.steps)
+    print(f"MuJoCo {res['mujoco_version']}, dt {res['dt_s']:g} s, {res['strips_per_wing']} strips per wing")
+    print(f"step, aero off       {res['aero_off_step_us']:8.2f} us")
+    print(f"step, aero on        {res['aero_on_step_us']:8.2f} us")
+    print(f"aero_step_ratio      {res['aero_step_ratio']:8.2f}   (target <= 3)")
+    print(f"aero kernel call     {res['aero_kernel_call_us']:8.2f} us")
+    print(f"realtime_factor      {res['realtime_factor']:8.1f}   (trim-3hz, target >= 10)")
+    if args.json:
+        write_json(args.json, res)
+    return 0
