@@ -135,8 +135,22 @@ def vehicle(vehicle_path):
     return load_vehicle(vehicle_path)
 
 
+# The prescribed sectional AoA of thesis section 3.4.1 (down +5/+5, up +5/-4
+# deg, kappa = 1). The shipped vehicle file holds calibrated values instead, so
+# tests of the twist construction set the thesis values themselves.
+THESIS_TWIST = {"twist.down_root_aoa_deg": 5.0, "twist.down_tip_aoa_deg": 5.0,
+                "twist.up_root_aoa_deg": 5.0, "twist.up_tip_aoa_deg": -4.0,
+                "twist.compliance": 1.0}
+
+
 @pytest.fixture(scope="session")
-def wing_design(vehicle):
-    """The wing pair at the thesis validation frequency, 2.8 Hz (section 3.4.1)."""
+def thesis_vehicle(vehicle):
+    """The vehicle with the thesis section 3.4.1 twist (THESIS_TWIST)."""
+    return vehicle.replace(**THESIS_TWIST)
+
+
+@pytest.fixture(scope="session")
+def wing_design(thesis_vehicle):
+    """The wing pair with the thesis twist at the validation frequency, 2.8 Hz (section 3.4.1)."""
     from aero.wing import WingPair
-    return WingPair(vehicle, 2.8)
+    return WingPair(thesis_vehicle, 2.8)

@@ -65,14 +65,14 @@ def grid_node_times(wing, stroke):
 
 
 @pytest.mark.parametrize("kappa", [1.0, 0.4])
-def test_prescribed_aoa_reproduced_at_design_point(vehicle, kappa):
+def test_prescribed_aoa_reproduced_at_design_point(thesis_vehicle, kappa):
     """Compliance kappa: at the design point the geometric AoA inflow + theta_gt is
     alpha_des + (1 - kappa)(inflow - alpha_d) (DESIGN.md section 3); for kappa = 1
     that is exactly the prescribed AoA, linear root -> tip per stroke (down +5/+5,
     up +5/-4 deg). Checked at every phi-grid node away from the reversal blend
     windows, at all 100 stations, both wings. Tolerance 1e-6 rad (the nodes hold
     the exact phi_dot of eq 3.1)."""
-    v = vehicle.replace(**{"twist.compliance": kappa})
+    v = thesis_vehicle.replace(**{"twist.compliance": kappa})
     w = WingPair(v, F_D)
     y = w.span_y_m
     for stroke in (DOWN, UP):
@@ -117,11 +117,11 @@ def test_prescribed_twist_between_nodes_is_linear_in_phi(wing_design):
     assert checked >= 20
 
 
-def test_compliance_zero_is_flat_wing(vehicle):
+def test_compliance_zero_is_flat_wing(thesis_vehicle):
     """kappa = 0 (DESIGN.md section 3): theta_gt = alpha_des - alpha_d, independent
     of phi_w and time within a stroke: downstroke 5 - 4 = 1 deg at every station,
     upstroke (5 - 9 y/0.4544) - 4 deg, at mid-stroke times (1e-12 rad)."""
-    v = vehicle.replace(**{"twist.compliance": 0.0})
+    v = thesis_vehicle.replace(**{"twist.compliance": 0.0})
     w = WingPair(v, F_D)
     T = w.kinematics.period_s
     tab = w.twist_table
@@ -289,7 +289,7 @@ def test_blend_weight_continuous_for_every_allowed_window(window):
 
 
 @pytest.mark.parametrize("reversal", ["top", "bottom"])
-def test_twist_has_no_jump_at_reversal(vehicle, reversal):
+def test_twist_has_no_jump_at_reversal(thesis_vehicle, reversal):
     """At a reversal phi_dot = 0, so both strokes see the same inflow and their
     twists differ by the prescribed AoA step, 9 deg * y / 0.4544 (up tip -4 vs
     down tip +5 deg). With blend_fraction = 0 the twist jumps by that step across
@@ -298,7 +298,7 @@ def test_twist_has_no_jump_at_reversal(vehicle, reversal):
     y = None
     jumps = {}
     for blend in (0.0, 0.05):
-        w = WingPair(vehicle.replace(**{"twist.blend_fraction": blend}), F_D)
+        w = WingPair(thesis_vehicle.replace(**{"twist.blend_fraction": blend}), F_D)
         y = w.span_y_m
         T = w.kinematics.period_s
         p = w.twist_table.top_phase if reversal == "top" else w.twist_table.bottom_phase

@@ -159,8 +159,10 @@ def test_replace_validates_like_load(vehicle, key, value):
 
 def test_replace_changes_only_the_key(vehicle):
     """replace(**{"twist.compliance": 0.0}) gives kappa = 0 and leaves the shipped
-    vehicle (kappa = 1, thesis section 3.4.1) unchanged."""
+    vehicle (its own kappa, read back from the file) unchanged."""
+    shipped = load_vehicle(vehicle.path).twist.compliance
+    assert shipped != 0.0
     v0 = vehicle.replace(**{"twist.compliance": 0.0})
     assert v0.twist.compliance == 0.0 and v0.params["twist.compliance"].value == 0.0
-    assert vehicle.twist.compliance == 1.0
+    assert vehicle.twist.compliance == shipped
     assert v0.wing == vehicle.wing
