@@ -68,3 +68,70 @@ def air_data(vel_w, R_b_to_w, wind_w=(0.0, 0.0, 0.0)) -> dict:
                 aoa_rad=float(np.arctan2(-v_b[2], v_b[0])),
                 sideslip_rad=float(np.arcsin(np.clip(-v_b[1] / speed, -1, 1))),
                 flight_path_rad=float(np.arcsin(np.clip(vel_w[2] / max(np.linalg.norm(vel_w), 1e-300), -1, 1))))
+
+
+# -- batches (n samples at once), for the recorder and the logs -------------
+
+def rotations_from_quats(quats_wxyz: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) body-to-world rotations of (n, 4) unit quaternions (w, x, y, z).
+
+    The same matrix as mju_quat2Mat, vectorised (a test checks them equal).
+    """
+    q = np.asarray(quats_wxyz, dtype=float)
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    R = np.empty((q.shape[0], 3, 3))
+    R[:, 0, 0] = w * w + x * x - y * y - z * z
+    R[:, 0, 1] = 2 * (x * y - w * z)
+    R[:, 0, 2] = 2 * (x * z + w * y)
+    R[:, 1, 0] = 2 * (x * y + w * z)
+    R[:, 1, 1] = w * w - x * x + y * y - z * z
+    R[:, 1, 2] = 2 * (y * z - w * x)
+    R[:, 2, 0] = 2 * (x * z - w * y)
+    R[:, 2, 1] = 2 * (y * z + w * x)
+    R[:, 2, 2] = w * w - x * x - y * y + z * z
+    return R
+
+
+def eulers_from_rotations(R: np.ndarray):
+    """Aerospace (roll, pitch, yaw), each (n,), rad, of (n, 3, 3) rotations."""
+    # R_NED = D R D flips the signs of the (0,1), (0,2), (1,0), (2,0) entries.
+    pitch = np.arcsin(np.clip(R[:, 2, 0], -1.0, 1.0))
+    roll = np.arctan2(R[:, 2, 1], R[:, 2, 2])
+    yaw = np.arctan2(-R[:, 1, 0], R[:, 0, 0])
+    return roll, pitch, yaw
+
+
+def air_data_batch(vel_w: np.ndarray, R: np.ndarray, wind_w=(0.0, 0.0, 0.0)) -> dict:
+    """air_data for (n, 3) velocities and (n, 3, 3) attitudes; arrays (n,).
+
+    Also returns vel_b_mps (n, 3), the air-relative velocity in body axes.
+    """
+    v_air = np.asarray(vel_w, float) - np.asarray(wind_w, float)
+    v_b = np.einsum("nji,nj->ni", R, v_air)
+    speed = np.linalg.norm(v_air, axis=1)
+    ground = np.linalg.norm(vel_w, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        beta = np.where(speed > 0, np.arcsin(np.clip(-v_b[:, 1] / np.where(speed > 0, speed, 1), -1, 1)), 0.0)
+        gamma = np.where(ground > 0, np.arcsin(np.clip(vel_w[:, 2] / np.where(ground > 0, ground, 1), -1, 1)), 0.0)
+    return dict(airspeed_mps=speed, aoa_rad=np.arctan2(-v_b[:, 2], v_b[:, 0]),
+                sideslip_rad=beta, flight_path_rad=gamma, vel_b_mps=v_b)
+
+
+def quat_mul_batch(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Quaternion products a * b of (n, 4) or (4,) arrays (w, x, y, z), as mju_mulQuat."""
+    a = np.broadcast_to(np.asarray(a, float), np.broadcast_shapes(np.shape(a), np.shape(b)))
+    b = np.broadcast_to(np.asarray(b, float), a.shape)
+    w1, x1, y1, z1 = np.moveaxis(a, -1, 0)
+    w2, x2, y2, z2 = np.moveaxis(b, -1, 0)
+    return np.stack([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+                     w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+                     w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2], axis=-1)
+
+
+def axis_angle_quats(axis, angles_rad: np.ndarray) -> np.ndarray:
+    """(n, 4) quaternions of rotations by angles (n,) about a unit axis (3,),
+    as mju_axisAngle2Quat."""
+    half = 0.5 * np.asarray(angles_rad, float)
+    return np.concatenate([np.cos(half)[:, None], np.sin(half)[:, None] * np.asarray(axis, float)[None, :]],
+                          axis=1)

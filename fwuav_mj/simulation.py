@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import signal
 import sys
+import threading
 import time as _time
 from dataclasses import dataclass, field
 
@@ -23,11 +25,18 @@ from aero.wing import WingPair
 from fwuav_mj import aero_kernel as K
 from fwuav_mj.callback import AeroCallback
 from fwuav_mj.frames import quat_from_euler
-from fwuav_mj.model import ModelOptions, build_model
+from fwuav_mj.model import ModelOptions, build_spec
 from fwuav_mj.recorder import Recorder
 from fwuav_mj.summary import FlightResult
 
 MAX_DT_S = 0.01
+# implicitfast: the servos' damping implicit, one aero evaluation a step (default).
+# rk4: fourth order, four aero evaluations a step, for accuracy checks.
+# RK4 treats the servos' damping explicitly: the fuselage rolling against
+# both flap servos (roll inertia ~3e-4 kg m^2, 2 x 1.2 N m s/rad) decays at
+# ~7600 /s, stable for dt < 2.8 / 7600 s.
+RK4_MAX_DT_S = 2.5e-4
+INTEGRATORS = {"implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST, "rk4": mujoco.mjtIntegrator.mjINT_RK4}
 STATUS_OK, STATUS_DIVERGED, STATUS_GROUND, STATUS_INTERRUPTED = "ok", "diverged", "ground", "interrupted"
 # A run is declared diverged beyond these (Cleo 1.1 cannot get there in flight).
 DIVERGED_RATE_RADPS = 60.0
@@ -57,6 +66,7 @@ class FlightConfig:
     gravity: bool = True
     altitude_m: float = 100.0
     window_cycles: int = 5
+    integrator: str = "implicitfast"
 
     def __post_init__(self):
         check_range("freq", self.freq_hz, 0.0, 50.0, "Hz", low_open=True)
@@ -71,6 +81,11 @@ class FlightConfig:
             check_range("tail-pitch", self.tail_pitch_deg, -45.0, 45.0, "deg")
         if self.strips is not None:
             check_range("strips", self.strips, 4, 2000)
+        if self.integrator not in INTEGRATORS:
+            raise InputError(f"integrator: must be one of {', '.join(INTEGRATORS)}, got {self.integrator!r}")
+        if self.integrator == "rk4" and self.dt_s > RK4_MAX_DT_S:
+            raise InputError(f"dt: must be <= {RK4_MAX_DT_S:g} s with --integrator rk4 (the fuselage's small "
+                             f"roll inertia against the flap servos' damping is a stiff mode), got {self.dt_s:g}")
 
     @property
     def initial_pitch_deg(self) -> float:
@@ -101,7 +116,9 @@ class Simulation:
 
     def __init__(self, vehicle, config: FlightConfig):
         self.vehicle, self.config = vehicle, config
-        self.model = build_model(vehicle, ModelOptions(timestep_s=config.dt_s, with_tail=config.with_tail))
+        self.spec = build_spec(vehicle, ModelOptions(timestep_s=config.dt_s, with_tail=config.with_tail))
+        self.spec.option.integrator = INTEGRATORS[config.integrator]
+        self.model = self.spec.compile()
         if not config.gravity:
             self.model.opt.gravity[:] = 0.0
         self.data = mujoco.MjData(self.model)
@@ -124,6 +141,7 @@ class Simulation:
         self.tail_setting_rad = math.radians(setting)
         self.status = None
         self.message = ""
+        self.recorder = None
         self.reset()
 
     # -- state -------------------------------------------------------------
@@ -142,8 +160,28 @@ class Simulation:
         d.qvel[self._flap_qvel] = phi_dot
         if self.has_tail:
             d.qpos[self._tail_qpos] = self.tail_setting_rad
+        self._zero_internal_momentum()
+        d.qvel[self._free_qvel:self._free_qvel + 3] += c.speed_mps * np.array([math.cos(gamma), 0.0,
+                                                                              math.sin(gamma)])
         self._set_controls(0.0)
         mujoco.mj_forward(m, d)
+
+    def _zero_internal_momentum(self) -> None:
+        """Free-joint velocity that cancels the flapping wings' momentum.
+
+        With the wings at phi_w_dot(0), the fuselage gets the velocity for
+        which the free dofs' generalized momentum M_ff v_f + M_fw v_w is zero:
+        the whole vehicle then starts neither moving nor rotating, and the
+        case's airspeed is added on top as a uniform translation.
+        """
+        m, d = self.model, self.data
+        mujoco.mj_forward(m, d)
+        M = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, M)
+        f = slice(self._free_qvel, self._free_qvel + 6)
+        rest = np.ones(m.nv, bool)
+        rest[f] = False
+        d.qvel[f] = -np.linalg.solve(M[f, f], M[f][:, rest] @ d.qvel[rest])
 
     def _set_controls(self, t_s: float) -> None:
         phi, phi_dot, _ = flap_state(t_s, self.kin.a_array, self.kin.b_array, self.kin.omega_radps)
@@ -170,21 +208,44 @@ class Simulation:
         """Fly the configured duration; returns the recorded FlightResult.
 
         progress: show a progress bar (default: when stderr is a terminal).
-        on_step(sim): called after every step's forward pass (logging).
+        on_step(sim): called after a step's forward pass and its row in
+        ``sim.recorder``, every ``on_step.__self__.step_stride`` steps when
+        it is a bound method of an object with that attribute (a logger),
+        else every step.
         """
         own_callback = not self.callback.installed
         if own_callback:
             self.callback.install()
+        self._stop_request = None
+        handlers = self._catch_signals()
         try:
             return self._run(progress, on_step)
         finally:
+            for sig, old in handlers.items():
+                signal.signal(sig, old)
             if own_callback:
                 self.callback.remove()
+
+    def _catch_signals(self) -> dict:
+        """Ctrl-C and SIGTERM end the run cleanly at the next step check
+        (status 'interrupted'), never in the middle of a log write."""
+        if threading.current_thread() is not threading.main_thread():
+            return {}
+        old = {}
+
+        def request_stop(signum, frame):
+            if self._stop_request is not None and signum == signal.SIGINT:
+                raise KeyboardInterrupt  # a second Ctrl-C: stop now
+            self._stop_request = signal.Signals(signum).name
+
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            old[sig] = signal.signal(sig, request_stop)
+        return old
 
     def _run(self, progress, on_step) -> FlightResult:
         m, d, c = self.model, self.data, self.config
         n_steps = int(round(c.duration_s / c.dt_s))
-        rec = Recorder(n_steps + 1)
+        rec = self.recorder = Recorder(n_steps + 1)
         bar = _progress_bar(n_steps, c.case or "flight", progress)
         fid = self.fuselage_id
         com, com_vel = d.subtree_com[fid], d.subtree_linvel[fid]
@@ -193,18 +254,23 @@ class Simulation:
         flap_q, flap_v = self._flap_qpos, self._flap_qvel
         tail_q = self._tail_qpos if self.has_tail else -1
         cb = self.callback
+        stride = getattr(getattr(on_step, "__self__", None), "step_stride", 1)
         warn0 = sum(d.warning[w].number for w in _BAD_WARNINGS)
         self.status, self.message = STATUS_OK, "completed"
         wall0 = _time.perf_counter()
         i = 0
         try:
+            split = c.integrator != "rk4"
             for i in range(n_steps + 1):
-                mujoco.mj_step1(m, d)          # positions, velocities, passive (aero) at d.time
+                if split:
+                    mujoco.mj_step1(m, d)      # positions, velocities, passive (aero) at d.time
+                else:
+                    mujoco.mj_forward(m, d)    # RK4: evaluate at d.time, then a full mj_step
                 mujoco.mj_subtreeVel(m, d)
                 t = d.time
                 rec.write(t, com, com_vel, fus_pos, quat, omega, d.qpos[flap_q], d.qvel[flap_v],
                           d.qpos[tail_q] if tail_q >= 0 else 0.0, cb.scalars, cb.wrench, d.actuator_force)
-                if on_step is not None:
+                if on_step is not None and i % stride == 0:
                     on_step(self)
                 if i % 10 == 0:
                     bad = self._check(warn0)
@@ -213,7 +279,10 @@ class Simulation:
                 if i == n_steps:
                     break
                 self._set_controls(t)
-                mujoco.mj_step2(m, d)          # actuation, acceleration, integration
+                if split:
+                    mujoco.mj_step2(m, d)      # actuation, acceleration, integration
+                else:
+                    mujoco.mj_step(m, d)
                 if bar is not None and i % 200 == 0:
                     bar.update(min(200, n_steps - bar.n))
         except KeyboardInterrupt:
@@ -228,6 +297,10 @@ class Simulation:
         """Set status on divergence or ground contact; True to stop."""
         d = self.data
         t = d.time
+        if self._stop_request is not None:
+            self.status = STATUS_INTERRUPTED
+            self.message = f"interrupted ({self._stop_request}) at t = {t:.3f} s"
+            return True
         warn = sum(d.warning[w].number for w in _BAD_WARNINGS)
         if warn > warn0 or not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
             self.status = STATUS_DIVERGED

@@ -12,8 +12,20 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fwuav_mj import aero_kernel as K
-from fwuav_mj.frames import air_data, euler_from_rotation, rotation_from_quat
+from fwuav_mj.frames import air_data_batch, eulers_from_rotations, rotations_from_quats
 from fwuav_mj.recorder import SLICES
+
+
+def derive(raw: np.ndarray) -> dict:
+    """Reported quantities of recorder rows (n, WIDTH), vectorised.
+
+    Returns arrays (n,) unless noted: R_b_to_w (n, 3, 3), roll/pitch/yaw_rad,
+    airspeed_mps, aoa_rad, sideslip_rad, flight_path_rad, vel_b_mps (n, 3).
+    """
+    R = rotations_from_quats(raw[:, SLICES["quat_wxyz"]])
+    roll, pitch, yaw = eulers_from_rotations(R)
+    air = air_data_batch(raw[:, SLICES["com_vel_w_mps"]], R)
+    return dict(R_b_to_w=R, roll_rad=roll, pitch_rad=pitch, yaw_rad=yaw, **air)
 
 
 def _finite_or_none(x):
@@ -74,22 +86,15 @@ class FlightResult:
         if not finite.all():
             raw = raw[: int(np.argmin(finite))]
         col = lambda name: raw[:, SLICES[name]]
-        n = raw.shape[0]
-        roll, pitch, yaw = np.empty(n), np.empty(n), np.empty(n)
-        speed, aoa, beta, gamma = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-        quats, vels = col("quat_wxyz"), col("com_vel_w_mps")
-        for i in range(n):
-            R = rotation_from_quat(quats[i])
-            roll[i], pitch[i], yaw[i] = euler_from_rotation(R)
-            a = air_data(vels[i], R)
-            speed[i], aoa[i], beta[i], gamma[i] = (a["airspeed_mps"], a["aoa_rad"],
-                                                  a["sideslip_rad"], a["flight_path_rad"])
+        dv = derive(raw)
         tail = None
         if sim.has_tail and sim.config.aero:
             tail = col("aero_scalars")[:, K.C_TAIL_ANGLE].copy()
-        return cls(t_s=col("t_s")[:, 0].copy(), com_w_m=col("com_w_m").copy(), com_vel_w_mps=vels.copy(),
-                   roll_rad=roll, pitch_rad=pitch, yaw_rad=yaw, airspeed_mps=speed, aoa_rad=aoa,
-                   sideslip_rad=beta, flight_path_rad=gamma, omega_b_radps=col("omega_b_radps").copy(),
+        return cls(t_s=col("t_s")[:, 0].copy(), com_w_m=col("com_w_m").copy(),
+                   com_vel_w_mps=col("com_vel_w_mps").copy(),
+                   roll_rad=dv["roll_rad"], pitch_rad=dv["pitch_rad"], yaw_rad=dv["yaw_rad"],
+                   airspeed_mps=dv["airspeed_mps"], aoa_rad=dv["aoa_rad"], sideslip_rad=dv["sideslip_rad"],
+                   flight_path_rad=dv["flight_path_rad"], omega_b_radps=col("omega_b_radps").copy(),
                    tail_angle_rad=tail, flap_angle_rad=col("flap_angle_rad").copy(), raw=raw,
                    status=sim.status, message=sim.message, freq_hz=sim.config.freq_hz,
                    window_cycles=sim.config.window_cycles, wall_time_s=wall_time_s,

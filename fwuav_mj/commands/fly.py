@@ -42,6 +42,9 @@ def add_flight_arguments(p, duration_default_help="the case's"):
                    help="strips per wing (default: the vehicle file's, 50)")
     p.add_argument("--altitude", type=bounded("altitude", 0.0, 1e5, "m", low_open=True), default=100.0,
                    metavar="M", help="initial altitude of the centre of mass, m (default 100)")
+    p.add_argument("--integrator", choices=("implicitfast", "rk4"), default="implicitfast",
+                   help="MuJoCo integrator (default implicitfast: one aero evaluation a step; rk4: four, "
+                        "fourth-order accurate, needs --dt <= 0.00025)")
     p.add_argument("--no-aero", action="store_true", help="no aerodynamic forces (inertia and gravity only)")
     p.add_argument("--no-gravity", action="store_true", help="switch gravity off")
 
@@ -50,7 +53,7 @@ def config_from_args(vehicle, args, **extra):
     from fwuav_mj.simulation import FlightConfig
     overrides = dict(freq_hz=args.freq, speed_mps=args.speed, aoa_deg=args.aoa, pitch_deg=args.pitch,
                      tail_pitch_deg=args.tail_pitch, duration_s=args.duration, dt_s=args.dt,
-                     strips=args.strips, altitude_m=args.altitude)
+                     strips=args.strips, altitude_m=args.altitude, integrator=args.integrator)
     if args.no_tail:
         overrides["with_tail"] = False
     if args.no_aero:
@@ -66,6 +69,17 @@ def add_arguments(p):
     p.add_argument("--summary-json", metavar="PATH", help="write the summary as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no printed summary")
     p.add_argument("--no-log", action="store_true", help="write no MCAP log")
+    p.add_argument("--log", metavar="PATH", help="MCAP log file (default logs/<case>-<UTC time>.mcap)")
+    add_log_rate_arguments(p)
+
+
+def add_log_rate_arguments(p):
+    p.add_argument("--log-rate", type=bounded("log-rate", 0.0, 10000.0, "Hz", low_open=True), default=500.0,
+                   metavar="HZ", help="rate of /state, /wings, /tail, Hz (default 500; at most one per step)")
+    p.add_argument("--strip-rate", type=bounded("strip-rate", 0.0, 10000.0, "Hz", low_open=True), default=100.0,
+                   metavar="HZ", help="rate of /wings/strips (per-strip loads), Hz (default 100)")
+    p.add_argument("--tf-rate", type=bounded("tf-rate", 0.0, 10000.0, "Hz", low_open=True), default=60.0,
+                   metavar="HZ", help="rate of /tf (3D view), Hz (default 60)")
 
 
 def format_summary(s: dict) -> str:
@@ -99,12 +113,29 @@ def run(args) -> int:
     vehicle = load_vehicle(args.vehicle)
     config = config_from_args(vehicle, args)
     sim = Simulation(vehicle, config)
-    result = sim.run(progress=None if not args.quiet else False)
+    logger = None
+    if not args.no_log:
+        from fwuav_mj.logger import FlightLogger, default_log_path
+        path = args.log or default_log_path(config.case)
+        overrides = {k: v for k, v in vars(args).items() if k not in ("_run", "command") and v not in (None, False)}
+        logger = FlightLogger(sim, path, rate_hz=args.log_rate, strip_rate_hz=args.strip_rate,
+                              rate_3d_hz=args.tf_rate, extra_config=dict(overrides=overrides))
+    try:
+        result = sim.run(progress=None if not args.quiet else False,
+                         on_step=logger.on_step if logger else None)
+    except BaseException as exc:
+        if logger:
+            logger.abort(f"run failed: {type(exc).__name__}: {exc}")
+        raise
+    if logger:
+        logger.finish(result)
     summary = result.summary()
     if args.summary_json:
         write_json(args.summary_json, summary)
     if not args.quiet:
         print(format_summary(summary))
+        if logger:
+            print(f"log         {logger.path}")
     elif summary["status"] != STATUS_OK:
         import sys
         print(f"fwuav fly: {summary['status']}: {summary['message']}", file=sys.stderr)
