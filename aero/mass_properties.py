@@ -33,10 +33,13 @@ def parallel_axis(mass_kg: float, offset_m, inertia_kgm2) -> np.ndarray:
     return np.asarray(inertia_kgm2, float) + mass_kg * (r @ r * np.eye(3) - np.outer(r, r))
 
 
-def plate_inertia(mass_kg: float, length_x_m: float, length_y_m: float, shape: str = "rectangle") -> np.ndarray:
-    """Inertia of a thin flat plate in the x-y plane about its centroid.
+def plate_inertia(mass_kg: float, length_x_m: float, length_y_m: float, thickness_m: float,
+                  shape: str = "rectangle") -> np.ndarray:
+    """Inertia of a flat plate in the x-y plane about its centroid.
 
     rectangle: a x b; triangle: isosceles, chord a along x, span b (delta).
+    The thickness t adds m t^2 / 12 about x and y, so the tensor is strictly
+    inside the triangle inequality (a zero-thickness plate sits on it).
     """
     a, b = length_x_m, length_y_m
     if shape == "rectangle":
@@ -45,7 +48,8 @@ def plate_inertia(mass_kg: float, length_x_m: float, length_y_m: float, shape: s
         ixx, iyy = mass_kg * b * b / 24.0, mass_kg * a * a / 18.0
     else:
         raise ValueError(shape)
-    return np.diag([ixx, iyy, ixx + iyy])
+    tt = mass_kg * thickness_m ** 2 / 12.0
+    return np.diag([ixx + tt, iyy + tt, ixx + iyy])
 
 
 def rot_y(angle_rad: float) -> np.ndarray:
@@ -59,7 +63,8 @@ def wing_part(vehicle, side: int, mean_chord_m: float) -> Part:
 
     Centre of mass r from the hinge along the span on the quarter-chord line;
     spanwise inertia from the radius of gyration k about the hinge,
-    I_cg = m (k^2 - r^2); chordwise as a plate of the mean chord.
+    I_cg = m (k^2 - r^2); chordwise as a plate of the mean chord; the
+    thickness as in plate_inertia.
     """
     w = vehicle.wing
     m, r, k = w.mass_kg, w.cg_from_hinge_m, w.radius_of_gyration_m
@@ -67,7 +72,8 @@ def wing_part(vehicle, side: int, mean_chord_m: float) -> Part:
         raise InputError(f"wing.radius_of_gyration_m: must exceed wing.cg_from_hinge_m ({r:g} m), got {k:g}")
     i_span = m * (k * k - r * r)
     i_chord = m * mean_chord_m ** 2 / 12.0
-    inertia = np.diag([i_span, i_chord, i_span + i_chord])
+    i_thick = m * w.thickness_m ** 2 / 12.0
+    inertia = np.diag([i_span + i_thick, i_chord + i_thick, i_span + i_chord])
     com = np.array([w.hinge_x_m, side * (w.hinge_y_m + r), w.hinge_z_m])
     return Part("wing_left" if side > 0 else "wing_right", m, com, inertia)
 
@@ -78,7 +84,7 @@ def tail_part(vehicle) -> Part:
     span = np.sqrt(t.aspect_ratio * t.area_m2)
     root_chord = 2.0 * t.area_m2 / span
     R = rot_y(-np.radians(t.setting_deg))  # tail hinge axis is -y: nose-up positive
-    inertia = R @ plate_inertia(t.mass_kg, root_chord, span, "triangle") @ R.T
+    inertia = R @ plate_inertia(t.mass_kg, root_chord, span, t.thickness_m, "triangle") @ R.T
     return Part("tail", t.mass_kg, np.array([-t.arm_m, 0.0, 0.0]), inertia)
 
 

@@ -53,6 +53,7 @@ class Wing:
     strips_per_wing: int = _p("1", 4, 2000, kind=int)
     mass_kg: float = _p("kg", 0.0, 1.0, low_open=True)
     cg_from_hinge_m: float = _p("m", 0.0, 5.0, low_open=True)
+    thickness_m: float = _p("m", 0.0, 0.05, low_open=True)
     radius_of_gyration_m: float = _p("m", 0.0, 5.0, low_open=True)
     hinge_x_m: float = _p("m", -1.0, 1.0)
     hinge_y_m: float = _p("m", 0.0, 1.0)
@@ -87,6 +88,7 @@ class Tail:
     wake_factor: float = _p("1", 0.0, 3.0, low_open=True)
     setting_deg: float = _p("deg", -45.0, 45.0)
     mass_kg: float = _p("kg", 0.0, 1.0, low_open=True)
+    thickness_m: float = _p("m", 0.0, 0.05, low_open=True)
     aspect_ratio: float = _p("1", 0.1, 10.0)
 
 

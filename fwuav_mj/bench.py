@@ -40,7 +40,38 @@ def _stepping_us(sim: Simulation, steps: int, repeats: int, with_aero: bool) -> 
     return best * 1e6
 
 
-def run_bench(vehicle, case: str = "trim-3hz", dt_s: float = 1e-3, steps: int = 4000, repeats: int = 5) -> dict:
+def logging_overhead(sim: Simulation, log_dir, repeats: int = 3) -> dict:
+    """Median wall time of the whole run without and with the MCAP log.
+
+    The logged time counts everything logging adds: the logger's start
+    (metadata, attachments, the writer process), the run, and waiting for the
+    writer to finish the file. Returns the fraction (logged / plain - 1).
+    """
+    from pathlib import Path
+    from statistics import median
+
+    from fwuav_mj.log_sink import prestart
+    from fwuav_mj.logger import FlightLogger
+
+    prestart()   # as fwuav fly does, before the model is built
+    plain, logged = [], []
+    for k in range(repeats):
+        sim.reset()
+        t0 = time.perf_counter()
+        sim.run(progress=False)
+        plain.append(time.perf_counter() - t0)
+        sim.reset()
+        t0 = time.perf_counter()
+        logger = FlightLogger(sim, Path(log_dir) / f"bench-{k}.mcap")
+        res = sim.run(progress=False, on_step=logger.on_step)
+        logger.finish(res)
+        logged.append(time.perf_counter() - t0)
+    return dict(run_wall_s=median(plain), logged_run_wall_s=median(logged),
+                logging_overhead_fraction=median(logged) / median(plain) - 1.0)
+
+
+def run_bench(vehicle, case: str = "trim-3hz", dt_s: float = 1e-3, steps: int = 4000, repeats: int = 5,
+              log_dir=None) -> dict:
     cfg = FlightConfig.from_case(vehicle, case, dt_s=dt_s)
     sim = Simulation(vehicle, cfg)
     sim.run(progress=False)          # warm-up: numba compilation and caches
@@ -55,8 +86,11 @@ def run_bench(vehicle, case: str = "trim-3hz", dt_s: float = 1e-3, steps: int = 
     for _ in range(steps):
         sim.callback.compute()
     kernel = (time.perf_counter() - kernel_t0) / steps * 1e6
-    return dict(case=case, dt_s=dt_s, strips_per_wing=sim.wing.n_per_wing,
-                aero_off_step_us=off, aero_on_step_us=on, aero_step_ratio=on / off,
-                aero_kernel_call_us=kernel,
-                realtime_factor=cfg.duration_s / wall, run_wall_s=wall, run_status=res.status,
-                mujoco_version=mujoco.__version__)
+    out = dict(case=case, dt_s=dt_s, strips_per_wing=sim.wing.n_per_wing,
+               aero_off_step_us=off, aero_on_step_us=on, aero_step_ratio=on / off,
+               aero_kernel_call_us=kernel,
+               realtime_factor=cfg.duration_s / wall, run_wall_s=wall, run_status=res.status,
+               mujoco_version=mujoco.__version__)
+    if log_dir is not None:
+        out.update(logging_overhead(sim, log_dir))
+    return out

@@ -16,6 +16,9 @@ COMMANDS = {
     "fly": "fly",
     "calibrate": "calibrate",
     "bench": "bench",
+    "replay": "replay",
+    "compare": "compare",
+    "recover": "recover",
 }
 
 

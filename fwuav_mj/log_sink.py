@@ -5,7 +5,8 @@ hands them to a sink. ``McapSink`` owns the ``mcap`` Writer. ``ProcessSink``
 runs a McapSink in a child process on the other core: writing MCAP in Python
 costs 4-8 us a message, more than half a simulation step at 500 Hz, and it
 overlaps with the simulation there. Commands travel over the child's stdin as
-length-prefixed pickled (name, args) tuples.
+length-prefixed pickled (name, args) tuples; one child serves the process's
+logs one after another.
 
 If the parent dies (SIGKILL), the child sees the pipe close, writes what it
 has received, flushes and closes the file without its footer: the log is
@@ -33,7 +34,8 @@ class McapSink:
     def __init__(self, path: str, library: str, schemas: list, flush_s: float = FLUSH_S):
         """schemas: [(topic, schema_name, schema_data)], one channel per topic."""
         self._fh = open(path, "wb")
-        self.writer = Writer(self._fh, compression=CompressionType.ZSTD, chunk_size=4 * 1024 * 1024)
+        # LZ4: about 3x faster than zstd here, and read by Foxglove and the mcap tools.
+        self.writer = Writer(self._fh, compression=CompressionType.LZ4, chunk_size=4 * 1024 * 1024)
         self.writer.start(profile="", library=library)
         self.channels = {}
         ids = {}
@@ -99,10 +101,12 @@ def _read_exact(stream, n: int) -> bytes | None:
     return bytes(buf)
 
 
-def serve(stream) -> None:
-    """Child side: read length-prefixed pickled (name, args) commands until
-    'finish' (write the footer) or end of input (parent gone: abandon)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)   # the parent decides when the log ends
+def serve(stream, ack) -> None:
+    """Child side: read length-prefixed pickled (name, args) commands. 'open'
+    starts a file, 'finish' ends it (footer written, one byte acknowledged on
+    ``ack``); files follow one another. End of input (the parent is gone)
+    abandons the open file, flushed but without its footer, and exits."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)   # the parent decides when a log ends
     sink = None
     while True:
         head = _read_exact(stream, 8)
@@ -116,16 +120,21 @@ def serve(stream) -> None:
             sink = McapSink(*args)
         elif name == "finish":
             sink.finish()
-            return
+            sink = None
+            ack.write(b"F")
+            ack.flush()
         else:
             getattr(sink, name)(*args)
 
 
-class ProcessSink:
-    """A McapSink in a child process (``python -m fwuav_mj.log_sink``), same methods."""
+class WriterProcess:
+    """One child process (``python -m fwuav_mj.log_sink``) that writes this
+    process's logs, one file at a time. Started once and kept (``shared()``),
+    so that a run does not wait for a new interpreter to start."""
 
-    def __init__(self, path: str, library: str, schemas: list, flush_s: float = FLUSH_S):
-        self._proc = subprocess.Popen([sys.executable, "-m", "fwuav_mj.log_sink"], stdin=subprocess.PIPE)
+    def __init__(self):
+        self._proc = subprocess.Popen([sys.executable, "-m", "fwuav_mj.log_sink"],
+                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE)
         self._pipe = self._proc.stdin
         try:  # a 1 MiB pipe (Linux) so that a batch rarely waits for the child
             import fcntl
@@ -137,55 +146,88 @@ class ProcessSink:
         self._queue: queue.Queue = queue.Queue()
         self._feeder = threading.Thread(target=self._feed, name="fwuav-log-feeder", daemon=True)
         self._feeder.start()
-        self.closed = False
-        self._error = None
-        self._send("open", str(path), library, schemas, flush_s)
+        self.error = None
+        self.busy = False
+
+    def alive(self) -> bool:
+        return self._proc.poll() is None and self.error is None
 
     def _feed(self):
         while True:
             item = self._queue.get()
-            if item is None:
-                return
             try:
                 body = pickle.dumps(item, protocol=pickle.HIGHEST_PROTOCOL)
                 self._pipe.write(len(body).to_bytes(8, "little"))
                 self._pipe.write(body)
-                if item[0] == "flush":
+                if item[0] in ("flush", "finish"):
                     self._pipe.flush()
             except (OSError, ValueError) as exc:   # the child has gone
-                self._error = exc
+                self.error = exc
                 return
 
-    def _send(self, name, *args):
+    def send(self, name, *args):
         self._queue.put((name, args))
 
+    def wait_finished(self, timeout_s: float) -> None:
+        """Block until the child acknowledges the end of the current file."""
+        import select
+        ready, _, _ = select.select([self._proc.stdout], [], [], timeout_s)
+        if not ready or self._proc.stdout.read(1) != b"F":
+            raise RuntimeError(f"log writer process did not finish the file (exit {self._proc.poll()})")
+
+
+_SHARED: WriterProcess | None = None
+
+
+def shared() -> WriterProcess:
+    """The process's writer process, started on first use (or by prestart)."""
+    global _SHARED
+    if _SHARED is None or not _SHARED.alive():
+        _SHARED = WriterProcess()
+    return _SHARED
+
+
+def prestart() -> None:
+    """Start the writer process now, e.g. while a model is being built."""
+    shared()
+
+
+class ProcessSink:
+    """A McapSink in the shared writer process, with the same methods."""
+
+    def __init__(self, path: str, library: str, schemas: list, flush_s: float = FLUSH_S):
+        self._w = shared()
+        if self._w.busy:
+            raise RuntimeError("another log is being written in this process")
+        self._w.busy = True
+        self.closed = False
+        self._w.send("open", str(path), library, schemas, flush_s)
+
     def messages(self, topic, t_ns, payload):
-        self._send("messages", topic, np.asarray(t_ns), payload)
+        self._w.send("messages", topic, np.asarray(t_ns), payload)
 
     def transforms(self, topic, t_ns, frames):
-        self._send("transforms", topic, np.asarray(t_ns), frames)
+        self._w.send("transforms", topic, np.asarray(t_ns), frames)
 
     def metadata(self, name, data):
-        self._send("metadata", name, data)
+        self._w.send("metadata", name, data)
 
     def attachment(self, name, media_type, data, time_ns):
-        self._send("attachment", name, media_type, data, time_ns)
+        self._w.send("attachment", name, media_type, data, time_ns)
 
     def flush(self):
-        self._send("flush")
+        self._w.send("flush")
 
     def finish(self, timeout_s: float = 300.0):
         if self.closed:
             return
-        self._send("finish")
-        self._queue.put(None)
-        self._feeder.join(timeout_s)
-        self._pipe.close()
-        self._proc.wait(timeout_s)
-        self.closed = True
-        if self._proc.returncode != 0:
-            raise RuntimeError(f"log writer process failed (exit {self._proc.returncode})")
+        self._w.send("finish")
+        try:
+            self._w.wait_finished(timeout_s)
+        finally:
+            self._w.busy = False
+            self.closed = True
 
 
 if __name__ == "__main__":
-    serve(sys.stdin.buffer)
+    serve(sys.stdin.buffer, sys.stdout.buffer)

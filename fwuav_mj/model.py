@@ -19,12 +19,10 @@ MODEL_DIR = Path(__file__).resolve().parent.parent / "models" / "cleo11"
 VEHICLE_XML = MODEL_DIR / "cleo11.xml"
 SCENE_XML = MODEL_DIR / "scene.xml"
 
-WING_THICKNESS_M = 0.002   # drawn membrane thickness (visual only)
-TAIL_THICKNESS_M = 0.002
 FUSELAGE_RADIUS_M = 0.025  # drawn fuselage radius (visual only)
 
 
-def wing_planform_vertices(chord_law: ChordLaw, side: int, sections: int = 25) -> np.ndarray:
+def wing_planform_vertices(chord_law: ChordLaw, side: int, thickness_m: float, sections: int = 25) -> np.ndarray:
     """Planform of one wing as a thin slab, wing frame (origin at the hinge on
     the quarter-chord line): leading edge at +c/4, trailing edge at -3c/4.
     Returns (4 * (sections + 1), 3) vertices, m."""
@@ -34,17 +32,17 @@ def wing_planform_vertices(chord_law: ChordLaw, side: int, sections: int = 25) -
     verts = []
     for yi, ci in zip(y, c):
         for x in (0.25 * ci, -0.75 * ci):
-            for z in (-0.5 * WING_THICKNESS_M, 0.5 * WING_THICKNESS_M):
+            for z in (-0.5 * thickness_m, 0.5 * thickness_m):
                 verts.append((x, side * yi, z))
     return np.asarray(verts)
 
 
-def tail_planform_vertices(area_m2: float, aspect_ratio: float) -> np.ndarray:
+def tail_planform_vertices(area_m2: float, aspect_ratio: float, thickness_m: float) -> np.ndarray:
     """Delta tail as a thin slab, tail frame: apex at the hinge, trailing edge aft."""
     span = np.sqrt(aspect_ratio * area_m2)
     root = 2.0 * area_m2 / span
     pts = [(0.0, 0.0), (-root, 0.5 * span), (-root, -0.5 * span)]
-    return np.asarray([(x, y, z) for x, y in pts for z in (-0.5 * TAIL_THICKNESS_M, 0.5 * TAIL_THICKNESS_M)])
+    return np.asarray([(x, y, z) for x, y in pts for z in (-0.5 * thickness_m, 0.5 * thickness_m)])
 
 
 def _set_inertial(body, mass_kg: float, com_m, inertia_kgm2) -> None:
@@ -92,7 +90,7 @@ def build_spec(vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjSpec
         body.pos = [w.hinge_x_m, side * w.hinge_y_m, w.hinge_z_m]
         part = parts[name]
         _set_inertial(body, part.mass_kg, part.com_m - np.asarray(body.pos), part.inertia_kgm2)
-        spec.add_mesh(name=name, uservert=wing_planform_vertices(chord_law, side).ravel().tolist())
+        spec.add_mesh(name=name, uservert=wing_planform_vertices(chord_law, side, w.thickness_m).ravel().tolist())
 
     a = vehicle.actuators
     for side in ("left", "right"):
@@ -108,7 +106,7 @@ def build_spec(vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjSpec
         # in its own (tail) frame.
         R = rot_y(-np.radians(t.setting_deg))
         _set_inertial(tail, part.mass_kg, np.zeros(3), R.T @ part.inertia_kgm2 @ R)
-        spec.add_mesh(name="tail", uservert=tail_planform_vertices(t.area_m2, t.aspect_ratio).ravel().tolist())
+        spec.add_mesh(name="tail", uservert=tail_planform_vertices(t.area_m2, t.aspect_ratio, t.thickness_m).ravel().tolist())
         spec.actuator("tail_pitch").set_to_position(kp=a.tail_kp_nm_per_rad, kv=a.tail_kv_nms_per_rad)
         spec.joint("tail_pitch").ref = 0.0
     else:

@@ -116,7 +116,9 @@ class Simulation:
 
     def __init__(self, vehicle, config: FlightConfig):
         self.vehicle, self.config = vehicle, config
-        self.spec = build_spec(vehicle, ModelOptions(timestep_s=config.dt_s, with_tail=config.with_tail))
+        # The scene (floor, light, sky; no contacts) so the logged MJCF renders as it is.
+        self.spec = build_spec(vehicle, ModelOptions(timestep_s=config.dt_s, with_tail=config.with_tail,
+                                                     scene=True))
         self.spec.option.integrator = INTEGRATORS[config.integrator]
         self.model = self.spec.compile()
         if not config.gravity:

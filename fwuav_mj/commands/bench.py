@@ -9,7 +9,9 @@ Times, in one run on the same model at the same dt: one MuJoCo step with the
 flap servos driven, without aero (aero_off_step_us) and with the aero passive
 callback (aero_on_step_us), their ratio (aero_step_ratio, target <= 3), and
 the real-time factor of a whole trim-3hz run (simulated s per wall s, target
->= 10). Times in microseconds, best of several blocks."""
+>= 10). Times in microseconds, best of several blocks. --log adds the
+logging overhead: median wall time of the run with its MCAP log over the
+run without, minus one."""
 
 
 def add_arguments(p):
@@ -18,6 +20,8 @@ def add_arguments(p):
                    help="MuJoCo timestep, s (default 0.001)")
     p.add_argument("--steps", type=bounded("steps", 100, 10 ** 7, integer=True), default=4000, metavar="N",
                    help="steps per timing block (default 4000)")
+    p.add_argument("--log", action="store_true",
+                   help="also time the trim-3hz run with its MCAP log: logging_overhead_fraction (target <= 0.15)")
     p.add_argument("--json", metavar="PATH", help="write the results as JSON")
 
 
@@ -25,13 +29,19 @@ def run(args) -> int:
     from aero.vehicle import load_vehicle
     from fwuav_mj.bench import run_bench
 
-    res = run_bench(load_vehicle(args.vehicle), dt_s=args.dt, steps=args.steps)
+    import tempfile
+    with tempfile.TemporaryDirectory(prefix="fwuav-bench-") as tmp:
+        res = run_bench(load_vehicle(args.vehicle), dt_s=args.dt, steps=args.steps,
+                        log_dir=tmp if args.log else None)
     print(f"MuJoCo {res['mujoco_version']}, dt {res['dt_s']:g} s, {res['strips_per_wing']} strips per wing")
     print(f"step, aero off       {res['aero_off_step_us']:8.2f} us")
     print(f"step, aero on        {res['aero_on_step_us']:8.2f} us")
     print(f"aero_step_ratio      {res['aero_step_ratio']:8.2f}   (target <= 3)")
     print(f"aero kernel call     {res['aero_kernel_call_us']:8.2f} us")
     print(f"realtime_factor      {res['realtime_factor']:8.1f}   (trim-3hz, target >= 10)")
+    if "logging_overhead_fraction" in res:
+        print(f"logging_overhead     {res['logging_overhead_fraction']:8.3f}   (run {res['run_wall_s']:.3f} s, "
+              f"logged {res['logged_run_wall_s']:.3f} s; target <= 0.15)")
     if args.json:
         write_json(args.json, res)
     return 0

@@ -110,6 +110,9 @@ def run(args) -> int:
     from aero.vehicle import load_vehicle
     from fwuav_mj.simulation import STATUS_OK, Simulation
 
+    if not args.no_log:
+        from fwuav_mj.log_sink import prestart
+        prestart()   # the writer process starts while the model is built
     vehicle = load_vehicle(args.vehicle)
     config = config_from_args(vehicle, args)
     sim = Simulation(vehicle, config)

@@ -1,0 +1,23 @@
+"""``fwuav recover``: make a killed run's log a valid indexed MCAP again."""
+from __future__ import annotations
+
+HELP = "rewrite a log whose run was killed (no footer) as a valid indexed MCAP"
+DESCRIPTION = """\
+Read every complete record of IN (a run killed with SIGKILL leaves a file
+without its index and footer) and write them to OUT as a valid, indexed
+MCAP, with a run_end record saying the run is incomplete."""
+
+
+def add_arguments(p):
+    p.add_argument("src", metavar="IN")
+    p.add_argument("dst", metavar="OUT")
+
+
+def run(args) -> int:
+    from fwuav_mj.logs import recover
+
+    kept = recover(args.src, args.dst)
+    state = "was already complete" if kept["was_complete"] else "was incomplete"
+    print(f"{args.src} {state}; wrote {args.dst}: {kept['messages']} messages, "
+          f"{kept['metadata']} metadata, {kept['attachments']} attachments")
+    return 0

@@ -1,0 +1,129 @@
+"""Plots and video of logged runs (``fwuav replay``, ``fwuav compare``).
+
+Plots follow the panels of thesis Figs 5.4, 5.11 and 5.12 (forces, moments,
+angular velocity, Euler angles, inertial velocity, position, AoA, airspeed),
+plus flap angle and flapping power. Body axes are MuJoCo's (x nose, y left,
+z up); Euler angles, AoA and airspeed are aerospace quantities.
+
+The video re-poses the compiled MJCF stored in the log at each frame from the
+logged qpos and renders it with mujoco.Renderer (MUJOCO_GL=egl works on the
+CPU with Mesa).
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+PANELS = [
+    # (file, title, [(topic, field, labels)], y label)
+    ("fig5_forces.png", "Total force on the vehicle, body axes (Figs 5.4, 5.11)",
+     [("/state", "force_b_N", ("Fx", "Fy", "Fz"))], "N"),
+    ("fig5_moments.png", "Aerodynamic moment about the CG, body axes (Figs 5.4, 5.11)",
+     [("/state", "moment_b_Nm", ("Mx", "My", "Mz"))], "N m"),
+    ("fig5_angular_velocity.png", "Angular velocity, body axes (Figs 5.4, 5.12)",
+     [("/state", "omega_b_radps", ("p", "q (y left)", "r"))], "rad/s"),
+    ("fig5_euler.png", "Euler angles (Figs 5.4, 5.12)", [("/state", "euler_deg", ("roll", "pitch", "yaw"))], "deg"),
+    ("fig5_inertial_velocity.png", "Velocity, world axes (x fwd, z up) (Figs 5.4, 5.12)",
+     [("/state", "vel_w_mps", ("Vx", "Vy", "Vz"))], "m/s"),
+    ("fig5_position.png", "Position of the CG, world axes (Figs 5.4, 5.12)",
+     [("/state", "position_w_m", ("x", "y", "z"))], "m"),
+    ("fig5_aoa.png", "Angle of attack (Fig 5.12)", [("/state", "aoa_deg", ("alpha",))], "deg"),
+    ("fig5_airspeed.png", "Airspeed V (Fig 5.12)", [("/state", "airspeed_mps", ("V",))], "m/s"),
+    ("flap_angle.png", "Flap angle", [("/wings", "flap_angle_rad", ("left", "right")),
+                                      ("/wings", "phi_rad", ("commanded",))], "rad"),
+    ("flap_power.png", "Flapping power (both wings)", [("/wings", "power_W", ("power",))], "W"),
+    ("tail.png", "Tail angle (aero, eq 5.15) and setting", [("/tail", "angle_deg", ("theta_t",)),
+                                                           ("/tail", "joint_angle_deg", ("setting",))], "deg"),
+]
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def plot_runs(runs: list, labels: list[str], out_dir, panels=PANELS) -> list[Path]:
+    """One PNG per panel; several runs are overlaid (compare)."""
+    plt = _plt()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for fname, title, series, ylabel in panels:
+        fig, ax = plt.subplots(figsize=(8, 3.8))
+        drawn = False
+        for r_i, (run, label) in enumerate(zip(runs, labels)):
+            for topic, field, names in series:
+                if topic not in run.topics or field not in run[topic].fields:
+                    continue
+                t = run[topic].t_s
+                y = run[topic][field]
+                y = y[:, None] if y.ndim == 1 else y
+                for k in range(min(y.shape[1], len(names))):
+                    style = "-" if r_i == 0 else "--"
+                    name = names[k] if len(runs) == 1 else f"{names[k]} ({label})"
+                    ax.plot(t, y[:, k], style, lw=0.8, label=name)
+                    drawn = True
+        if not drawn:
+            plt.close(fig)
+            continue
+        ax.set(title=title, xlabel="time (s)", ylabel=ylabel)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="best")
+        fig.tight_layout()
+        p = out / fname
+        fig.savefig(p, dpi=100)
+        plt.close(fig)
+        paths.append(p)
+    return paths
+
+
+def model_from_run(run):
+    """The compiled MJCF stored in the log, as an MjModel."""
+    import mujoco
+    xml = run.attachments.get("cleo11_compiled.xml")
+    if xml is None:
+        from aero.errors import InputError
+        raise InputError(f"log {run.path.name}: has no compiled MJCF attachment")
+    return mujoco.MjModel.from_xml_string(xml.decode())
+
+
+def repose(model, data, qpos) -> None:
+    """Put the model at a logged qpos (kinematics only)."""
+    import mujoco
+    data.qpos[:] = qpos
+    data.qvel[:] = 0.0
+    mujoco.mj_forward(model, data)
+
+
+def render_video(run, path, fps: int = 30, width: int = 640, height: int = 480, camera: str = "track",
+                 progress=None) -> int:
+    """Render the logged flight to an mp4; returns the number of frames."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    import imageio_ffmpeg
+    import mujoco
+
+    model = model_from_run(run)
+    data = mujoco.MjData(model)
+    state = run["/state"]
+    t, qpos = state.t_s, state["qpos"]
+    frames_t = np.arange(t[0], t[-1] + 1e-9, 1.0 / fps)
+    idx = np.clip(np.searchsorted(t, frames_t), 0, t.size - 1)
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    with mujoco.Renderer(model, height=height, width=width) as renderer:
+        writer = imageio_ffmpeg.write_frames(str(path), (width, height), fps=fps, macro_block_size=8,
+                                             quality=7)
+        writer.send(None)
+        try:
+            for n, i in enumerate(idx):
+                repose(model, data, qpos[i])
+                renderer.update_scene(data, camera=camera)
+                writer.send(np.ascontiguousarray(renderer.render()))
+                if progress is not None:
+                    progress(n + 1, idx.size)
+        finally:
+            writer.close()
+    return int(idx.size)
