@@ -108,6 +108,13 @@ class VehicleInertia:
 
 
 @dataclass(frozen=True)
+class Rigid:
+    cg_shift_slope_cm_per_deg: float = _p("cm/deg", -1.0, 1.0)
+    cg_shift_offset_cm: float = _p("cm", -10.0, 10.0)
+    wing_placeholder_mass_kg: float = _p("kg", 0.0, 1e-3, low_open=True)
+
+
+@dataclass(frozen=True)
 class Actuators:
     flap_kp_nm_per_rad: float = _p("N m/rad", 0.0, 1e6, low_open=True)
     flap_kv_nms_per_rad: float = _p("N m s/rad", 0.0, 1e4)
@@ -143,6 +150,7 @@ SECTIONS = {
     "tail": Tail,
     "fuselage": Fuselage,
     "vehicle": VehicleInertia,
+    "rigid": Rigid,
     "actuators": Actuators,
 }
 
@@ -173,6 +181,7 @@ class Vehicle:
     tail: Tail
     fuselage: Fuselage
     vehicle: VehicleInertia
+    rigid: Rigid
     actuators: Actuators
     cases: dict[str, Case]
     params: dict[str, Param]  # "section.key" -> Param, for reports and calibration

@@ -39,7 +39,12 @@ P_TAIL_AC_X, P_TAIL_AREA, P_TAIL_CL0, P_TAIL_CLA, P_TAIL_AV = 6, 7, 8, 9, 10
 P_FUS_CDA, P_WIND_X, P_WIND_Y, P_WIND_Z = 11, 12, 13, 14
 P_APPLY, P_N_PHI_DOWN, P_N_PHI_UP, P_N_HARM = 15, 16, 17, 18
 P_N_STATIONS, P_N_PHI_MAX = 19, 20
-P_FOURIER = 21            # a0, a1..an, b1..bn follow
+# Rigid-body (thesis) mode: wings posed from phi_w(t) on the fuselage, their
+# loads applied to it, with eq 3.18 and the eq 5.7 CG shift.
+P_RIGID, P_WING_MASS, P_WING_CG_R, P_CG_SHIFT_M_PER_RAD, P_PITCH_DAMPING = 21, 22, 23, 24, 25
+P_HINGE = 26              # hinge positions in the fuselage frame (left 3, right 3)
+P_AXIS = 32               # hinge axes in the fuselage frame (left 3, right 3)
+P_FOURIER = 38            # a0, a1..an, b1..bn follow
 MAX_HARMONICS = 8
 N_PRM = P_FOURIER + 1 + 2 * MAX_HARMONICS
 # Integer ids ``ids``.
@@ -83,21 +88,65 @@ def apply_wrench(cdof, com, chain, wrench_row, qfrc):
 
 
 @njit(cache=True)
-def strip_air_velocity(xpos, xmat, cvel, com, ids, stat, wind, u_x, u_z):
+def _axis_rotation(axis, angle, out):
+    """Row-major rotation matrix about a unit axis (Rodrigues)."""
+    c, s = np.cos(angle), np.sin(angle)
+    x, y, z = axis[0], axis[1], axis[2]
+    t = 1.0 - c
+    out[0], out[1], out[2] = t * x * x + c, t * x * y - s * z, t * x * z + s * y
+    out[3], out[4], out[5] = t * x * y + s * z, t * y * y + c, t * y * z - s * x
+    out[6], out[7], out[8] = t * x * z - s * y, t * y * z + s * x, t * z * z + c
+
+
+@njit(cache=True)
+def wing_poses(xpos, xmat, cvel, com, ids, prm, phi, phi_dot, pose):
+    """Each wing's frame: pose[w] = R (9, row-major, wing to world), origin (3),
+    angular velocity (3), origin velocity (3); world frame.
+
+    Multibody: MuJoCo's state of the wing bodies. Rigid: the fuselage's state
+    with the wing turned by the prescribed phi_w about its hinge axis.
+    """
+    for w in range(2):
+        if prm[P_RIGID] == 0.0:
+            b = ids[I_WING_L] if w == 0 else ids[I_WING_R]
+            for i in range(9):
+                pose[w, i] = xmat[b, i]
+            for i in range(3):
+                pose[w, 9 + i] = xpos[b, i]
+                pose[w, 12 + i] = cvel[b, i]
+            _point_velocity(cvel, b, com, xpos[b], pose[w, 15:18])
+        else:
+            bf = ids[I_FUS]
+            Rf = xmat[bf]
+            axis = prm[P_AXIS + 3 * w:P_AXIS + 3 * w + 3]
+            hinge = prm[P_HINGE + 3 * w:P_HINGE + 3 * w + 3]
+            Rh = np.empty(9)
+            _axis_rotation(axis, phi, Rh)
+            for i in range(3):
+                for j in range(3):
+                    pose[w, 3 * i + j] = Rf[3 * i] * Rh[j] + Rf[3 * i + 1] * Rh[3 + j] + Rf[3 * i + 2] * Rh[6 + j]
+                pose[w, 9 + i] = xpos[bf, i] + Rf[3 * i] * hinge[0] + Rf[3 * i + 1] * hinge[1] + Rf[3 * i + 2] * hinge[2]
+                pose[w, 12 + i] = cvel[bf, i] + phi_dot * (Rf[3 * i] * axis[0] + Rf[3 * i + 1] * axis[1]
+                                                            + Rf[3 * i + 2] * axis[2])
+            _point_velocity(cvel, bf, com, pose[w, 9:12], pose[w, 15:18])
+
+
+@njit(cache=True)
+def strip_air_velocity(pose, stat, wind, u_x, u_z):
     """Air velocity at every strip in its wing frame (chordwise u_x, normal u_z).
 
-    Strip quarter-chord points sit at (0, r_y, 0) in their wing frame.
+    Strip quarter-chord points sit at (0, r_y, 0) in their wing frame; a point
+    p of a wing moves with v_origin + omega x (p - origin).
     """
-    p = np.empty(3)
-    v = np.empty(3)
     for k in range(stat.shape[1]):
-        b = ids[I_WING_L] if stat[T_WING, k] == 0.0 else ids[I_WING_R]
-        R = xmat[b]
+        w = 0 if stat[T_WING, k] == 0.0 else 1
+        R = pose[w, 0:9]
         ry = stat[T_RY, k]
-        for i in range(3):
-            p[i] = xpos[b, i] + R[3 * i + 1] * ry
-        _point_velocity(cvel, b, com, p, v)
-        a0, a1, a2 = wind[0] - v[0], wind[1] - v[1], wind[2] - v[2]
+        r0, r1, r2 = R[1] * ry, R[4] * ry, R[7] * ry      # p - origin, world
+        w0, w1, w2 = pose[w, 12], pose[w, 13], pose[w, 14]
+        a0 = wind[0] - (pose[w, 15] + w1 * r2 - w2 * r1)
+        a1 = wind[1] - (pose[w, 16] + w2 * r0 - w0 * r2)
+        a2 = wind[2] - (pose[w, 17] + w0 * r1 - w1 * r0)
         # R^T (world -> wing frame); keep chordwise (x) and normal (z).
         u_x[k] = R[0] * a0 + R[3] * a1 + R[6] * a2
         u_z[k] = R[2] * a0 + R[5] * a1 + R[8] * a2
@@ -153,7 +202,9 @@ def vehicle_loads(t, xpos, xmat, cvel, subtree_com, cdof, qfrc, ints, static, ou
 
     wind = prm[P_WIND_X:P_WIND_Z + 1]
     com = subtree_com[ids[I_ROOT]]
-    strip_air_velocity(xpos, xmat, cvel, com, ids, stat, wind, st[S_UX], st[S_UZ])
+    pose = np.empty((2, 18))
+    wing_poses(xpos, xmat, cvel, com, ids, prm, phi, phi_dot, pose)
+    strip_air_velocity(pose, stat, wind, st[S_UX], st[S_UZ])
     n_dn, n_up = int(prm[P_N_PHI_DOWN]), int(prm[P_N_PHI_UP])
     twist_at_stations(phi, w_down, tw_grid[0, :n_dn], tw_tab[0, :n_dn], tw_grid[1, :n_up],
                       tw_tab[1, :n_up], st[S_TWIST])
@@ -179,13 +230,14 @@ def vehicle_loads(t, xpos, xmat, cvel, subtree_com, cdof, qfrc, ints, static, ou
             fz += gz
             tx += ry * gz
             tz -= ry * gx
-        b = ids[I_WING_L] if wing == 0 else ids[I_WING_R]
-        R = xmat[b]
+        R = pose[wing, 0:9]
         row = W_WING_L if wing == 0 else W_WING_R
         for i in range(3):
             wrench[row, i] = R[3 * i] * fx + R[3 * i + 2] * fz
             wrench[row, 3 + i] = R[3 * i] * tx + R[3 * i + 2] * tz
-            wrench[row, 6 + i] = xpos[b, i]
+            wrench[row, 6 + i] = pose[wing, 9 + i]
+        if prm[P_RIGID] != 0.0:
+            _rigid_wing_terms(xmat[ids[I_FUS]], R, stat, wing, prm, phi, phi_ddot, wrench[row])
 
     p = np.empty(3)
     v = np.empty(3)
@@ -216,7 +268,7 @@ def vehicle_loads(t, xpos, xmat, cvel, subtree_com, cdof, qfrc, ints, static, ou
 
     bf = ids[I_FUS]
     for i in range(3):
-        p[i] = xpos[bf, i]
+        p[i] = xpos[bf, i]  # fuselage drag at the body origin
     _point_velocity(cvel, bf, com, p, v)
     u = np.empty(3)
     for i in range(3):
@@ -227,6 +279,38 @@ def vehicle_loads(t, xpos, xmat, cvel, subtree_com, cdof, qfrc, ints, static, ou
         wrench[W_FUS, 3 + i] = 0.0
         wrench[W_FUS, 6 + i] = p[i]
 
+    if prm[P_PITCH_DAMPING] != 0.0:
+        # Named option: a pitch-rate damping moment -c q about body y.
+        Rf = xmat[bf]
+        q = cvel[bf, 0] * Rf[1] + cvel[bf, 1] * Rf[4] + cvel[bf, 2] * Rf[7]
+        for i in range(3):
+            wrench[W_FUS, 3 + i] -= prm[P_PITCH_DAMPING] * q * Rf[3 * i + 1]
+
     if prm[P_APPLY] != 0.0:
         for row in range(4):
             apply_wrench(cdof, com, chains[row], wrench[row], qfrc)
+
+
+@njit(cache=True)
+def _rigid_wing_terms(Rf, R, stat, wing, prm, phi, phi_ddot, row):
+    """Rigid mode: add to a wing's wrench row (about its hinge) the wing
+    inertia force of eq 3.18, F = -m_w r phi_ddot along body z at the wing's
+    CG, and the eq 5.7 CG shift: the vehicle CG rises by dz = slope * phi, so
+    the wing forces' arms about it shrink by dz: torque -= (dz z_b) x F."""
+    side = 1.0 if wing == 0 else -1.0
+    r = prm[P_WING_CG_R]
+    f = -prm[P_WING_MASS] * r * phi_ddot
+    zb0, zb1, zb2 = Rf[2], Rf[5], Rf[8]
+    c0, c1, c2 = R[1] * side * r, R[4] * side * r, R[7] * side * r   # CG - hinge, world
+    fx, fy, fz = f * zb0, f * zb1, f * zb2
+    row[0] += fx
+    row[1] += fy
+    row[2] += fz
+    row[3] += c1 * fz - c2 * fy
+    row[4] += c2 * fx - c0 * fz
+    row[5] += c0 * fy - c1 * fx
+    dz = prm[P_CG_SHIFT_M_PER_RAD] * phi
+    F0, F1, F2 = row[0], row[1], row[2]
+    row[3] -= dz * (zb1 * F2 - zb2 * F1)
+    row[4] -= dz * (zb2 * F0 - zb0 * F2)
+    row[5] -= dz * (zb0 * F1 - zb1 * F0)

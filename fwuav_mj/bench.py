@@ -12,15 +12,11 @@ import time
 
 import mujoco
 
-from aero.kinematics import flap_state
 from fwuav_mj.simulation import FlightConfig, Simulation
 
 
 def _stepping_us(sim: Simulation, steps: int, repeats: int, with_aero: bool) -> float:
-    m, d, kin = sim.model, sim.data, sim.kin
-    a, b, w = kin.a_array, kin.b_array, kin.omega_radps
-    ctrl = d.ctrl
-    acts = sim._act
+    m, d = sim.model, sim.data
     best = float("inf")
     for _ in range(repeats):
         sim.reset()
@@ -29,9 +25,7 @@ def _stepping_us(sim: Simulation, steps: int, repeats: int, with_aero: bool) -> 
         try:
             t0 = time.perf_counter()
             for _ in range(steps):
-                phi, phi_dot, _ = flap_state(d.time, a, b, w)
-                ctrl[acts["flap_left"]] = ctrl[acts["flap_right"]] = phi
-                ctrl[acts["flap_left_rate"]] = ctrl[acts["flap_right_rate"]] = phi_dot
+                sim._set_controls(d.time)   # flap servos (multibody) or posed wings (rigid)
                 mujoco.mj_step(m, d)
             best = min(best, (time.perf_counter() - t0) / steps)
         finally:
@@ -71,8 +65,8 @@ def logging_overhead(sim: Simulation, log_dir, repeats: int = 3) -> dict:
 
 
 def run_bench(vehicle, case: str = "trim-3hz", dt_s: float = 1e-3, steps: int = 4000, repeats: int = 5,
-              log_dir=None) -> dict:
-    cfg = FlightConfig.from_case(vehicle, case, dt_s=dt_s)
+              log_dir=None, inertia: str = "multibody") -> dict:
+    cfg = FlightConfig.from_case(vehicle, case, dt_s=dt_s, inertia=inertia)
     sim = Simulation(vehicle, cfg)
     sim.run(progress=False)          # warm-up: numba compilation and caches
     off = _stepping_us(sim, steps, repeats, with_aero=False)
@@ -86,7 +80,7 @@ def run_bench(vehicle, case: str = "trim-3hz", dt_s: float = 1e-3, steps: int = 
     for _ in range(steps):
         sim.callback.compute()
     kernel = (time.perf_counter() - kernel_t0) / steps * 1e6
-    out = dict(case=case, dt_s=dt_s, strips_per_wing=sim.wing.n_per_wing,
+    out = dict(case=case, inertia=inertia, dt_s=dt_s, strips_per_wing=sim.wing.n_per_wing,
                aero_off_step_us=off, aero_on_step_us=on, aero_step_ratio=on / off,
                aero_kernel_call_us=kernel,
                realtime_factor=cfg.duration_s / wall, run_wall_s=wall, run_status=res.status,

@@ -47,14 +47,16 @@ class AeroCallback:
     """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, wing, vehicle,
-                 wind_w=(0.0, 0.0, 0.0), apply=True):
+                 wind_w=(0.0, 0.0, 0.0), apply=True, rigid=False, pitch_rate_damping_nms=0.0):
         self.model, self.data, self.wing = model, data, wing
         name2id = lambda n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n)
         fus = name2id("fuselage")
         tail = name2id("tail")
         wl, wr = name2id("wing_left"), name2id("wing_right")
         self.body_ids = np.array([model.body_rootid[fus], wl, wr, tail, fus], dtype=np.int64)
-        chains = np.stack([dof_chain(model, b) for b in (wl, wr, tail, fus)])
+        # Rigid model: the wings' loads act on the one rigid body (fuselage dofs).
+        wing_targets = (fus, fus) if rigid else (wl, wr)
+        chains = np.stack([dof_chain(model, b) for b in (*wing_targets, tail, fus)])
         self.ints = np.concatenate([self.body_ids, chains.ravel()])
         self.has_tail = tail >= 0
         n = wing.n_stations
@@ -92,6 +94,18 @@ class AeroCallback:
         prm[K.P_FUS_CDA] = vehicle.fuselage.drag_area_m2
         prm[K.P_WIND_X:K.P_WIND_Z + 1] = wind_w
         prm[K.P_APPLY] = 1.0 if apply else 0.0
+        prm[K.P_RIGID] = 1.0 if rigid else 0.0
+        prm[K.P_WING_MASS] = vehicle.wing.mass_kg
+        prm[K.P_WING_CG_R] = vehicle.wing.cg_from_hinge_m
+        # eq 5.7: cm per deg -> m per rad
+        prm[K.P_CG_SHIFT_M_PER_RAD] = vehicle.rigid.cg_shift_slope_cm_per_deg * 0.01 * 180.0 / np.pi
+        prm[K.P_PITCH_DAMPING] = pitch_rate_damping_nms
+        for w, b in enumerate((wl, wr)):
+            j = model.body_jntadr[b]
+            prm[K.P_HINGE + 3 * w:K.P_HINGE + 3 * w + 3] = model.body_pos[b]
+            axis = np.empty(3)
+            mujoco.mju_rotVecQuat(axis, model.jnt_axis[j], model.body_quat[b])  # in the fuselage frame
+            prm[K.P_AXIS + 3 * w:K.P_AXIS + 3 * w + 3] = axis
         prm[K.P_N_PHI_DOWN], prm[K.P_N_PHI_UP] = wing.phi_down.size, wing.phi_up.size
         prm[K.P_N_STATIONS], prm[K.P_N_PHI_MAX] = n, n_phi
         nh = len(kin.fourier_b_rad)

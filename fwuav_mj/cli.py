@@ -19,6 +19,8 @@ COMMANDS = {
     "replay": "replay",
     "compare": "compare",
     "recover": "recover",
+    "verify-rigid": "verify_rigid",
+    "inertia": "inertia",
 }
 
 

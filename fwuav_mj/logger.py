@@ -120,8 +120,6 @@ class FlightLogger:
         self._last_send = time.perf_counter()
         self.finished = False
         self.write_time_s = 0.0  # wall time spent encoding and writing
-        self._qadr = dict(free=m.joint("root").qposadr[0], flap=sim._flap_qpos,
-                          tail=sim._tail_qpos if sim.has_tail else None)
         self._child_ids = [m.body(n).id if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n) >= 0 else -1
                            for n in CHILD_BODIES]
 
@@ -236,7 +234,10 @@ class FlightLogger:
             if b < 0:
                 continue
             j = m.body_jntadr[b]
-            rot = quat_mul_batch(m.body_quat[b], axis_angle_quats(m.jnt_axis[j], qpos[:, m.jnt_qposadr[j]]))
+            if j < 0:   # welded (the rigid model's tail)
+                rot = np.broadcast_to(m.body_quat[b], (raw.shape[0], 4))
+            else:
+                rot = quat_mul_batch(m.body_quat[b], axis_angle_quats(m.jnt_axis[j], qpos[:, m.jnt_qposadr[j]]))
             frames.append(("fuselage", name, np.broadcast_to(m.body_pos[b], (raw.shape[0], 3)), rot))
         # The sink builds the protobuf messages (in the writer process).
         self.sink.transforms("/tf", _ns(raw[:, 0]), [(p, c, np.ascontiguousarray(x), np.ascontiguousarray(q))
@@ -282,7 +283,7 @@ def qpos_from_rows(raw: np.ndarray, sim) -> np.ndarray:
     qpos[:, free:free + 3] = raw[:, SLICES["fus_pos_w_m"]]
     qpos[:, free + 3:free + 7] = raw[:, SLICES["quat_wxyz"]]
     qpos[:, sim._flap_qpos] = raw[:, SLICES["flap_angle_rad"]]
-    if sim.has_tail:
+    if sim._tail_qpos is not None:
         qpos[:, sim._tail_qpos] = raw[:, SLICES["tail_joint_rad"]][:, 0]
     return qpos
 

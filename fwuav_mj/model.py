@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 
 from aero.geometry import ChordLaw
-from aero.mass_properties import rot_y, vehicle_parts
+from aero.mass_properties import rot_y, vehicle_inertia, vehicle_parts
 
 MODEL_DIR = Path(__file__).resolve().parent.parent / "models" / "cleo11"
 VEHICLE_XML = MODEL_DIR / "cleo11.xml"
@@ -63,6 +63,11 @@ class ModelOptions:
     timestep_s: float = 1e-3
     with_tail: bool = True
     scene: bool = False  # include the floor, light and sky of scene.xml
+    # "rigid": the thesis model, one body of constant inertia; the wings move
+    # only kinematically (placeholder masses, no servos), the tail is welded.
+    inertia: str = "multibody"
+    # eq 5.17's -q_dot I_yy moment is I_yy doubled (rigid model only).
+    pitch_damping_eq517: bool = False
 
 
 def build_spec(vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjSpec:
@@ -78,8 +83,15 @@ def build_spec(vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjSpec
     parts = vehicle_parts(vehicle, strips.mean_chord_m, with_tail=options.with_tail)
     w = vehicle.wing
 
+    rigid = options.inertia == "rigid"
     fus = spec.body("fuselage")
-    _set_inertial(fus, parts["fuselage"].mass_kg, parts["fuselage"].com_m, parts["fuselage"].inertia_kgm2)
+    if rigid:
+        inertia = vehicle_inertia(vehicle).copy()
+        if options.pitch_damping_eq517:
+            inertia[1, 1] *= 2.0
+        _set_inertial(fus, vehicle.total_mass_kg, np.zeros(3), inertia)
+    else:
+        _set_inertial(fus, parts["fuselage"].mass_kg, parts["fuselage"].com_m, parts["fuselage"].inertia_kgm2)
     half = 0.5 * vehicle.fuselage.length_m - FUSELAGE_RADIUS_M
     g = spec.geom("fuselage_body")
     g.fromto = [-half, 0.0, 0.0, half, 0.0, 0.0]
@@ -89,11 +101,19 @@ def build_spec(vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjSpec
         body = spec.body(name)
         body.pos = [w.hinge_x_m, side * w.hinge_y_m, w.hinge_z_m]
         part = parts[name]
-        _set_inertial(body, part.mass_kg, part.com_m - np.asarray(body.pos), part.inertia_kgm2)
+        if rigid:
+            m0 = vehicle.rigid.wing_placeholder_mass_kg
+            _set_inertial(body, m0, part.com_m - np.asarray(body.pos), part.inertia_kgm2 * m0 / part.mass_kg)
+        else:
+            _set_inertial(body, part.mass_kg, part.com_m - np.asarray(body.pos), part.inertia_kgm2)
         spec.add_mesh(name=name, uservert=wing_planform_vertices(chord_law, side, w.thickness_m).ravel().tolist())
 
     a = vehicle.actuators
     for side in ("left", "right"):
+        if rigid:  # wings posed from phi_w(t) directly: no servos
+            spec.delete(spec.actuator(f"flap_{side}"))
+            spec.delete(spec.actuator(f"flap_{side}_rate"))
+            continue
         spec.actuator(f"flap_{side}").set_to_position(kp=a.flap_kp_nm_per_rad, kv=0.0)
         spec.actuator(f"flap_{side}_rate").set_to_velocity(kv=a.flap_kv_nms_per_rad)
 
@@ -105,10 +125,17 @@ def build_spec(vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjSpec
         # parts["tail"] is in body axes at the setting angle; the body holds it
         # in its own (tail) frame.
         R = rot_y(-np.radians(t.setting_deg))
-        _set_inertial(tail, part.mass_kg, np.zeros(3), R.T @ part.inertia_kgm2 @ R)
         spec.add_mesh(name="tail", uservert=tail_planform_vertices(t.area_m2, t.aspect_ratio, t.thickness_m).ravel().tolist())
-        spec.actuator("tail_pitch").set_to_position(kp=a.tail_kp_nm_per_rad, kv=a.tail_kv_nms_per_rad)
-        spec.joint("tail_pitch").ref = 0.0
+        if rigid:  # welded at its setting, its mass in the one rigid body
+            spec.delete(spec.actuator("tail_pitch"))
+            spec.delete(spec.joint("tail_pitch"))
+            half = -0.5 * np.radians(t.setting_deg)  # rotation about -y by the setting
+            tail.quat = [np.cos(half), 0.0, np.sin(half), 0.0]
+            tail.explicitinertial = False   # massless: part of the fuselage body
+        else:
+            _set_inertial(tail, part.mass_kg, np.zeros(3), R.T @ part.inertia_kgm2 @ R)
+            spec.actuator("tail_pitch").set_to_position(kp=a.tail_kp_nm_per_rad, kv=a.tail_kv_nms_per_rad)
+            spec.joint("tail_pitch").ref = 0.0
     else:
         spec.delete(spec.actuator("tail_pitch"))
         spec.delete(tail)

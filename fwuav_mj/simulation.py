@@ -67,6 +67,9 @@ class FlightConfig:
     altitude_m: float = 100.0
     window_cycles: int = 5
     integrator: str = "implicitfast"
+    inertia: str = "multibody"          # or "rigid": the thesis' one-body model
+    pitch_damping_eq517: bool = False   # rigid only: eq 5.17's -q_dot I_yy
+    pitch_rate_damping_nms: float = 0.0  # section 5.1.3's damping, as -c q (N m s/rad)
 
     def __post_init__(self):
         check_range("freq", self.freq_hz, 0.0, 50.0, "Hz", low_open=True)
@@ -83,7 +86,12 @@ class FlightConfig:
             check_range("strips", self.strips, 4, 2000)
         if self.integrator not in INTEGRATORS:
             raise InputError(f"integrator: must be one of {', '.join(INTEGRATORS)}, got {self.integrator!r}")
-        if self.integrator == "rk4" and self.dt_s > RK4_MAX_DT_S:
+        if self.inertia not in ("multibody", "rigid"):
+            raise InputError(f"inertia: must be multibody or rigid, got {self.inertia!r}")
+        if self.pitch_damping_eq517 and self.inertia != "rigid":
+            raise InputError("pitch-damping: eq 5.17 belongs to the rigid model (--inertia rigid)")
+        check_range("pitch-rate-damping", self.pitch_rate_damping_nms, 0.0, 10.0, "N m s/rad")
+        if self.integrator == "rk4" and self.inertia == "multibody" and self.dt_s > RK4_MAX_DT_S:
             raise InputError(f"dt: must be <= {RK4_MAX_DT_S:g} s with --integrator rk4 (the fuselage's small "
                              f"roll inertia against the flap servos' damping is a stiff mode), got {self.dt_s:g}")
 
@@ -117,8 +125,10 @@ class Simulation:
     def __init__(self, vehicle, config: FlightConfig):
         self.vehicle, self.config = vehicle, config
         # The scene (floor, light, sky; no contacts) so the logged MJCF renders as it is.
+        self.rigid = config.inertia == "rigid"
         self.spec = build_spec(vehicle, ModelOptions(timestep_s=config.dt_s, with_tail=config.with_tail,
-                                                     scene=True))
+                                                     scene=True, inertia=config.inertia,
+                                                     pitch_damping_eq517=config.pitch_damping_eq517))
         self.spec.option.integrator = INTEGRATORS[config.integrator]
         self.model = self.spec.compile()
         if not config.gravity:
@@ -126,18 +136,20 @@ class Simulation:
         self.data = mujoco.MjData(self.model)
         self.wing = WingPair(vehicle, config.freq_hz, config.strips)
         self.kin = self.wing.kinematics
-        self.callback = AeroCallback(self.model, self.data, self.wing, vehicle, apply=config.aero)
+        self.callback = AeroCallback(self.model, self.data, self.wing, vehicle, apply=config.aero,
+                                     rigid=self.rigid, pitch_rate_damping_nms=config.pitch_rate_damping_nms)
         m = self.model
         self.fuselage_id = m.body("fuselage").id
         self._free_qpos = m.joint("root").qposadr[0]
         self._free_qvel = m.joint("root").dofadr[0]
         self._flap_qpos = np.array([m.joint("flap_left").qposadr[0], m.joint("flap_right").qposadr[0]])
         self._flap_qvel = np.array([m.joint("flap_left").dofadr[0], m.joint("flap_right").dofadr[0]])
-        self._act = {n: m.actuator(n).id for n in ("flap_left", "flap_left_rate", "flap_right", "flap_right_rate")}
+        self._act = {} if self.rigid else {
+            n: m.actuator(n).id for n in ("flap_left", "flap_left_rate", "flap_right", "flap_right_rate")}
         self.has_tail = config.with_tail
-        if self.has_tail:
+        self._tail_qpos = None   # no tail hinge: no tail, or welded (rigid)
+        if self.has_tail and not self.rigid:
             self._tail_qpos = m.joint("tail_pitch").qposadr[0]
-            self._tail_qvel = m.joint("tail_pitch").dofadr[0]
             self._act["tail_pitch"] = m.actuator("tail_pitch").id
         setting = config.tail_pitch_deg if config.tail_pitch_deg is not None else vehicle.tail.setting_deg
         self.tail_setting_rad = math.radians(setting)
@@ -160,7 +172,7 @@ class Simulation:
         phi, phi_dot, _ = self.kin.state(0.0)
         d.qpos[self._flap_qpos] = phi
         d.qvel[self._flap_qvel] = phi_dot
-        if self.has_tail:
+        if self._tail_qpos is not None:
             d.qpos[self._tail_qpos] = self.tail_setting_rad
         self._zero_internal_momentum()
         d.qvel[self._free_qvel:self._free_qvel + 3] += c.speed_mps * np.array([math.cos(gamma), 0.0,
@@ -187,10 +199,16 @@ class Simulation:
 
     def _set_controls(self, t_s: float) -> None:
         phi, phi_dot, _ = flap_state(t_s, self.kin.a_array, self.kin.b_array, self.kin.omega_radps)
+        if self.rigid:
+            # The rigid model's wings are posed, not driven (drawing and logs
+            # only: the aero kernel takes phi_w(t) itself).
+            self.data.qpos[self._flap_qpos] = phi
+            self.data.qvel[self._flap_qvel] = phi_dot
+            return
         ctrl, a = self.data.ctrl, self._act
         ctrl[a["flap_left"]] = ctrl[a["flap_right"]] = phi
         ctrl[a["flap_left_rate"]] = ctrl[a["flap_right_rate"]] = phi_dot
-        if self.has_tail:
+        if self._tail_qpos is not None:
             ctrl[a["tail_pitch"]] = self.tail_setting_rad
 
     def com_position_w(self) -> np.ndarray:
@@ -254,7 +272,8 @@ class Simulation:
         fus_pos, quat = d.xpos[fid], d.xquat[fid]
         omega = d.qvel[self._free_qvel + 3:self._free_qvel + 6]
         flap_q, flap_v = self._flap_qpos, self._flap_qvel
-        tail_q = self._tail_qpos if self.has_tail else -1
+        tail_q = self._tail_qpos if self._tail_qpos is not None else -1
+        tail_fixed = self.tail_setting_rad if self.has_tail else 0.0
         cb = self.callback
         stride = getattr(getattr(on_step, "__self__", None), "step_stride", 1)
         warn0 = sum(d.warning[w].number for w in _BAD_WARNINGS)
@@ -271,7 +290,7 @@ class Simulation:
                 mujoco.mj_subtreeVel(m, d)
                 t = d.time
                 rec.write(t, com, com_vel, fus_pos, quat, omega, d.qpos[flap_q], d.qvel[flap_v],
-                          d.qpos[tail_q] if tail_q >= 0 else 0.0, cb.scalars, cb.wrench, d.actuator_force)
+                          d.qpos[tail_q] if tail_q >= 0 else tail_fixed, cb.scalars, cb.wrench, d.actuator_force)
                 if on_step is not None and i % stride == 0:
                     on_step(self)
                 if i % 10 == 0:

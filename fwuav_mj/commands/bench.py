@@ -20,6 +20,8 @@ def add_arguments(p):
                    help="MuJoCo timestep, s (default 0.001)")
     p.add_argument("--steps", type=bounded("steps", 100, 10 ** 7, integer=True), default=4000, metavar="N",
                    help="steps per timing block (default 4000)")
+    p.add_argument("--inertia", choices=("multibody", "rigid"), default="multibody",
+                   help="model to time (default multibody)")
     p.add_argument("--log", action="store_true",
                    help="also time the trim-3hz run with its MCAP log: logging_overhead_fraction (target <= 0.15)")
     p.add_argument("--json", metavar="PATH", help="write the results as JSON")
@@ -32,8 +34,9 @@ def run(args) -> int:
     import tempfile
     with tempfile.TemporaryDirectory(prefix="fwuav-bench-") as tmp:
         res = run_bench(load_vehicle(args.vehicle), dt_s=args.dt, steps=args.steps,
-                        log_dir=tmp if args.log else None)
-    print(f"MuJoCo {res['mujoco_version']}, dt {res['dt_s']:g} s, {res['strips_per_wing']} strips per wing")
+                        log_dir=tmp if args.log else None, inertia=args.inertia)
+    print(f"MuJoCo {res['mujoco_version']}, {res['inertia']} model, dt {res['dt_s']:g} s, "
+          f"{res['strips_per_wing']} strips per wing")
     print(f"step, aero off       {res['aero_off_step_us']:8.2f} us")
     print(f"step, aero on        {res['aero_on_step_us']:8.2f} us")
     print(f"aero_step_ratio      {res['aero_step_ratio']:8.2f}   (target <= 3)")

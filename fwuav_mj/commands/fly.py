@@ -45,6 +45,15 @@ def add_flight_arguments(p, duration_default_help="the case's"):
     p.add_argument("--integrator", choices=("implicitfast", "rk4"), default="implicitfast",
                    help="MuJoCo integrator (default implicitfast: one aero evaluation a step; rk4: four, "
                         "fourth-order accurate, needs --dt <= 0.00025)")
+    p.add_argument("--inertia", choices=("multibody", "rigid"), default="multibody",
+                   help="multibody (default): massive wings on driven hinges; rigid: the thesis' one body of "
+                        "constant inertia, wings kinematic, eq 3.18 inertia force and eq 5.7 CG shift applied")
+    p.add_argument("--pitch-damping", action="store_true",
+                   help="rigid only: the -q_dot I_yy term of thesis eq 5.17 (off by default)")
+    p.add_argument("--pitch-rate-damping", type=bounded("pitch-rate-damping", 0.0, 10.0, "N m s/rad"),
+                   default=0.0, metavar="NMS",
+                   help="a pitch-rate damping moment -c q, N m s/rad, as the thesis added to its tail-less case "
+                        "(section 5.1.3; its form is not given there). Default 0")
     p.add_argument("--no-aero", action="store_true", help="no aerodynamic forces (inertia and gravity only)")
     p.add_argument("--no-gravity", action="store_true", help="switch gravity off")
 
@@ -53,7 +62,9 @@ def config_from_args(vehicle, args, **extra):
     from fwuav_mj.simulation import FlightConfig
     overrides = dict(freq_hz=args.freq, speed_mps=args.speed, aoa_deg=args.aoa, pitch_deg=args.pitch,
                      tail_pitch_deg=args.tail_pitch, duration_s=args.duration, dt_s=args.dt,
-                     strips=args.strips, altitude_m=args.altitude, integrator=args.integrator)
+                     strips=args.strips, altitude_m=args.altitude, integrator=args.integrator,
+                     inertia=args.inertia, pitch_damping_eq517=args.pitch_damping,
+                     pitch_rate_damping_nms=args.pitch_rate_damping)
     if args.no_tail:
         overrides["with_tail"] = False
     if args.no_aero:
