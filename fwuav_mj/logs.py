@@ -76,9 +76,11 @@ class Run:
         return json.loads(self.start.get("config", "{}"))
 
     def to_npz(self, path) -> Path:
-        """All topics in one .npz: keys '<topic>/<field>' and '<topic>/t_s'."""
+        """The numeric topics in one .npz: keys '<topic>/<field>' and '<topic>/t_s'."""
         arrays = {}
         for name, topic in self.topics.items():
+            if name in ("/tf", "/scene"):
+                continue   # Foxglove messages, not numbers
             key = name.strip("/")
             arrays[f"{key}/t_s"] = topic.t_s
             for f, a in topic.fields.items():

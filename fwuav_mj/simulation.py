@@ -147,9 +147,10 @@ class Simulation:
         self._act = {} if self.rigid else {
             n: m.actuator(n).id for n in ("flap_left", "flap_left_rate", "flap_right", "flap_right_rate")}
         self.has_tail = config.with_tail
-        self._tail_qpos = None   # no tail hinge: no tail, or welded (rigid)
+        self._tail_qpos = self._tail_qvel = None   # no tail hinge: no tail, or welded (rigid)
         if self.has_tail and not self.rigid:
             self._tail_qpos = m.joint("tail_pitch").qposadr[0]
+            self._tail_qvel = m.joint("tail_pitch").dofadr[0]
             self._act["tail_pitch"] = m.actuator("tail_pitch").id
         setting = config.tail_pitch_deg if config.tail_pitch_deg is not None else vehicle.tail.setting_deg
         self.tail_setting_rad = math.radians(setting)
