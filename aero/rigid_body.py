@@ -14,9 +14,10 @@ velocity, (phi, theta, psi) Euler angles, omega_b = (p, q, r) body rates.
 Loads are formed in the vehicle's z-up body axes (x nose, y left, z up; the
 axes of the vehicle file) and turned into NED body axes by D = diag(1, -1, -1)
 in one place (``_loads_ned``). They are: wing strips (lifting line, added
-mass), eq 3.18 wing inertia force at each wing's CG, the eq 5.7 CG shift in
-the wing moment arms (eq 5.5), tail lift (eqs 5.11-5.15 from the tail's local
-flow), fuselage drag (eq 5.1) and gravity.
+mass) with the eq 5.7 CG shift in their moment arms (eq 5.5), the eq 3.18
+wing inertia force (force equation only, eqs 5.2 and 5.16), tail lift
+(eqs 5.11-5.15 from the tail's local flow), fuselage drag (eq 5.1) and
+gravity.
 """
 from __future__ import annotations
 
@@ -77,7 +78,7 @@ class RigidBodyReference:
         # Wings: hinge (z-up body axes) and flap axis; phi_w up for both.
         self.hinges = [np.array([w.hinge_x_m, w.hinge_y_m, w.hinge_z_m]),
                        np.array([w.hinge_x_m, -w.hinge_y_m, w.hinge_z_m])]
-        self.sides = (+1.0, -1.0)
+        self.sides = (+1.0, -1.0)   # left, right
         left = wing.side > 0
         self.station_masks = [left, ~left]
         self.tail_R = rot_y(-(tail_setting_rad if tail_setting_rad is not None else math.radians(t.setting_deg)))
@@ -114,14 +115,11 @@ class RigidBodyReference:
             f_b = f_local @ R.T
             Fw = f_b.sum(axis=0)
             Mw = np.cross(r, f_b).sum(axis=0)
-            # eq 3.18 at the wing's CG, along body z
-            cg = hinge + R @ np.array([0.0, side * self.v.wing.cg_from_hinge_m, 0.0])
-            f_i = np.array([0.0, 0.0, float(wing_inertia_force_n(self.v.wing.mass_kg,
-                                                                  self.v.wing.cg_from_hinge_m, phi_ddot))])
-            Fw = Fw + f_i
-            Mw = Mw + np.cross(cg, f_i)
-            # eq 5.7: the CG rises by dz, the wing forces' arms about it shrink
+            # eq 5.7: the CG rises by dz, the aerodynamic forces' arms about it shrink (eq 5.5)
             Mw = Mw - np.cross(np.array([0.0, 0.0, dz]), Fw)
+            # eq 3.18 along body z, in the force equation only (eqs 5.2, 5.16)
+            Fw = Fw + np.array([0.0, 0.0, float(wing_inertia_force_n(self.v.wing.mass_kg,
+                                                                      self.v.wing.cg_from_hinge_m, phi_ddot))])
             F += Fw
             M += Mw
         if self.with_tail:

@@ -44,7 +44,8 @@ P_N_STATIONS, P_N_PHI_MAX = 19, 20
 P_RIGID, P_WING_MASS, P_WING_CG_R, P_CG_SHIFT_M_PER_RAD, P_PITCH_DAMPING = 21, 22, 23, 24, 25
 P_HINGE = 26              # hinge positions in the fuselage frame (left 3, right 3)
 P_AXIS = 32               # hinge axes in the fuselage frame (left 3, right 3)
-P_FOURIER = 38            # a0, a1..an, b1..bn follow
+P_AERO = 38               # 0: no aerodynamic loads (strips, added mass, tail, fuselage)
+P_FOURIER = 39            # a0, a1..an, b1..bn follow
 MAX_HARMONICS = 8
 N_PRM = P_FOURIER + 1 + 2 * MAX_HARMONICS
 # Integer ids ``ids``.
@@ -215,6 +216,7 @@ def vehicle_loads(t, xpos, xmat, cvel, subtree_com, cdof, qfrc, ints, static, ou
     strip_loads(st[S_UX], st[S_UZ], st[S_TWIST], G_halves, W_halves, stat[T_CHORD], stat[T_WIDTH],
                 prm[P_RHO], prm[P_CD0], hddot, st[S_FX], st[S_FZ], st[S_AMZ], st[S_GAMMA],
                 st[S_AI], st[S_AE], st[S_V])
+    aero = prm[P_AERO]   # 0 or 1: the loads are still evaluated (logs), not applied
 
     # One wrench per wing about its hinge (body origin): sum in the wing frame
     # (strip at (0, r_y, 0), force (f_x, 0, f_z)), rotate to world once.
@@ -223,8 +225,8 @@ def vehicle_loads(t, xpos, xmat, cvel, subtree_com, cdof, qfrc, ints, static, ou
         for k in range(n):
             if stat[T_WING, k] != wing:
                 continue
-            gx = st[S_FX, k]
-            gz = st[S_FZ, k] + st[S_AMZ, k]
+            gx = aero * st[S_FX, k]
+            gz = aero * (st[S_FZ, k] + st[S_AMZ, k])
             ry = stat[T_RY, k]
             fx += gx
             fz += gz
@@ -237,7 +239,7 @@ def vehicle_loads(t, xpos, xmat, cvel, subtree_com, cdof, qfrc, ints, static, ou
             wrench[row, 3 + i] = R[3 * i] * tx + R[3 * i + 2] * tz
             wrench[row, 6 + i] = pose[wing, 9 + i]
         if prm[P_RIGID] != 0.0:
-            _rigid_wing_terms(xmat[ids[I_FUS]], R, stat, wing, prm, phi, phi_ddot, wrench[row])
+            _rigid_wing_terms(xmat[ids[I_FUS]], xpos[ids[I_FUS]], R, prm, phi, phi_ddot, wrench[row])
 
     p = np.empty(3)
     v = np.empty(3)
@@ -263,7 +265,7 @@ def vehicle_loads(t, xpos, xmat, cvel, subtree_com, cdof, qfrc, ints, static, ou
         # signed lift along e_L = (u_z, -u_x) / V (up for air from ahead)
         sc[C_TAIL_LIFT] = (f[0] * uz - f[1] * ux) / vt if vt > 0.0 else 0.0
         for i in range(3):
-            wrench[W_TAIL, i] = R[3 * i] * f[0] + R[3 * i + 2] * f[1]
+            wrench[W_TAIL, i] = aero * (R[3 * i] * f[0] + R[3 * i + 2] * f[1])
             wrench[W_TAIL, 6 + i] = p[i]
 
     bf = ids[I_FUS]
@@ -275,7 +277,7 @@ def vehicle_loads(t, xpos, xmat, cvel, subtree_com, cdof, qfrc, ints, static, ou
         u[i] = wind[i] - v[i]
     fuselage_drag(u, prm[P_RHO], prm[P_FUS_CDA], v)
     for i in range(3):
-        wrench[W_FUS, i] = v[i]
+        wrench[W_FUS, i] = aero * v[i]
         wrench[W_FUS, 3 + i] = 0.0
         wrench[W_FUS, 6 + i] = p[i]
 
@@ -292,25 +294,28 @@ def vehicle_loads(t, xpos, xmat, cvel, subtree_com, cdof, qfrc, ints, static, ou
 
 
 @njit(cache=True)
-def _rigid_wing_terms(Rf, R, stat, wing, prm, phi, phi_ddot, row):
-    """Rigid mode: add to a wing's wrench row (about its hinge) the wing
-    inertia force of eq 3.18, F = -m_w r phi_ddot along body z at the wing's
-    CG, and the eq 5.7 CG shift: the vehicle CG rises by dz = slope * phi, so
-    the wing forces' arms about it shrink by dz: torque -= (dz z_b) x F."""
-    side = 1.0 if wing == 0 else -1.0
-    r = prm[P_WING_CG_R]
-    f = -prm[P_WING_MASS] * r * phi_ddot
+def _rigid_wing_terms(Rf, x_cg, R, prm, phi, phi_ddot, row):
+    """Rigid mode, thesis eqs 5.2-5.7, for one wing's wrench row (about its hinge):
+
+    - eq 5.7 CG shift in the moment arms of eq 5.5: the vehicle CG rises by
+      dz = slope * phi_w, so the wing's aerodynamic forces' arms about it
+      shrink: torque -= (dz z_b) x F_aero;
+    - eq 3.18 wing inertia force F = -m_w r phi_ddot along body z, in the
+      force equation only (eqs 5.2, 5.16; eq 5.5's moment holds the
+      aerodynamic forces): applied at the vehicle CG x_cg.
+    """
     zb0, zb1, zb2 = Rf[2], Rf[5], Rf[8]
-    c0, c1, c2 = R[1] * side * r, R[4] * side * r, R[7] * side * r   # CG - hinge, world
+    dz = prm[P_CG_SHIFT_M_PER_RAD] * phi
+    F0, F1, F2 = row[0], row[1], row[2]
+    row[3] -= dz * (zb1 * F2 - zb2 * F1)
+    row[4] -= dz * (zb2 * F0 - zb0 * F2)
+    row[5] -= dz * (zb0 * F1 - zb1 * F0)
+    f = -prm[P_WING_MASS] * prm[P_WING_CG_R] * phi_ddot
     fx, fy, fz = f * zb0, f * zb1, f * zb2
+    c0, c1, c2 = x_cg[0] - row[6], x_cg[1] - row[7], x_cg[2] - row[8]   # CG - hinge
     row[0] += fx
     row[1] += fy
     row[2] += fz
     row[3] += c1 * fz - c2 * fy
     row[4] += c2 * fx - c0 * fz
     row[5] += c0 * fy - c1 * fx
-    dz = prm[P_CG_SHIFT_M_PER_RAD] * phi
-    F0, F1, F2 = row[0], row[1], row[2]
-    row[3] -= dz * (zb1 * F2 - zb2 * F1)
-    row[4] -= dz * (zb2 * F0 - zb0 * F2)
-    row[5] -= dz * (zb0 * F1 - zb1 * F0)

@@ -41,8 +41,8 @@ class AeroCallback:
     """Aerodynamic loads of one vehicle model, ready to install.
 
     wing: aero.wing.WingPair; model/data: the compiled vehicle; vehicle: the
-    vehicle file; apply: add the loads to qfrc_passive (False evaluates them
-    for logging only). Per-step outputs are kept in ``wrench`` (4, 9),
+    vehicle file; apply: the aero loads act on the model (False evaluates them
+    for logging only); rigid: the thesis' rigid model (aero_kernel P_RIGID). Per-step outputs are kept in ``wrench`` (4, 9),
     ``stations`` (N_ST, 2N) and ``scalars`` (N_SC,) (see aero_kernel).
     """
 
@@ -93,7 +93,10 @@ class AeroCallback:
         prm[K.P_TAIL_CLA], prm[K.P_TAIL_AV] = t.lift_slope_per_rad, t.wake_factor
         prm[K.P_FUS_CDA] = vehicle.fuselage.drag_area_m2
         prm[K.P_WIND_X:K.P_WIND_Z + 1] = wind_w
-        prm[K.P_APPLY] = 1.0 if apply else 0.0
+        # apply = the aero loads act. The rigid model's eq 3.18 wing inertia
+        # force is not aerodynamic: it acts with aero off too.
+        prm[K.P_AERO] = 1.0 if apply else 0.0
+        prm[K.P_APPLY] = 1.0 if (apply or rigid) else 0.0
         prm[K.P_RIGID] = 1.0 if rigid else 0.0
         prm[K.P_WING_MASS] = vehicle.wing.mass_kg
         prm[K.P_WING_CG_R] = vehicle.wing.cg_from_hinge_m
@@ -125,7 +128,8 @@ class AeroCallback:
 
     @property
     def apply(self) -> bool:
-        return self.prm[K.P_APPLY] != 0.0
+        """Whether the aerodynamic loads act on the model."""
+        return self.prm[K.P_AERO] != 0.0
 
     def compute(self) -> None:
         """Evaluate the loads at the data's current state, applying nothing."""
