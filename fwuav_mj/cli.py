@@ -21,6 +21,8 @@ COMMANDS = {
     "recover": "recover",
     "verify-rigid": "verify_rigid",
     "inertia": "inertia",
+    "trim": "trim",
+    "sweep": "sweep",
 }
 
 

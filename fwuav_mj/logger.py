@@ -150,6 +150,10 @@ class FlightLogger:
         self.sink.metadata("run_start", start)
         now = time.time_ns()
         self.sink.attachment("cleo11_compiled.xml", "application/xml", sim.spec.to_xml().encode(), now)
+        # The XML rounds numbers to 6 digits; the binary model is the flown one exactly.
+        mjb = np.empty(mujoco.mj_sizeModel(sim.model), dtype=np.uint8)
+        mujoco.mj_saveModel(sim.model, None, mjb)
+        self.sink.attachment("cleo11_compiled.mjb", "application/octet-stream", mjb.tobytes(), now)
         self.sink.attachment(Path(v.path).name, "application/toml", Path(v.path).read_bytes(), now)
 
     def _write_scene(self) -> None:

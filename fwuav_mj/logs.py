@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import json
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -135,7 +136,7 @@ def read_records(path):
                 yield record
                 if isinstance(record, Footer):
                     error = None
-        except (McapError, EOFError, ValueError, OSError) as exc:  # truncated record or chunk
+        except (McapError, EOFError, ValueError, OSError, struct.error) as exc:  # truncated record or chunk
             error = f"the file stops inside a record ({type(exc).__name__}); the run was killed or the file truncated"
         yield ("end", error)
 
@@ -168,9 +169,11 @@ def load(path, topics=None) -> Run:
             metadata[rec.name] = dict(rec.metadata)
         elif isinstance(rec, Attachment):
             attachments[rec.name] = rec.data
-    if "run_start" not in metadata or not any(c.topic in REQUIRED_TOPICS for c in channels.values()):
-        what = "no run_start metadata" if "run_start" not in metadata else "no /state topic"
-        raise InputError(f"log {path.name}: not an fwuav-mj log ({what})")
+    if "run_start" not in metadata:
+        raise InputError(f"log {path.name}: not an fwuav-mj log (no run_start metadata)")
+    if end_error is None and not any(c.topic in REQUIRED_TOPICS for c in channels.values()):
+        raise InputError(f"log {path.name}: not an fwuav-mj log (no /state topic)")
+    # A run killed before its first flush has its start metadata and nothing else.
     out_topics = {}
     for cid, rows in samples.items():
         ch = channels[cid]

@@ -82,12 +82,21 @@ def plot_runs(runs: list, labels: list[str], out_dir, panels=PANELS) -> list[Pat
 
 
 def model_from_run(run):
-    """The compiled MJCF stored in the log, as an MjModel."""
+    """The flown model stored in the log: the exact binary model (.mjb) when
+    present, else the compiled MJCF (numbers rounded to 6 digits)."""
+    import tempfile
+
     import mujoco
+    mjb = run.attachments.get("cleo11_compiled.mjb")
+    if mjb is not None:
+        with tempfile.NamedTemporaryFile(suffix=".mjb") as fh:
+            fh.write(mjb)
+            fh.flush()
+            return mujoco.MjModel.from_binary_path(fh.name)
     xml = run.attachments.get("cleo11_compiled.xml")
     if xml is None:
         from aero.errors import InputError
-        raise InputError(f"log {run.path.name}: has no compiled MJCF attachment")
+        raise InputError(f"log {run.path.name}: has no compiled model attachment")
     return mujoco.MjModel.from_xml_string(xml.decode())
 
 

@@ -157,6 +157,7 @@ class Simulation:
         self.status = None
         self.message = ""
         self.recorder = None
+        self._stop_request = None
         self.reset()
 
     # -- state -------------------------------------------------------------
@@ -215,6 +216,23 @@ class Simulation:
     def com_position_w(self) -> np.ndarray:
         """Whole-vehicle centre of mass, world, m (current forward pass)."""
         return self.data.subtree_com[self.fuselage_id].copy()
+
+    def advance(self, n_steps: int) -> None:
+        """Step n_steps without recording (the callback must be installed).
+
+        Same stepping as run(): controls at each step's time, mj_step1/2
+        (or mj_forward + mj_step for RK4). Used by the trim solver.
+        """
+        m, d = self.model, self.data
+        split = self.config.integrator != "rk4"
+        for _ in range(n_steps):
+            if split:
+                mujoco.mj_step1(m, d)
+                self._set_controls(d.time)
+                mujoco.mj_step2(m, d)
+            else:
+                self._set_controls(d.time)
+                mujoco.mj_step(m, d)
 
     # -- running -------------------------------------------------------------
     def __enter__(self):

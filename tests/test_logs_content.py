@@ -93,7 +93,9 @@ def _close(actual, expected, rel=1e-12):
 def test_logged_state_equals_in_memory_results(vehicle, tmp_path, background):
     """DESIGN.md section 9 and issue 4 item 1: a 2 s run loaded back equals the
     in-memory FlightResult to float precision at the logged times (500 Hz with
-    dt = 1 ms: every 2nd step), and the run_end summary equals res.summary().
+    dt = 1 ms: every 2nd step): airspeed, AoA, pitch, CG position, body rates
+    on /state, flap angles on /wings, the tail angle on /tail; and the run_end
+    summary equals res.summary().
     Holds for the writer process and for the in-process writer alike."""
     path = tmp_path / "run.mcap"
     _sim, res = _fly_in_memory(vehicle, path, background)
@@ -109,6 +111,11 @@ def test_logged_state_equals_in_memory_results(vehicle, tmp_path, background):
     _close(st["euler_deg"][:, 1], np.degrees(res.pitch_rad[sel]))
     _close(st["position_w_m"], res.com_w_m[sel])
     _close(st["altitude_m"], res.com_w_m[sel, 2])
+    _close(st["omega_b_radps"], res.omega_b_radps[sel])
+    wings, tail = run["/wings"], run["/tail"]
+    np.testing.assert_array_equal(wings.t_s, st.t_s)
+    _close(wings["flap_angle_rad"], res.flap_angle_rad[sel])
+    _close(tail["angle_deg"], np.degrees(res.tail_angle_rad[sel]))
     assert run.summary == res.summary()
 
 

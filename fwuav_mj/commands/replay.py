@@ -25,15 +25,18 @@ def run(args) -> int:
 
     run_ = load(args.log)
     n = {k: len(v) for k, v in run_.topics.items()}
-    span = run_["/state"].t_s
+    span = run_["/state"].t_s if "/state" in run_.topics else None
     print(f"log         {run_.path} ({'complete' if run_.complete else 'INCOMPLETE: ' + str(run_.end_error)})")
     print(f"run         case {run_.start.get('case')}, status {run_.status}, "
-          f"{span[0]:.3f} ... {span[-1]:.3f} s" if span.size else "run         no /state samples")
+          f"{span[0]:.3f} ... {span[-1]:.3f} s" if span is not None and span.size else
+          f"run         case {run_.start.get('case')}, status {run_.status}, no /state samples")
     print("messages    " + ", ".join(f"{k} {v}" for k, v in sorted(n.items())))
     if run_.summary:
         print(format_summary(run_.summary))
     elif run_.end:
         print(f"end         {run_.end.get('status')}: {run_.end.get('message')}")
+    if "/state" not in run_.topics:
+        return 3
     if args.plots:
         from fwuav_mj.replay import plot_runs
         paths = plot_runs([run_], [run_.path.stem], args.plots)

@@ -1,0 +1,64 @@
+"""``fwuav trim``: periodic trim and Floquet stability at a flap frequency."""
+from __future__ import annotations
+
+from fwuav_mj.commands.common import bounded, write_json
+
+HELP = "periodic trim (shooting over one flap cycle) and Floquet multipliers"
+DESCRIPTION = """\
+Find the periodic trim at a flap frequency: the state at the top of the
+stroke (airspeed V, AoA alpha, pitch rate q, pitch theta; position and
+altitude free) that the free-flight model returns to after one flap cycle,
+by Newton's method from the thesis' initial conditions. Prints the cycle
+means at the trim and the fixed-point residual.
+
+How to read the Floquet multipliers: they are the eigenvalues of the
+one-cycle map's Jacobian at the trim (the monodromy matrix). |mu| < 1 for all
+means the trim is stable (a perturbation shrinks by |mu| every cycle); a
+complex pair is an oscillation with period 2 pi T / arg(mu); the time
+constant is -T / ln|mu| (T the flap period). The slow pair (|mu| near 1) is
+the phugoid, exchanging speed and height over seconds; the fast pair is the
+short period (pitch and AoA), damped within a cycle or two."""
+
+
+def add_arguments(p):
+    p.add_argument("--freq", type=bounded("freq", 0.0, 50.0, "Hz", low_open=True), required=True, metavar="HZ",
+                   help="flapping frequency, Hz")
+    p.add_argument("--vehicle", metavar="PATH", help="vehicle file")
+    p.add_argument("--tail-pitch", type=bounded("tail-pitch", -45.0, 45.0, "deg"), metavar="DEG",
+                   help="tail setting, deg (default the vehicle file's)")
+    p.add_argument("--speed", type=bounded("speed", 0.0, 100.0, "m/s", low_open=True), metavar="MPS",
+                   help="initial guess of V, m/s (default the thesis' 6)")
+    p.add_argument("--inertia", choices=("multibody", "rigid"), default="multibody", help="model (default multibody)")
+    p.add_argument("--json", metavar="PATH", help="write the result as JSON")
+
+
+def run(args) -> int:
+    import math
+
+    import numpy as np
+
+    from aero.vehicle import load_vehicle
+    from fwuav_mj.trim import find_trim
+
+    vehicle = load_vehicle(args.vehicle)
+    x0 = None
+    if args.speed is not None:
+        c = vehicle.cases["trim-3hz"]
+        x0 = np.array([args.speed, math.radians(c.aoa_deg), 0.0, math.radians(c.aoa_deg)])
+    res = find_trim(vehicle, args.freq, args.tail_pitch, args.inertia, x0=x0)
+    d = res.to_dict()
+    print(f"trim at {args.freq:g} Hz ({args.inertia}): {'converged' if res.converged else 'NOT converged'} in "
+          f"{res.iterations} Newton steps, residual {res.residual:.2e}")
+    print(f"cycle means: V {d['mean_airspeed_mps']:.3f} m/s, pitch {d['mean_pitch_deg']:.2f} deg, AoA "
+          f"{d['mean_aoa_deg']:.2f} deg, flight path {d['mean_flight_path_deg']:.2f} deg, climb "
+          f"{d['mean_climb_rate_mps']:.3f} m/s, tail {d['mean_tail_angle_deg']:.2f} deg, power {d['mean_power_W']:.2f} W")
+    print(f"Floquet multipliers ({'stable' if res.stable else 'UNSTABLE'}):")
+    for m in res.modes:
+        mu = complex(*m["multiplier"])
+        extra = f", period {m['period_s']:.2f} s" if m["period_s"] else ""
+        tc = f"{m['time_constant_s']:.3f} s" if m["time_constant_s"] is not None else "n/a"
+        print(f"  {m['label']:<13} mu = {mu.real:+.4f} {mu.imag:+.4f}j  |mu| {m['modulus']:.4f}  "
+              f"time constant {tc}{extra}")
+    if args.json:
+        write_json(args.json, d)
+    return 0 if res.converged else 1

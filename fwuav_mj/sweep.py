@@ -1,0 +1,153 @@
+"""Trim sweeps over flap frequency (and tail setting, initial speed).
+
+Each point is an independent trim solve (fwuav_mj.trim), run in a separate
+process: MuJoCo's passive callback is process-global, so parallel points need
+processes. Backends: serial, a local process pool, or a Dask distributed
+cluster (optional extra fwuav-mj[cluster]). Every point is deterministic, so
+the table does not depend on the backend.
+"""
+from __future__ import annotations
+
+import csv
+import itertools
+import math
+from pathlib import Path
+
+COLUMNS = ("freq_hz", "tail_pitch_deg", "speed_guess_mps", "converged", "residual", "mean_airspeed_mps",
+           "mean_pitch_deg", "mean_aoa_deg", "mean_flight_path_deg", "mean_climb_rate_mps", "mean_tail_angle_deg",
+           "mean_power_W", "stable", "max_multiplier_modulus", "phugoid_period_s", "phugoid_time_constant_s")
+
+
+def sweep_points(freqs, tail_pitches=(None,), speeds=(None,)) -> list[dict]:
+    return [dict(freq_hz=float(f), tail_pitch_deg=t, speed_guess_mps=s)
+            for f, t, s in itertools.product(freqs, tail_pitches, speeds)]
+
+
+def trim_point(point: dict, vehicle_path: str | None = None, inertia: str = "multibody") -> dict:
+    """One sweep point (runs in a worker process): a row of COLUMNS."""
+    import numpy as np
+
+    from aero.vehicle import load_vehicle
+    from fwuav_mj.trim import find_trim
+
+    vehicle = load_vehicle(vehicle_path)
+    x0 = None
+    if point.get("speed_guess_mps") is not None:
+        c = vehicle.cases["trim-3hz"]
+        x0 = np.array([point["speed_guess_mps"], math.radians(c.aoa_deg), 0.0, math.radians(c.aoa_deg)])
+    row = dict(point)
+    try:
+        res = find_trim(vehicle, point["freq_hz"], point.get("tail_pitch_deg"), inertia, x0=x0)
+    except Exception as exc:   # a point that fails is a row saying so, not a lost sweep
+        row.update(converged=False, residual=None, error=f"{type(exc).__name__}: {exc}")
+        return row
+    d = res.to_dict()
+    phugoid = [m for m in res.modes if m["label"] == "phugoid"]
+    row.update({k: d.get(k) for k in COLUMNS if k in d})
+    row.update(converged=res.converged, residual=res.residual, stable=res.stable,
+               max_multiplier_modulus=float(max(abs(m) for m in res.multipliers)),
+               phugoid_period_s=phugoid[0]["period_s"] if phugoid else None,
+               phugoid_time_constant_s=phugoid[0]["time_constant_s"] if phugoid else None)
+    return row
+
+
+def run_sweep(points, vehicle_path=None, inertia="multibody", workers: int = 1, scheduler: str | None = None,
+              local_dask: bool = False, progress=None) -> list[dict]:
+    """Trim every point; rows in the order of ``points``.
+
+    workers 1: serial in this process. workers > 1: a local process pool.
+    scheduler (address) or local_dask: a Dask distributed cluster.
+    """
+    n = len(points)
+    done = 0
+
+    def tick():
+        nonlocal done
+        done += 1
+        if progress:
+            progress(done, n)
+
+    if scheduler or local_dask:
+        try:
+            from dask.distributed import Client, LocalCluster, as_completed
+        except ImportError:
+            from aero.errors import InputError
+            raise InputError("--dask/--scheduler: needs the optional extra: pip install 'fwuav-mj[cluster]'") from None
+        cluster = None
+        if scheduler:
+            client = Client(scheduler)
+        else:
+            cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
+            client = Client(cluster)
+        try:
+            futures = [client.submit(trim_point, p, vehicle_path, inertia, pure=False) for p in points]
+            index = {f.key: i for i, f in enumerate(futures)}
+            rows = [None] * n
+            for fut in as_completed(futures):
+                rows[index[fut.key]] = fut.result()
+                tick()
+            return rows
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    if workers <= 1:
+        rows = []
+        for p in points:
+            rows.append(trim_point(p, vehicle_path, inertia))
+            tick()
+        return rows
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed as done_futures
+    rows = [None] * n
+    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+        futs = {pool.submit(trim_point, p, vehicle_path, inertia): i for i, p in enumerate(points)}
+        for f in done_futures(futs):
+            rows[futs[f]] = f.result()
+            tick()
+    return rows
+
+
+def write_csv(rows, path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(COLUMNS) + ["error"], extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: ("" if r.get(k) is None else (repr(r[k]) if isinstance(r[k], float) else r[k]))
+                        for k in list(COLUMNS) + ["error"]})
+    return path
+
+
+def trim_map(rows, path) -> Path:
+    """Trim map: V, pitch, climb rate, power and stability against frequency."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ok = [r for r in rows if r.get("converged")]
+    keys = sorted({(r.get("tail_pitch_deg"), r.get("speed_guess_mps")) for r in ok}, key=str)
+    fig, axs = plt.subplots(5, 1, figsize=(7, 11), sharex=True)
+    for key in keys:
+        rs = sorted([r for r in ok if (r.get("tail_pitch_deg"), r.get("speed_guess_mps")) == key],
+                    key=lambda r: r["freq_hz"])
+        f = [r["freq_hz"] for r in rs]
+        label = f"tail {key[0]}" if key[0] is not None else "tail (vehicle file)"
+        for ax, k in zip(axs[:4], ("mean_airspeed_mps", "mean_pitch_deg", "mean_climb_rate_mps", "mean_power_W")):
+            ax.plot(f, [r[k] for r in rs], "o-", label=label)
+        axs[4].plot(f, [r["max_multiplier_modulus"] for r in rs], "o-", label=label)
+    for ax, lab in zip(axs, ("V (m/s)", "pitch (deg)", "climb rate (m/s)", "power (W)", "max |Floquet mu|")):
+        ax.set_ylabel(lab)
+        ax.grid(alpha=0.3)
+    axs[4].axhline(1.0, color="k", lw=0.8, ls="--")
+    axs[0].set_title("Periodic trim against flap frequency")
+    axs[0].legend(fontsize=8)
+    axs[-1].set_xlabel("flap frequency (Hz)")
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path

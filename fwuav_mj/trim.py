@@ -1,0 +1,200 @@
+"""Periodic trim and Floquet stability of the free-flight model.
+
+A flapping vehicle's trim is a periodic orbit. Sampled once per flap cycle
+(at phase 0, the top of the stroke), the longitudinal state
+x = (V [m/s], alpha [rad], q [rad/s], theta [rad]) maps to the next cycle's,
+x' = P(x); position and altitude are left free (they do not feed back). A
+trim is a fixed point P(x*) = x*, found by Newton's method on P(x) - x with
+a finite-difference Jacobian (shooting over one cycle). The Jacobian of P at
+x* is the monodromy matrix; its eigenvalues are the Floquet multipliers:
+|mu| < 1 for every multiplier means the orbit is stable. A multiplier
+mu = |mu| e^{i phi} per cycle of period T corresponds to a continuous mode
+with time constant -T / ln|mu| and, for complex pairs, period 2 pi T / |phi|.
+The slow pair (largest |mu|) is the phugoid, the fast one the short period.
+
+State conventions: V and alpha of the whole-vehicle centre of mass's
+velocity (fwuav_mj.frames), q the fuselage's nose-up pitch rate, theta its
+pitch. Each shooting sets the wings on the flap law at phase 0.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from fwuav_mj.frames import air_data, quat_from_euler, rotation_from_quat
+from fwuav_mj.simulation import FlightConfig, Simulation
+
+STATE_NAMES = ("airspeed_mps", "aoa_rad", "q_radps", "pitch_rad")
+# Newton tolerance and finite-difference steps per state (m/s, rad, rad/s, rad).
+FD_STEPS = np.array([1e-4, 1e-5, 1e-4, 1e-5])
+
+
+@dataclass
+class TrimResult:
+    state: np.ndarray               # x* = (V, alpha, q, theta)
+    residual: float                 # max |P(x*) - x*| scaled by FD_STEPS units
+    iterations: int
+    monodromy: np.ndarray           # (4, 4)
+    multipliers: np.ndarray         # (4,) complex
+    means: dict                     # cycle means at the trim
+    modes: list = field(default_factory=list)
+    freq_hz: float = 0.0
+    converged: bool = True
+
+    @property
+    def stable(self) -> bool:
+        return bool(np.all(np.abs(self.multipliers) < 1.0))
+
+    def to_dict(self) -> dict:
+        return dict(freq_hz=self.freq_hz, converged=self.converged, residual=self.residual,
+                    iterations=self.iterations,
+                    trim_state=dict(zip(STATE_NAMES, map(float, self.state))),
+                    **self.means,
+                    floquet_multipliers=[[float(m.real), float(m.imag)] for m in self.multipliers],
+                    stable=self.stable, modes=self.modes)
+
+
+class CycleMap:
+    """The one-cycle map P of a vehicle configuration (one Simulation, reused)."""
+
+    def __init__(self, vehicle, config: FlightConfig):
+        self.sim = Simulation(vehicle, config)
+        self.period_s = 1.0 / config.freq_hz
+        self.steps = int(round(self.period_s / config.dt_s))
+        if abs(self.steps * config.dt_s - self.period_s) > 1e-9 * self.period_s:
+            # the map must start each cycle at the same flap phase
+            self.steps_exact = False
+        self.evaluations = 0
+
+    def set_state(self, x) -> None:
+        """Start of a cycle at t = 0 with state x (see module docstring)."""
+        V, alpha, q, theta = (float(v) for v in x)
+        sim = self.sim
+        m, d = sim.model, sim.data
+        sim.reset()
+        gamma = theta - alpha
+        d.qpos[sim._free_qpos + 3:sim._free_qpos + 7] = quat_from_euler(0.0, theta, 0.0)
+        d.qvel[sim._free_qvel + 3:sim._free_qvel + 6] = (0.0, -q, 0.0)   # body y is left
+        mujoco.mj_forward(m, d)
+        mujoco.mj_subtreeVel(m, d)
+        target = V * np.array([math.cos(gamma), 0.0, math.sin(gamma)])
+        d.qvel[sim._free_qvel:sim._free_qvel + 3] += target - d.subtree_linvel[sim.fuselage_id]
+        mujoco.mj_forward(m, d)
+
+    def measure(self) -> np.ndarray:
+        sim = self.sim
+        m, d = sim.model, sim.data
+        mujoco.mj_forward(m, d)
+        mujoco.mj_subtreeVel(m, d)
+        R = rotation_from_quat(d.xquat[sim.fuselage_id])
+        a = air_data(d.subtree_linvel[sim.fuselage_id], R)
+        pitch = math.asin(max(-1.0, min(1.0, R[2, 0])))
+        q = -d.qvel[sim._free_qvel + 4]
+        return np.array([a["airspeed_mps"], a["aoa_rad"], q, pitch])
+
+    def __call__(self, x) -> np.ndarray:
+        self.set_state(x)
+        self.sim.advance(self.steps)
+        self.sim.data.time = 0.0   # next cycle starts at phase 0 again
+        self.evaluations += 1
+        return self.measure()
+
+    def jacobian(self, x, steps=FD_STEPS) -> np.ndarray:
+        """Central finite differences of P at x."""
+        J = np.empty((4, 4))
+        for j in range(4):
+            e = np.zeros(4)
+            e[j] = steps[j]
+            J[:, j] = (self(x + e) - self(x - e)) / (2 * steps[j])
+        return J
+
+    def cycle_means(self, x) -> dict:
+        """Means over one cycle from x: V, alpha, theta, gamma, climb rate, tail angle, power."""
+        from fwuav_mj.logger import numbers_from_rows
+        from fwuav_mj.recorder import SLICES
+        from fwuav_mj.summary import FlightResult
+
+        sim = self.sim
+        self.set_state(x)
+        cfg = sim.config
+        sim.config = FlightConfig(**{**cfg.to_dict(), "duration_s": self.steps * cfg.dt_s})
+        try:
+            res = sim._run(progress=False, on_step=None)
+        finally:
+            sim.config = cfg
+        rows = res.raw[:-1]                      # one full cycle: steps samples
+        wings = numbers_from_rows(rows, sim)["Wings"]
+        n = rows.shape[0]
+        deg = math.degrees
+        return dict(
+            mean_airspeed_mps=float(res.airspeed_mps[:n].mean()),
+            mean_aoa_deg=deg(float(res.aoa_rad[:n].mean())),
+            mean_pitch_deg=deg(float(res.pitch_rad[:n].mean())),
+            mean_flight_path_deg=deg(float(res.flight_path_rad[:n].mean())),
+            mean_climb_rate_mps=float(res.climb_rate_mps[:n].mean()),
+            mean_tail_angle_deg=(deg(float(res.tail_angle_rad[:n].mean())) if res.tail_angle_rad is not None
+                                 else None),
+            mean_power_W=float(wings["power_W"].mean()))
+
+
+def label_modes(multipliers: np.ndarray, period_s: float) -> list[dict]:
+    """Name the Floquet modes: the slowest pair phugoid, the fastest short period."""
+    mus = list(multipliers)
+    order = sorted(range(len(mus)), key=lambda i: -abs(mus[i]))
+    out = []
+    for rank, i in enumerate(order):
+        mu = mus[i]
+        mag = abs(mu)
+        ang = math.atan2(mu.imag, mu.real)
+        mode = dict(multiplier=[float(mu.real), float(mu.imag)], modulus=float(mag),
+                    label="phugoid" if rank < 2 else "short period")
+        mode["time_constant_s"] = float(-period_s / math.log(mag)) if 0.0 < mag and mag != 1.0 else None
+        mode["period_s"] = float(2 * math.pi * period_s / abs(ang)) if abs(mu.imag) > 1e-12 else None
+        mode["kind"] = "oscillatory" if abs(mu.imag) > 1e-12 else ("real" if mu.real > 0 else "flip")
+        out.append(mode)
+    return out
+
+
+def find_trim(vehicle, freq_hz: float, tail_pitch_deg=None, inertia: str = "multibody", dt_s: float = 1e-3,
+              x0=None, tol: float = 1e-9, max_iter: int = 30, fd_scale: float = 1.0, case: str = "trim-3hz",
+              log=None) -> TrimResult:
+    """Periodic trim at freq_hz by Newton shooting (module docstring).
+
+    x0: starting state; default the thesis' initial conditions of the case
+    (V0, alpha0 = theta0, q = 0). tol: on the max abs residual of P(x) - x.
+    fd_scale scales FD_STEPS (for checks of the multipliers' sensitivity).
+    """
+    cfg = FlightConfig.from_case(vehicle, case, freq_hz=freq_hz, tail_pitch_deg=tail_pitch_deg, inertia=inertia,
+                                 dt_s=dt_s, duration_s=1.0)
+    cmap = CycleMap(vehicle, cfg)
+    if x0 is None:
+        x0 = np.array([cfg.speed_mps, math.radians(cfg.aoa_deg), 0.0, math.radians(cfg.initial_pitch_deg)])
+    x = np.asarray(x0, dtype=float)
+    steps = FD_STEPS * fd_scale
+    converged = False
+    with cmap.sim:
+        it = 0
+        for it in range(1, max_iter + 1):
+            r = cmap(x) - x
+            res = float(np.max(np.abs(r)))
+            if log:
+                log(f"newton {it}: residual {res:.3e}, V {x[0]:.4f} m/s, alpha {math.degrees(x[1]):.3f} deg, "
+                    f"q {x[2]:.4f} rad/s, theta {math.degrees(x[3]):.3f} deg")
+            if res < tol:
+                converged = True
+                break
+            J = cmap.jacobian(x, steps)
+            dx = np.linalg.solve(J - np.eye(4), -r)
+            # damp large steps far from the orbit (the first cycles from the thesis start)
+            limit = np.array([1.0, 0.1, 1.0, 0.1])
+            scale = min(1.0, float(np.min(limit / np.maximum(np.abs(dx), 1e-300))))
+            x = x + scale * dx
+        residual = float(np.max(np.abs(cmap(x) - x)))
+        M = cmap.jacobian(x, steps)
+        means = cmap.cycle_means(x)
+    mus = np.linalg.eigvals(M)
+    return TrimResult(state=x, residual=residual, iterations=it, monodromy=M, multipliers=mus, means=means,
+                      modes=label_modes(mus, cmap.period_s), freq_hz=freq_hz, converged=converged)

@@ -1,0 +1,142 @@
+"""Replay and compare of logged runs: plots, video, exports, the comparison
+table, and the cost of logging.
+
+References: DESIGN.md section 9 (logs readable by our own replay; 1. "MCAP
+log replay (Python and Foxglove)", "comparing" runs) and issue 4 item 11
+(replay --plots writes the PNG panels of thesis Figs 5.4, 5.11, 5.12, at
+least 8; --video writes an .mp4 rendered headless with MUJOCO_GL=egl;
+compare --json gives B - A of the summaries), item 10 (replay --csv, --npz),
+and the `fwuav bench --log` target (logging overhead <= 0.15 of the run).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fwuav_mj.logs import load
+
+ROOT = Path(__file__).resolve().parent.parent
+CLI = [sys.executable, "-m", "fwuav_mj.cli"]
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+# Thesis Figs 5.4, 5.11, 5.12 panels: forces, moments, angular velocity,
+# Euler angles, inertial velocity, position, AoA, airspeed.
+THESIS_PANELS = 8
+
+
+def _cli(*args, env=None, timeout=180):
+    return subprocess.run([*CLI, *map(str, args)], capture_output=True, text=True, timeout=timeout, cwd=ROOT,
+                          env=env)
+
+
+@pytest.fixture(scope="module")
+def two_logs(tmp_path_factory):
+    """A: trim-3hz for 1 s; B: the same at 3.5 Hz. Each with fly's own summary JSON."""
+    d = tmp_path_factory.mktemp("replay")
+    runs = dict(a=[], b=["--freq", "3.5"])
+    procs = {}
+    for k, extra in runs.items():
+        procs[k] = subprocess.Popen([*CLI, "fly", "--case", "trim-3hz", "--duration", "1", "--log", str(d / f"{k}.mcap"),
+                                     "--summary-json", str(d / f"{k}.json"), "--quiet", *extra], cwd=ROOT,
+                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    for k, p in procs.items():
+        _out, err = p.communicate(timeout=180)
+        assert p.returncode == 0, err
+    return dict(dir=d, a=d / "a.mcap", b=d / "b.mcap",
+                sa=json.loads((d / "a.json").read_text()), sb=json.loads((d / "b.json").read_text()))
+
+
+def test_replay_plots(two_logs, tmp_path):
+    """Issue 4 item 11: replay --plots DIR of a complete log exits 0 and writes
+    at least the 8 thesis panels (Figs 5.4, 5.11, 5.12) as PNG files."""
+    out = tmp_path / "plots"
+    r = _cli("replay", two_logs["a"], "--plots", out)
+    assert r.returncode == 0, r.stderr
+    pngs = sorted(out.glob("*.png"))
+    assert len(pngs) >= THESIS_PANELS, [p.name for p in pngs]
+    for p in pngs:
+        assert p.read_bytes()[:8] == PNG_MAGIC, p.name
+
+
+def _egl_renderer_available() -> tuple[bool, str]:
+    code = ("import mujoco; m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><geom size=\"1\"/>"
+            "</worldbody></mujoco>'); r = mujoco.Renderer(m, 32, 32); r.update_scene(mujoco.MjData(m)); "
+            "r.render(); print('ok')")
+    env = dict(os.environ, MUJOCO_GL="egl")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=60)
+    return r.returncode == 0 and "ok" in r.stdout, (r.stderr.strip().splitlines() or ["?"])[-1]
+
+
+def test_replay_video(two_logs, tmp_path):
+    """Issue 4 item 11 and the replay docs (mujoco.Renderer, MUJOCO_GL=egl):
+    replay --video F.mp4 exits 0 and writes a non-empty MP4 (an 'ftyp' box)
+    with at least one frame per 1/30 s of the 1 s flight (default --fps 30).
+    Skipped only when mujoco.Renderer cannot be created with EGL."""
+    ok, why = _egl_renderer_available()
+    if not ok:
+        pytest.skip(f"mujoco.Renderer cannot be created with MUJOCO_GL=egl: {why}")
+    video = tmp_path / "flight.mp4"
+    r = _cli("replay", two_logs["a"], "--video", video, env=dict(os.environ, MUJOCO_GL="egl"))
+    assert r.returncode == 0, r.stderr
+    data = video.read_bytes()
+    assert len(data) > 1000
+    assert data[4:8] == b"ftyp"
+    import imageio_ffmpeg
+    n_frames, _secs = imageio_ffmpeg.count_frames_and_secs(str(video))
+    assert n_frames >= 30
+
+
+def test_replay_csv_and_npz_options(two_logs, tmp_path):
+    """Issue 4 item 10 (replay --csv DIR --npz F): both exports are written and
+    replay exits 0 without a traceback; the npz holds /state's arrays."""
+    r = _cli("replay", two_logs["a"], "--csv", tmp_path / "csv", "--npz", tmp_path / "run.npz")
+    assert "Traceback" not in r.stderr, r.stderr
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "csv" / "state.csv").is_file()
+    run = load(two_logs["a"])
+    with np.load(tmp_path / "run.npz") as npz:
+        np.testing.assert_array_equal(npz["state/airspeed_mps"], run["/state"]["airspeed_mps"])
+
+
+def test_compare_json_differences(two_logs, tmp_path):
+    """Issue 4 item 11 (compare A B --json: B - A): every metric row holds A's
+    and B's summary values (as fly reported them in --summary-json) and
+    their difference B - A; the speeds and means actually differ between a
+    3 Hz and a 3.5 Hz run. --plots writes the overlaid panels."""
+    out = tmp_path / "cmp.json"
+    r = _cli("compare", two_logs["a"], two_logs["b"], "--json", out, "--plots", tmp_path / "plots")
+    assert r.returncode == 0, r.stderr
+    cmp = json.loads(out.read_text())
+    sa, sb = two_logs["sa"], two_logs["sb"]
+    rows = {row["metric"]: row for row in cmp["metrics"]}
+    expected = {"mean_airspeed_mps", "mean_pitch_deg", "mean_aoa_deg", "mean_flight_path_deg",
+                "altitude_change_m", "duration_s"}
+    assert expected <= set(rows)
+    for key, row in rows.items():
+        assert row["a"] == sa[key], key
+        assert row["b"] == sb[key], key
+        if isinstance(sa[key], (int, float)) and isinstance(sb[key], (int, float)):
+            assert row["difference"] == pytest.approx(sb[key] - sa[key], rel=1e-12, abs=1e-12), key
+    assert rows["mean_airspeed_mps"]["difference"] != 0.0
+    assert rows["duration_s"]["difference"] == pytest.approx(0.0, abs=1e-9)
+    assert len(list((tmp_path / "plots").glob("*.png"))) >= THESIS_PANELS
+
+
+def test_bench_logging_overhead(tmp_path):
+    """`fwuav bench --log` reports the logging overhead (issue 4, item 7):
+    logging_overhead_fraction = logged / plain - 1 of the two median wall
+    times it reports. The 0.15 target is met (or not) in the benchmark, not
+    here: tests never assert wall-clock times (developers' brief)."""
+    out = tmp_path / "bench.json"
+    r = _cli("bench", "--log", "--json", out, timeout=300)
+    assert r.returncode == 0, r.stderr
+    res = json.loads(out.read_text())
+    frac = res["logging_overhead_fraction"]
+    assert math.isfinite(frac)
+    assert frac == pytest.approx(res["logged_run_wall_s"] / res["run_wall_s"] - 1.0, rel=1e-12)
