@@ -25,6 +25,7 @@ N..2N-1 the right wing (root to tip); ``left_root_to_tip`` and
 from __future__ import annotations
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from aero.errors import check_range
 
@@ -40,7 +41,8 @@ def mirror_halves(M: np.ndarray) -> np.ndarray:
     a = x_L - x_P (x_P the mirror stations in L order):
         (M x)_L = S s + D a,   (M x)_P = S s - D a,
     S = (A + C) / 2, D = (A - C) / 2. Half the work of the full product,
-    exact for any (also asymmetric) loading. Returns (2, N, N): S, D.
+    exact for any (also asymmetric) loading. Returns (2, N, N): S^T and D^T
+    (transposed, the layout aero.loads.mirror_matvec2 streams through).
     """
     n2 = M.shape[0]
     n = n2 // 2
@@ -48,7 +50,7 @@ def mirror_halves(M: np.ndarray) -> np.ndarray:
     Ms = 0.5 * (M + M[np.ix_(mirror, mirror)])  # enforce the symmetry to rounding
     A = Ms[:n, :n]
     C = Ms[:n, mirror[:n]]
-    return np.ascontiguousarray(np.stack([0.5 * (A + C), 0.5 * (A - C)]))
+    return np.ascontiguousarray(np.stack([0.5 * (A + C).T, 0.5 * (A - C).T]))
 
 
 class LiftingLine:
@@ -93,11 +95,16 @@ class LiftingLine:
         n = np.arange(1, 2 * n_half + 1)
         S = np.sin(np.outer(theta, n))                      # (2N, 2N) sin(n theta_k)
         M = S * (4.0 * span / (a0 * self.chord_m)[:, None] + n[None, :] / np.sin(theta)[:, None])
-        Minv = np.linalg.inv(M)
+        # One BLAS thread: a threaded inverse and product round differently,
+        # and every process (serial, pool, Dask) must build the same matrices.
+        with threadpool_limits(limits=1):
+            Minv = np.linalg.inv(M)
+            G = 2.0 * span * S @ Minv
+            W = (S * n[None, :] / np.sin(theta)[:, None]) @ Minv
         self._Minv = Minv
         self._S = S
-        self.G = np.ascontiguousarray(2.0 * span * S @ Minv)
-        self.W = np.ascontiguousarray((S * n[None, :] / np.sin(theta)[:, None]) @ Minv)
+        self.G = np.ascontiguousarray(G)
+        self.W = np.ascontiguousarray(W)
         self.G_halves = mirror_halves(self.G)
         self.W_halves = mirror_halves(self.W)
 

@@ -57,35 +57,36 @@ def twist_at_stations(phi_rad, w_down, phi_down, table_down, phi_up, table_up, o
                 out[k] += weight * v
 
 
-@njit(cache=True, fastmath={"reassoc", "contract"})
+@njit(cache=True)
 def mirror_matvec2(G_halves, W_halves, x, g_out, w_out):
     """g_out = G x and w_out = W x from the mirror blocks of G and W.
 
-    G_halves, W_halves: (2, N, N) from aero.lifting_line.mirror_halves; x and
-    the outputs (2N,) in lifting-line station order. Reassociation lets the
-    inner loops vectorise.
+    G_halves, W_halves: (2, N, N) from aero.lifting_line.mirror_halves, each
+    block stored transposed (row j holds column j), so that the inner loop is
+    an elementwise update that vectorises with a fixed summation order (j
+    ascending): the result does not depend on memory alignment or on the
+    process (no fastmath reassociation). x and the outputs (2N,), lifting-line
+    station order.
     """
     n2 = x.shape[0]
     n = n2 // 2
-    s = np.empty(n)
-    a = np.empty(n)
+    gs = np.zeros(n)
+    ga = np.zeros(n)
+    ws = np.zeros(n)
+    wa = np.zeros(n)
     for j in range(n):
-        s[j] = x[j] + x[n2 - 1 - j]
-        a[j] = x[j] - x[n2 - 1 - j]
+        sj = x[j] + x[n2 - 1 - j]
+        aj = x[j] - x[n2 - 1 - j]
+        for k in range(n):
+            gs[k] += G_halves[0, j, k] * sj
+            ga[k] += G_halves[1, j, k] * aj
+            ws[k] += W_halves[0, j, k] * sj
+            wa[k] += W_halves[1, j, k] * aj
     for k in range(n):
-        gs = 0.0
-        ga = 0.0
-        ws = 0.0
-        wa = 0.0
-        for j in range(n):
-            gs += G_halves[0, k, j] * s[j]
-            ga += G_halves[1, k, j] * a[j]
-            ws += W_halves[0, k, j] * s[j]
-            wa += W_halves[1, k, j] * a[j]
-        g_out[k] = gs + ga
-        g_out[n2 - 1 - k] = gs - ga
-        w_out[k] = ws + wa
-        w_out[n2 - 1 - k] = ws - wa
+        g_out[k] = gs[k] + ga[k]
+        g_out[n2 - 1 - k] = gs[k] - ga[k]
+        w_out[k] = ws[k] + wa[k]
+        w_out[n2 - 1 - k] = ws[k] - wa[k]
 
 
 @njit(cache=True)

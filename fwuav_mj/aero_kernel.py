@@ -26,12 +26,41 @@ st (N_ST, 2N) and sc (N_SC). fwuav_mj.callback builds them.
 """
 from __future__ import annotations
 
+import hashlib
+from pathlib import Path
+
 import numpy as np
 from numba import njit
 
+import aero.kinematics
+import aero.loads
+import aero.twist
 from aero.kinematics import flap_state
 from aero.loads import fuselage_drag, strip_loads, tail_lift, twist_at_stations
 from aero.twist import downstroke_weight
+
+
+def _drop_stale_cache() -> None:
+    """numba's cache of this module is keyed on this file only: a change in
+    the aero kernels it calls (aero.loads, .kinematics, .twist) would load
+    stale machine code. Keep a hash of those sources beside the cache and
+    drop the cache when it changes."""
+    sources = [Path(m.__file__) for m in (aero.loads, aero.kinematics, aero.twist)] + [Path(__file__)]
+    digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
+    cache = Path(__file__).parent / "__pycache__"
+    stamp = cache / "aero_kernel.deps-sha256"
+    try:
+        if stamp.is_file() and stamp.read_text() == digest:
+            return
+        for f in cache.glob("aero_kernel.*.nb[ic]"):
+            f.unlink(missing_ok=True)
+        cache.mkdir(exist_ok=True)
+        stamp.write_text(digest)
+    except OSError:
+        pass   # a read-only install: numba then does not cache either
+
+
+_drop_stale_cache()
 
 # Float parameter vector ``prm``.
 P_RHO, P_CD0, P_OMEGA, P_TOP, P_BOT, P_BLEND = 0, 1, 2, 3, 4, 5

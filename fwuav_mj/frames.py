@@ -10,6 +10,8 @@ R_NED = D R D with D = diag(1, -1, -1).
 """
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -60,8 +62,9 @@ def air_data(vel_w, R_b_to_w, wind_w=(0.0, 0.0, 0.0)) -> dict:
     equal to the air path with no wind).
     """
     v_air_w = np.asarray(vel_w, float) - np.asarray(wind_w, float)
-    v_b = R_b_to_w.T @ v_air_w
-    speed = float(np.linalg.norm(v_air_w))
+    v_b = np.empty(3)
+    mujoco.mju_mulMatTVec(v_b, np.ascontiguousarray(R_b_to_w), v_air_w)   # R^T v
+    speed = float(math.sqrt(v_air_w[0] ** 2 + v_air_w[1] ** 2 + v_air_w[2] ** 2))
     if speed <= 0.0:
         return dict(airspeed_mps=0.0, aoa_rad=0.0, sideslip_rad=0.0, flight_path_rad=0.0)
     return dict(airspeed_mps=speed,
@@ -101,15 +104,23 @@ def eulers_from_rotations(R: np.ndarray):
     return roll, pitch, yaw
 
 
+def world_to_body_batch(R: np.ndarray, v_w: np.ndarray) -> np.ndarray:
+    """R^T v for (n, 3, 3) rotations and (n, 3) vectors, elementwise so that
+    each result does not depend on memory alignment (BLAS or einsum kernels
+    may round differently at different addresses)."""
+    return np.stack([R[:, 0, i] * v_w[:, 0] + R[:, 1, i] * v_w[:, 1] + R[:, 2, i] * v_w[:, 2]
+                     for i in range(3)], axis=1)
+
+
 def air_data_batch(vel_w: np.ndarray, R: np.ndarray, wind_w=(0.0, 0.0, 0.0)) -> dict:
     """air_data for (n, 3) velocities and (n, 3, 3) attitudes; arrays (n,).
 
     Also returns vel_b_mps (n, 3), the air-relative velocity in body axes.
     """
     v_air = np.asarray(vel_w, float) - np.asarray(wind_w, float)
-    v_b = np.einsum("nji,nj->ni", R, v_air)
-    speed = np.linalg.norm(v_air, axis=1)
-    ground = np.linalg.norm(vel_w, axis=1)
+    v_b = world_to_body_batch(R, v_air)
+    speed = np.sqrt(v_air[:, 0] ** 2 + v_air[:, 1] ** 2 + v_air[:, 2] ** 2)
+    ground = np.sqrt(vel_w[:, 0] ** 2 + vel_w[:, 1] ** 2 + vel_w[:, 2] ** 2)
     with np.errstate(invalid="ignore", divide="ignore"):
         beta = np.where(speed > 0, np.arcsin(np.clip(-v_b[:, 1] / np.where(speed > 0, speed, 1), -1, 1)), 0.0)
         gamma = np.where(ground > 0, np.arcsin(np.clip(vel_w[:, 2] / np.where(ground > 0, ground, 1), -1, 1)), 0.0)

@@ -42,6 +42,11 @@ MESSAGES = {
     "Tail": [
         ("t_s", None), ("angle_deg", None), ("joint_angle_deg", None), ("lift_N", None),
         ("moment_Nm", None), ("speed_mps", None), ("force_b_N", 3),
+        ("command_deg", None), ("actuator_torque_Nm", None),
+    ],
+    "Control": [
+        ("t_s", None), ("altitude_ref_m", None), ("altitude_error_m", None), ("pitch_cmd_deg", None),
+        ("tail_cmd_deg", None), ("altitude_integral_m_s", None),
     ],
 }
 

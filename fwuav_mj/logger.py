@@ -35,14 +35,15 @@ from mcap_protobuf.schema import build_file_descriptor_set
 from fwuav_mj import __version__
 from fwuav_mj import aero_kernel as K
 from fwuav_mj.foxglove import scene_update
-from fwuav_mj.frames import axis_angle_quats, quat_mul_batch
+from fwuav_mj.frames import axis_angle_quats, quat_mul_batch, world_to_body_batch
 from fwuav_mj.log_schema import MessageLayout, schema_data
 from fwuav_mj.log_sink import McapSink, ProcessSink
 from fwuav_mj.recorder import SLICES
 from fwuav_mj.summary import derive
 
 LIBRARY = f"fwuav-mj {__version__}"
-TOPICS = {"/state": "State", "/wings": "Wings", "/wings/strips": "WingStrips", "/tail": "Tail"}
+TOPICS = {"/state": "State", "/wings": "Wings", "/wings/strips": "WingStrips", "/tail": "Tail",
+          "/control": "Control"}
 FOXGLOVE_TOPICS = {"/tf": FrameTransforms, "/scene": SceneUpdate}
 CHILD_BODIES = ("wing_left", "wing_right", "tail")
 
@@ -220,8 +221,8 @@ class FlightLogger:
         sim = self.sim
         cols = numbers_from_rows(raw, sim)
         t_ns = _ns(raw[:, 0])
-        for topic, name in (("/state", "State"), ("/wings", "Wings"), ("/tail", "Tail")):
-            if name == "Tail" and not sim.has_tail:
+        for topic, name in (("/state", "State"), ("/wings", "Wings"), ("/tail", "Tail"), ("/control", "Control")):
+            if (name == "Tail" and not sim.has_tail) or (name == "Control" and sim.controller is None):
                 continue
             self._add(topic, t_ns, self.layouts[name].encode(cols[name]))
 
@@ -298,7 +299,7 @@ def numbers_from_rows(raw: np.ndarray, sim) -> dict:
     col = lambda name: raw[:, SLICES[name]]
     dv = derive(raw)
     R = dv["R_b_to_w"]
-    to_b = lambda v_w: np.einsum("nji,nj->ni", R, v_w)
+    to_b = lambda v_w: world_to_body_batch(R, v_w)
     com = col("com_w_m")
     wr = col("wrench_w").reshape(n, 4, 9)
     f = wr[:, :, 0:3]
@@ -308,6 +309,7 @@ def numbers_from_rows(raw: np.ndarray, sim) -> dict:
     deg = np.degrees
     sc = col("aero_scalars")
     qpos = qpos_from_rows(raw, sim)
+    act = col("actuator_force")
     state = dict(
         t_s=raw[:, 0], position_w_m=com, quat_wxyz=col("quat_wxyz"),
         euler_deg=deg(np.stack([dv["roll_rad"], dv["pitch_rad"], dv["yaw_rad"]], axis=1)),
@@ -316,7 +318,6 @@ def numbers_from_rows(raw: np.ndarray, sim) -> dict:
         flight_path_deg=deg(dv["flight_path_rad"]), altitude_m=com[:, 2], climb_rate_mps=col("com_vel_w_mps")[:, 2],
         force_b_N=to_b(total_f_w), moment_b_Nm=to_b(moment_about_com.sum(axis=1)),
         fuselage_position_w_m=col("fus_pos_w_m"), qpos=qpos)
-    act = col("actuator_force")
     torque = np.stack([act[:, 0] + act[:, 1], act[:, 2] + act[:, 3]], axis=1)
     rate = col("flap_rate_radps")
     wings = dict(
@@ -326,8 +327,13 @@ def numbers_from_rows(raw: np.ndarray, sim) -> dict:
         force_left_b_N=to_b(f[:, K.W_WING_L]), moment_left_b_Nm=to_b(moment_about_com[:, K.W_WING_L]),
         force_right_b_N=to_b(f[:, K.W_WING_R]), moment_right_b_Nm=to_b(moment_about_com[:, K.W_WING_R]),
         actuator_torque_Nm=torque, actuator_power_W=torque * rate, power_W=(torque * rate).sum(axis=1))
+    ctl = col("control")
     tail = dict(
         t_s=raw[:, 0], angle_deg=deg(sc[:, K.C_TAIL_ANGLE]), joint_angle_deg=deg(col("tail_joint_rad")),
         lift_N=sc[:, K.C_TAIL_LIFT], moment_Nm=-to_b(moment_about_com[:, K.W_TAIL])[:, 1],
-        speed_mps=sc[:, K.C_TAIL_SPEED], force_b_N=to_b(f[:, K.W_TAIL]))
-    return dict(State=state, Wings=wings, Tail=tail)
+        speed_mps=sc[:, K.C_TAIL_SPEED], force_b_N=to_b(f[:, K.W_TAIL]),
+        command_deg=deg(ctl[:, 3]) if sim.controller is not None else deg(col("tail_joint_rad")),
+        actuator_torque_Nm=act[:, 4])
+    control = dict(t_s=raw[:, 0], altitude_ref_m=ctl[:, 0], altitude_error_m=ctl[:, 1],
+                   pitch_cmd_deg=deg(ctl[:, 2]), tail_cmd_deg=deg(ctl[:, 3]), altitude_integral_m_s=ctl[:, 4])
+    return dict(State=state, Wings=wings, Tail=tail, Control=control)

@@ -22,6 +22,7 @@ CHANNELS = {
     "aero_scalars": 7,       # aero_kernel sc: phi, phi_dot, phi_ddot, w_down, tail angle, tail lift, tail speed
     "wrench_w": 36,          # aero_kernel wrench (4 x 9): wings, tail, fuselage (force, torque, point)
     "actuator_force": 5,     # flap_left, flap_left_rate, flap_right, flap_right_rate, tail (N m)
+    "control": 5,            # altitude hold: ref (m), error (m), pitch cmd (rad), tail cmd (rad), integral (m s)
 }
 
 
@@ -38,7 +39,7 @@ SLICES, WIDTH = _slices()
 
 @njit(cache=True)
 def _write_row(row, t, com, com_vel, fus_pos, quat, omega, flap, flap_rate, tail_q,
-               scalars, wrench, act_force):
+               scalars, wrench, act_force, control):
     row[0] = t
     j = 1
     for src in (com, com_vel, fus_pos, quat, omega, flap, flap_rate):
@@ -56,6 +57,9 @@ def _write_row(row, t, com, com_vel, fus_pos, quat, omega, flap, flap_rate, tail
             j += 1
     for k in range(5):
         row[j] = act_force[k] if k < act_force.shape[0] else 0.0
+        j += 1
+    for k in range(5):
+        row[j] = control[k]
         j += 1
 
 

@@ -70,6 +70,7 @@ class FlightConfig:
     inertia: str = "multibody"          # or "rigid": the thesis' one-body model
     pitch_damping_eq517: bool = False   # rigid only: eq 5.17's -q_dot I_yy
     pitch_rate_damping_nms: float = 0.0  # section 5.1.3's damping, as -c q (N m s/rad)
+    hold_altitude_m: float | None = None  # altitude hold through the tail (fwuav_mj.control)
 
     def __post_init__(self):
         check_range("freq", self.freq_hz, 0.0, 50.0, "Hz", low_open=True)
@@ -88,6 +89,10 @@ class FlightConfig:
             raise InputError(f"integrator: must be one of {', '.join(INTEGRATORS)}, got {self.integrator!r}")
         if self.inertia not in ("multibody", "rigid"):
             raise InputError(f"inertia: must be multibody or rigid, got {self.inertia!r}")
+        if self.hold_altitude_m is not None:
+            check_range("hold-altitude", self.hold_altitude_m, 0.0, 1e5, "m", low_open=True)
+            if not self.with_tail or self.inertia == "rigid":
+                raise InputError("hold-altitude: needs the tail servo (a tailed multibody case)")
         if self.pitch_damping_eq517 and self.inertia != "rigid":
             raise InputError("pitch-damping: eq 5.17 belongs to the rigid model (--inertia rigid)")
         check_range("pitch-rate-damping", self.pitch_rate_damping_nms, 0.0, 10.0, "N m s/rad")
@@ -158,6 +163,7 @@ class Simulation:
         self.message = ""
         self.recorder = None
         self._stop_request = None
+        self.controller = None
         self.reset()
 
     # -- state -------------------------------------------------------------
@@ -179,8 +185,26 @@ class Simulation:
         self._zero_internal_momentum()
         d.qvel[self._free_qvel:self._free_qvel + 3] += c.speed_mps * np.array([math.cos(gamma), 0.0,
                                                                               math.sin(gamma)])
+        if c.hold_altitude_m is not None:
+            from fwuav_mj.control import AltitudeHold
+            self.controller = AltitudeHold(c.hold_altitude_m, theta, self.tail_setting_rad, 1.0 / c.freq_hz)
         self._set_controls(0.0)
         mujoco.mj_forward(m, d)
+
+    def control_terms(self):
+        """(altitude_ref_m, altitude_error_m, pitch_cmd_rad, tail_cmd_rad, integral_m_s), or zeros."""
+        return self.controller.terms if self.controller is not None else (0.0, 0.0, 0.0, 0.0, 0.0)
+
+    def _tail_command(self) -> float:
+        """The tail setting now: fixed, or the altitude hold's command."""
+        if self.controller is None:
+            return self.tail_setting_rad
+        d = self.data
+        fid = self.fuselage_id
+        qw, qx, qy, qz = d.xquat[fid]
+        theta = math.asin(max(-1.0, min(1.0, 2.0 * (qx * qz - qw * qy))))   # R[2, 0], nose up +
+        return self.controller.update(self.config.dt_s, d.subtree_com[fid][2], d.subtree_linvel[fid][2], theta,
+                                      -d.qvel[self._free_qvel + 4])
 
     def _zero_internal_momentum(self) -> None:
         """Free-joint velocity that cancels the flapping wings' momentum.
@@ -191,13 +215,20 @@ class Simulation:
         case's airspeed is added on top as a uniform translation.
         """
         m, d = self.model, self.data
+        f = slice(self._free_qvel, self._free_qvel + 6)
+        d.qvel[f] = 0.0
         mujoco.mj_forward(m, d)
+        # MuJoCo's own products and Cholesky (deterministic C, not BLAS):
+        # M_fw v_w = (M [0; v_w])_f, then M_ff v_f = -M_fw v_w.
+        mv = np.zeros(m.nv)
+        mujoco.mj_mulM(m, d, mv, d.qvel)
         M = np.zeros((m.nv, m.nv))
         mujoco.mj_fullM(m, d, M)
-        f = slice(self._free_qvel, self._free_qvel + 6)
-        rest = np.ones(m.nv, bool)
-        rest[f] = False
-        d.qvel[f] = -np.linalg.solve(M[f, f], M[f][:, rest] @ d.qvel[rest])
+        chol = np.ascontiguousarray(M[f, f])
+        mujoco.mju_cholFactor(chol, 0.0)
+        v_f = np.zeros(6)
+        mujoco.mju_cholSolve(v_f, chol, -mv[f])
+        d.qvel[f] = v_f
 
     def _set_controls(self, t_s: float) -> None:
         phi, phi_dot, _ = flap_state(t_s, self.kin.a_array, self.kin.b_array, self.kin.omega_radps)
@@ -211,7 +242,7 @@ class Simulation:
         ctrl[a["flap_left"]] = ctrl[a["flap_right"]] = phi
         ctrl[a["flap_left_rate"]] = ctrl[a["flap_right_rate"]] = phi_dot
         if self._tail_qpos is not None:
-            ctrl[a["tail_pitch"]] = self.tail_setting_rad
+            ctrl[a["tail_pitch"]] = self._tail_command()
 
     def com_position_w(self) -> np.ndarray:
         """Whole-vehicle centre of mass, world, m (current forward pass)."""
@@ -309,7 +340,8 @@ class Simulation:
                 mujoco.mj_subtreeVel(m, d)
                 t = d.time
                 rec.write(t, com, com_vel, fus_pos, quat, omega, d.qpos[flap_q], d.qvel[flap_v],
-                          d.qpos[tail_q] if tail_q >= 0 else tail_fixed, cb.scalars, cb.wrench, d.actuator_force)
+                          d.qpos[tail_q] if tail_q >= 0 else tail_fixed, cb.scalars, cb.wrench, d.actuator_force,
+                          np.asarray(self.control_terms()))
                 if on_step is not None and i % stride == 0:
                     on_step(self)
                 if i % 10 == 0:

@@ -54,6 +54,10 @@ def add_flight_arguments(p, duration_default_help="the case's"):
                    default=0.0, metavar="NMS",
                    help="a pitch-rate damping moment -c q, N m s/rad, as the thesis added to its tail-less case "
                         "(section 5.1.3; its form is not given there). Default 0")
+    p.add_argument("--hold-altitude", type=bounded("hold-altitude", 0.0, 1e5, "m", low_open=True), nargs="?",
+                   const=-1.0, default=None, metavar="M",
+                   help="hold this altitude, m, with the tail (PI on altitude and pitch; without M: the start "
+                        "altitude). Gains in fwuav_mj/control.py")
     p.add_argument("--no-aero", action="store_true", help="no aerodynamic forces (inertia and gravity only)")
     p.add_argument("--no-gravity", action="store_true", help="switch gravity off")
 
@@ -65,6 +69,8 @@ def config_from_args(vehicle, args, **extra):
                      strips=args.strips, altitude_m=args.altitude, integrator=args.integrator,
                      inertia=args.inertia, pitch_damping_eq517=args.pitch_damping,
                      pitch_rate_damping_nms=args.pitch_rate_damping)
+    if getattr(args, "hold_altitude", None) is not None:
+        overrides["hold_altitude_m"] = args.altitude if args.hold_altitude == -1.0 else args.hold_altitude
     if args.no_tail:
         overrides["with_tail"] = False
     if args.no_aero:
