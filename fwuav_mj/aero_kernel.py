@@ -74,7 +74,8 @@ P_RIGID, P_WING_MASS, P_WING_CG_R, P_CG_SHIFT_M_PER_RAD, P_PITCH_DAMPING = 21, 2
 P_HINGE = 26              # hinge positions in the fuselage frame (left 3, right 3)
 P_AXIS = 32               # hinge axes in the fuselage frame (left 3, right 3)
 P_AERO = 38               # 0: no aerodynamic loads (strips, added mass, tail, fuselage)
-P_FOURIER = 39            # a0, a1..an, b1..bn follow
+P_EQ517_IYY = 39          # eq 5.17 on: the I_yy added to the rigid body (else 0)
+P_FOURIER = 40            # a0, a1..an, b1..bn follow
 MAX_HARMONICS = 8
 N_PRM = P_FOURIER + 1 + 2 * MAX_HARMONICS
 # Integer ids ``ids``.
@@ -310,12 +311,22 @@ def vehicle_loads(t, xpos, xmat, cvel, subtree_com, cdof, qfrc, ints, static, ou
         wrench[W_FUS, 3 + i] = 0.0
         wrench[W_FUS, 6 + i] = p[i]
 
+    Rf = xmat[bf]
+    q = cvel[bf, 0] * Rf[1] + cvel[bf, 1] * Rf[4] + cvel[bf, 2] * Rf[7]   # omega . y_b
     if prm[P_PITCH_DAMPING] != 0.0:
         # Named option: a pitch-rate damping moment -c q about body y.
-        Rf = xmat[bf]
-        q = cvel[bf, 0] * Rf[1] + cvel[bf, 1] * Rf[4] + cvel[bf, 2] * Rf[7]
         for i in range(3):
             wrench[W_FUS, 3 + i] -= prm[P_PITCH_DAMPING] * q * Rf[3 * i + 1]
+    if prm[P_EQ517_IYY] != 0.0:
+        # Eq 5.17's -q_dot I_yy is the rigid body's I_yy doubled (fwuav_mj.model),
+        # which also adds I_yy q (omega x y_b) to the gyroscopic terms of the
+        # roll and yaw equations; this moment takes it out again.
+        w0, w1, w2 = cvel[bf, 0], cvel[bf, 1], cvel[bf, 2]
+        y0, y1, y2 = Rf[1], Rf[4], Rf[7]
+        c = prm[P_EQ517_IYY] * q
+        wrench[W_FUS, 3] += c * (w1 * y2 - w2 * y1)
+        wrench[W_FUS, 4] += c * (w2 * y0 - w0 * y2)
+        wrench[W_FUS, 5] += c * (w0 * y1 - w1 * y0)
 
     if prm[P_APPLY] != 0.0:
         for row in range(4):

@@ -47,7 +47,8 @@ class AeroCallback:
     """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, wing, vehicle,
-                 wind_w=(0.0, 0.0, 0.0), apply=True, rigid=False, pitch_rate_damping_nms=0.0):
+                 wind_w=(0.0, 0.0, 0.0), apply=True, rigid=False, pitch_rate_damping_nms=0.0,
+                 eq517_extra_iyy_kgm2=0.0):
         self.model, self.data, self.wing = model, data, wing
         name2id = lambda n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n)
         fus = name2id("fuselage")
@@ -96,7 +97,8 @@ class AeroCallback:
         # apply = the aero loads act. The rigid model's eq 3.18 wing inertia
         # force is not aerodynamic: it acts with aero off too.
         prm[K.P_AERO] = 1.0 if apply else 0.0
-        prm[K.P_APPLY] = 1.0 if (apply or rigid) else 0.0
+        prm[K.P_APPLY] = 1.0 if (apply or rigid or pitch_rate_damping_nms) else 0.0
+        prm[K.P_EQ517_IYY] = eq517_extra_iyy_kgm2
         prm[K.P_RIGID] = 1.0 if rigid else 0.0
         prm[K.P_WING_MASS] = vehicle.wing.mass_kg
         prm[K.P_WING_CG_R] = vehicle.wing.cg_from_hinge_m

@@ -103,7 +103,8 @@ class FlightLogger:
         m = sim.model
         n_st = sim.wing.n_stations
         self.layouts = {name: MessageLayout.build(name, nq=m.nq, strips=n_st) for name in TOPICS.values()}
-        schemas = [(topic, f"fwuav.{msg}", schema_data()) for topic, msg in TOPICS.items()]
+        schemas = [(topic, f"fwuav.{msg}", schema_data()) for topic, msg in TOPICS.items()
+                   if topic != "/control" or sim.controller is not None]
         schemas += [(topic, cls.DESCRIPTOR.full_name, build_file_descriptor_set(cls).SerializeToString())
                     for topic, cls in FOXGLOVE_TOPICS.items()]
         sink_cls = ProcessSink if background else McapSink

@@ -141,8 +141,10 @@ class Simulation:
         self.data = mujoco.MjData(self.model)
         self.wing = WingPair(vehicle, config.freq_hz, config.strips)
         self.kin = self.wing.kinematics
-        self.callback = AeroCallback(self.model, self.data, self.wing, vehicle, apply=config.aero,
-                                     rigid=self.rigid, pitch_rate_damping_nms=config.pitch_rate_damping_nms)
+        self.callback = AeroCallback(
+            self.model, self.data, self.wing, vehicle, apply=config.aero, rigid=self.rigid,
+            pitch_rate_damping_nms=config.pitch_rate_damping_nms,
+            eq517_extra_iyy_kgm2=vehicle.vehicle.inertia_yy_kgm2 if config.pitch_damping_eq517 else 0.0)
         m = self.model
         self.fuselage_id = m.body("fuselage").id
         self._free_qpos = m.joint("root").qposadr[0]

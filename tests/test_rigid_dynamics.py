@@ -307,8 +307,10 @@ def test_pitch_rate_damping_is_minus_c_q(vehicle, inertia):
 
 
 def _rigid_accel(vehicle, omega_b, M_b, eq517):
-    """Rigid body (aero and gravity off, no callback installed): body-axes
-    angular acceleration under an applied body moment M_b at rates omega_b."""
+    """Rigid body (aero and gravity off): body-axes angular acceleration under
+    an applied body moment M_b at rates omega_b. The callback is installed:
+    the eq 5.17 option is the model's doubled I_yy plus the kernel's
+    gyroscopic correction."""
     cfg = FlightConfig.from_case(vehicle, "trim-3hz", duration_s=0.1, inertia="rigid", aero=False,
                                  gravity=False, speed_mps=0.0, pitch_damping_eq517=eq517)
     sim = Simulation(vehicle, cfg)
@@ -318,7 +320,8 @@ def _rigid_accel(vehicle, omega_b, M_b, eq517):
     d.qvel[fv + 3:fv + 6] = omega_b
     d.qfrc_applied[:] = 0.0
     d.qfrc_applied[fv + 3:fv + 6] = M_b
-    mujoco.mj_forward(m, d)
+    with sim:
+        mujoco.mj_forward(m, d)
     return d.qacc[fv + 3:fv + 6].copy()
 
 

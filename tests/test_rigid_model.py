@@ -131,7 +131,7 @@ def test_rigid_model_is_one_body_of_the_vehicle_files_inertia(vehicle, rigid):
     fuselage + 2 wings = 0.270 + 2 x 0.033 = 0.336 kg (to 1e-15 kg) with its
     CoM at its origin and exactly the vehicle file's inertia (to 1e-15 kg m^2,
     round-off of MuJoCo's principal-axes storage); each wing body has the
-    placeholder mass wing_placeholder_mass_kg = 1e-7 kg; the tail is welded
+    placeholder mass wing_placeholder_mass_kg (1e-9 kg, below 1e-6 of a wing); the tail is welded
     (no tail_pitch joint) and massless; there are no actuators (nu = 0) and
     the only joints are the free root and the two posed flap hinges."""
     m, _ = rigid
@@ -141,7 +141,7 @@ def test_rigid_model_is_one_body_of_the_vehicle_files_inertia(vehicle, rigid):
     np.testing.assert_allclose(m.body_ipos[fus], np.zeros(3), rtol=0, atol=0)
     np.testing.assert_allclose(_body_full_inertia(m, fus), vehicle_inertia(vehicle), rtol=0, atol=1e-15)
     m0 = vehicle.rigid.wing_placeholder_mass_kg
-    assert m0 == 1e-7
+    assert 0.0 < m0 < 1e-6 * vehicle.wing.mass_kg
     for name in ("wing_left", "wing_right"):
         assert m.body(name).mass[0] == pytest.approx(m0, rel=1e-12)
     assert m.body("tail").mass[0] == 0.0
@@ -151,17 +151,17 @@ def test_rigid_model_is_one_body_of_the_vehicle_files_inertia(vehicle, rigid):
 
 def test_rigid_composite_differs_from_the_file_only_by_the_placeholders(vehicle, rigid):
     """The rigid model's whole subtree (one body plus the two placeholder
-    wings) is the vehicle file's tensor to within what 2 x 1e-7 kg at the
-    wings' distance can add: m0 (k^2 + (y_h + k)^2 + z_h^2) per wing with the
-    radius of gyration k = 0.245 m, together 2.6e-8 kg m^2; its mass is 0.336 kg +
-    2e-7 kg."""
+    wings) is the vehicle file's tensor to within what the two placeholder
+    masses m0 at the wings' distance can add: m0 (k^2 + (y_h + k)^2 + z_h^2)
+    per wing with the radius of gyration k = 0.245 m (0.26 m0 kg m^2 in all);
+    its mass is 0.336 kg + 2 m0."""
     m, d = rigid
     fus = m.body("fuselage").id
     I, _ = composite_inertia(m, d, fus)
     w = vehicle.wing
     m0 = vehicle.rigid.wing_placeholder_mass_kg
     bound = 2 * m0 * (w.radius_of_gyration_m ** 2 + (w.hinge_y_m + w.radius_of_gyration_m) ** 2 + w.hinge_z_m ** 2)
-    assert bound == pytest.approx(2.6e-8, rel=0.01)
+    assert bound == pytest.approx(0.26 * m0, rel=0.01)
     assert np.abs(I - vehicle_inertia(vehicle)).max() < bound
     assert m.body_subtreemass[fus] == pytest.approx(0.336 + 2 * m0, abs=1e-15)
 
