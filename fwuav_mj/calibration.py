@@ -233,8 +233,9 @@ def write_values(path, values: dict, vehicle, command: str) -> None:
             reason = p.source
             if reason.startswith("calibrated:"):
                 reason = reason.split("; from ", 1)[1] if "; from " in reason else reason
-            tail = re.sub(r",\s*estimate\s*=\s*[^,}]+", "", mm.group("tail"))
-            tail = tail.replace(" }", f", estimate = {estimate!r} }}", 1) if tail.rstrip().endswith("}") else tail
+            tail = re.sub(r",\s*estimate\s*=\s*[^,}\s]+\s*", "", mm.group("tail")).rstrip()
+            if tail.endswith("}"):
+                tail = tail[:-1].rstrip() + f", estimate = {estimate!r} }}"
             lines[i] = (f"{mm.group('head')}{float(value)!r}{mm.group('mid')}"
                         f"\"calibrated: {command}; from {reason}\"{tail}")
     path.write_text("\n".join(lines) + "\n")
