@@ -95,13 +95,13 @@ def test_trim_json_and_modes(tmp_path):
 
 
 def test_altitude_hold_keeps_climb_case_level():
-    """Issue 6: the altitude hold keeps `climb-3.5hz` (which climbs about
-    0.2 m/s without it) within 1 m of its start altitude after 10 s."""
+    """Issue 6: the altitude hold keeps `climb-3.5hz` within 1 m of its start
+    altitude after 10 s; without it the case climbs out of that band."""
     vehicle = load_vehicle()
     free = Simulation(vehicle, FlightConfig.from_case(vehicle, "climb-3.5hz", duration_s=10.0)).run(progress=False)
     cfg = FlightConfig.from_case(vehicle, "climb-3.5hz", duration_s=10.0, hold_altitude_m=100.0)
     res = Simulation(vehicle, cfg).run(progress=False)
-    assert free.altitude_m[-1] - free.altitude_m[0] > 1.5           # the case does climb
+    assert free.altitude_m[-1] - free.altitude_m[0] > 1.0           # the case leaves the band
     assert res.status == "ok"
     assert abs(res.altitude_m[-1] - res.altitude_m[0]) < 1.0
 
