@@ -90,7 +90,8 @@ S_UX, S_UZ, S_TWIST, S_FX, S_FZ, S_AMZ, S_GAMMA, S_AI, S_AE, S_V, S_HDDOT = rang
 N_ST = 11
 # Scalar outputs ``sc``.
 C_PHI, C_PHI_DOT, C_PHI_DDOT, C_W_DOWN, C_TAIL_ANGLE, C_TAIL_LIFT, C_TAIL_SPEED = range(7)
-N_SC = 7
+C_HINGE_L, C_HINGE_R = 7, 8   # aero + added-mass moment about each flap axis, wing up +, N m
+N_SC = 9
 
 
 @njit(cache=True)
@@ -262,6 +263,8 @@ def vehicle_loads(t, xpos, xmat, cvel, subtree_com, cdof, qfrc, ints, static, ou
             fz += gz
             tx += ry * gz
             tz -= ry * gx
+        # tx is about the wing frame's x; the right wing's flap axis is -x.
+        sc[C_HINGE_L if wing == 0 else C_HINGE_R] = tx if wing == 0 else -tx
         R = pose[wing, 0:9]
         row = W_WING_L if wing == 0 else W_WING_R
         for i in range(3):

@@ -319,8 +319,15 @@ def numbers_from_rows(raw: np.ndarray, sim) -> dict:
         flight_path_deg=deg(dv["flight_path_rad"]), altitude_m=com[:, 2], climb_rate_mps=col("com_vel_w_mps")[:, 2],
         force_b_N=to_b(total_f_w), moment_b_Nm=to_b(moment_about_com.sum(axis=1)),
         fuselage_position_w_m=col("fus_pos_w_m"), qpos=qpos)
-    torque = np.stack([act[:, 0] + act[:, 1], act[:, 2] + act[:, 3]], axis=1)
-    rate = col("flap_rate_radps")
+    if sim.rigid:
+        # No servos in the thesis model: the drive torque the flap law needs,
+        # I_hinge phi_ddot - M_aero (as aero.held_fixed estimates it).
+        w = sim.vehicle.wing
+        i_hinge = w.mass_kg * w.radius_of_gyration_m ** 2
+        torque = i_hinge * sc[:, K.C_PHI_DDOT][:, None] - sc[:, [K.C_HINGE_L, K.C_HINGE_R]]
+    else:
+        torque = np.stack([act[:, 0] + act[:, 1], act[:, 2] + act[:, 3]], axis=1)
+    rate = col("flap_rate_radps") if not sim.rigid else np.repeat(sc[:, K.C_PHI_DOT][:, None], 2, axis=1)
     wings = dict(
         t_s=raw[:, 0], phi_rad=sc[:, K.C_PHI], phi_dot_radps=sc[:, K.C_PHI_DOT],
         phi_ddot_radps2=sc[:, K.C_PHI_DDOT], downstroke_weight=sc[:, K.C_W_DOWN],

@@ -19,7 +19,8 @@ CHANNELS = {
     "flap_angle_rad": 2,     # hinge angles, left and right (phi_w up +)
     "flap_rate_radps": 2,
     "tail_joint_rad": 1,     # tail hinge angle (0 without a tail)
-    "aero_scalars": 7,       # aero_kernel sc: phi, phi_dot, phi_ddot, w_down, tail angle, tail lift, tail speed
+    "aero_scalars": 9,       # aero_kernel sc: phi, phi_dot, phi_ddot, w_down, tail angle, tail lift, tail speed,
+                             # hinge moments left, right
     "wrench_w": 36,          # aero_kernel wrench (4 x 9): wings, tail, fuselage (force, torque, point)
     "actuator_force": 5,     # flap_left, flap_left_rate, flap_right, flap_right_rate, tail (N m)
     "control": 5,            # altitude hold: ref (m), error (m), pitch cmd (rad), tail cmd (rad), integral (m s)
