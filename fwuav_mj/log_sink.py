@@ -14,6 +14,7 @@ then incomplete but every flushed chunk is readable (``fwuav recover``).
 """
 from __future__ import annotations
 
+import os
 import pickle
 import queue
 import signal
@@ -23,55 +24,64 @@ import threading
 import time
 
 import numpy as np
-from mcap.writer import CompressionType, Writer
 
 FLUSH_S = 1.0
 
 
 class McapSink:
-    """Writes commands to an MCAP file; flushes at least every FLUSH_S of wall time."""
+    """Writes commands to an MCAP file; flushes at least every FLUSH_S of wall time.
 
-    def __init__(self, path: str, library: str, schemas: list, flush_s: float = FLUSH_S):
-        """schemas: [(topic, schema_name, schema_data)], one channel per topic."""
-        self._fh = open(path, "wb")
-        # LZ4: about 3x faster than zstd here, and read by Foxglove and the mcap tools.
-        self.writer = Writer(self._fh, compression=CompressionType.LZ4, chunk_size=4 * 1024 * 1024)
-        self.writer.start(profile="", library=library)
-        self.channels = {}
-        ids = {}
-        for topic, name, data in schemas:
-            if name not in ids:
-                ids[name] = self.writer.register_schema(name=name, encoding="protobuf", data=data)
-            self.channels[topic] = self.writer.register_channel(topic=topic, message_encoding="protobuf",
-                                                                schema_id=ids[name])
+    The writer is Foxglove's SDK (foxglove-sdk, compiled): ~2 us a message,
+    where the pure-Python mcap writer takes 4-8 us. Reading, recovery and
+    validation use the mcap package. Each file has its own SDK Context, so
+    its channels log to it alone.
+    """
+
+    def __init__(self, path: str, library: str, schemas: list, flush_s: float = FLUSH_S, context=None):
+        """schemas: [(topic, schema_name, schema_data)], one channel per topic;
+        context: a fwuav_mj.log_encode.LogContext for batch()."""
+        import foxglove
+        from foxglove.mcap import MCAPCompression, MCAPWriteOptions
+
+        self._ctx = foxglove.Context()
+        # LZ4: fast to write, read by Foxglove and the mcap tools.
+        options = MCAPWriteOptions(compression=MCAPCompression.Lz4, chunk_size=4 * 1024 * 1024,
+                                   profile="")
+        self.writer = foxglove.open_mcap(path, allow_overwrite=True, context=self._ctx, writer_options=options)
+        self.library = library
+        self.channels = {topic: foxglove.Channel(topic, schema=foxglove.Schema(name=name, encoding="protobuf",
+                                                                                data=data),
+                                                 message_encoding="protobuf", context=self._ctx)
+                         for topic, name, data in schemas}
         self.flush_s = flush_s
         self._last_flush = time.perf_counter()
         self.closed = False
+        self.context = context
+        self._layouts = None
+
+    def batch(self, num_raw, tf_raw, strip_raw, strips) -> None:
+        """Encode and write a batch of recorder rows (fwuav_mj.log_encode)."""
+        from fwuav_mj.log_encode import encode_batch, layouts_for
+        if self._layouts is None:
+            self._layouts = layouts_for(self.context, ("State", "Wings", "WingStrips", "Tail", "Control"))
+        for topic, t_ns, payload in encode_batch(self.context, self._layouts, num_raw, tf_raw, strip_raw, strips):
+            self.messages(topic, t_ns, payload)
 
     def messages(self, topic: str, t_ns, payload) -> None:
         """Messages of one topic: t_ns (n,) int log times, payload (n, size) uint8 rows
         or a list of bytes."""
-        ch = self.channels[topic]
-        add = self.writer.add_message
+        log = self.channels[topic].log
         rows = payload if isinstance(payload, list) else [r.tobytes() for r in payload]
         for t, data in zip(np.asarray(t_ns).tolist(), rows):
-            add(ch, t, data, t)
+            log(data, log_time=t)
         if time.perf_counter() - self._last_flush >= self.flush_s:
             self.flush()
 
-    def transforms(self, topic: str, t_ns, frames) -> None:
-        """foxglove.FrameTransforms messages from arrays.
-
-        frames: [(parent, child, positions (n, 3), quaternions (n, 4) w-first)].
-        """
-        from fwuav_mj.foxglove import frame_transforms
-        self.messages(topic, t_ns, frame_transforms(t_ns, frames))
-
     def metadata(self, name: str, data: dict) -> None:
-        self.writer.add_metadata(name, data)
+        self.writer.write_metadata(name, {str(k): str(v) for k, v in data.items()})
 
     def attachment(self, name: str, media_type: str, data: bytes, time_ns: int) -> None:
-        self.writer.add_attachment(time_ns, 0, name, media_type, data)
+        self.writer.attach(log_time=0, create_time=int(time_ns), name=name, media_type=media_type, data=data)
 
     def flush(self) -> None:
         self.writer.flush()
@@ -79,16 +89,18 @@ class McapSink:
 
     def finish(self) -> None:
         if not self.closed:
-            self.writer.finish()
-            self._fh.close()
+            self.writer.close()
+            for ch in self.channels.values():
+                ch.close()
             self.closed = True
 
     def abandon(self) -> None:
-        """Flush what there is and close without the footer (parent died)."""
+        """Flush what there is and stop without the footer (the parent died):
+        the file stays as a kill leaves it, readable and recoverable."""
         if not self.closed:
             self.writer.flush()
-            self._fh.close()
             self.closed = True
+            os._exit(0)   # no finalizers: they would write the footer
 
 
 def _read_exact(stream, n: int) -> bytes | None:
@@ -195,19 +207,19 @@ def prestart() -> None:
 class ProcessSink:
     """A McapSink in the shared writer process, with the same methods."""
 
-    def __init__(self, path: str, library: str, schemas: list, flush_s: float = FLUSH_S):
+    def __init__(self, path: str, library: str, schemas: list, flush_s: float = FLUSH_S, context=None):
         self._w = shared()
         if self._w.busy:
             raise RuntimeError("another log is being written in this process")
         self._w.busy = True
         self.closed = False
-        self._w.send("open", str(path), library, schemas, flush_s)
+        self._w.send("open", str(path), library, schemas, flush_s, context)
+
+    def batch(self, num_raw, tf_raw, strip_raw, strips):
+        self._w.send("batch", num_raw, tf_raw, strip_raw, strips)
 
     def messages(self, topic, t_ns, payload):
         self._w.send("messages", topic, np.asarray(t_ns), payload)
-
-    def transforms(self, topic, t_ns, frames):
-        self._w.send("transforms", topic, np.asarray(t_ns), frames)
 
     def metadata(self, name, data):
         self._w.send("metadata", name, data)

@@ -35,8 +35,8 @@ from mcap_protobuf.schema import build_file_descriptor_set
 from fwuav_mj import __version__
 from fwuav_mj import aero_kernel as K
 from fwuav_mj.foxglove import scene_update
-from fwuav_mj.frames import axis_angle_quats, quat_mul_batch, world_to_body_batch
-from fwuav_mj.log_schema import MessageLayout, schema_data
+from fwuav_mj.log_encode import LogContext
+from fwuav_mj.log_schema import schema_data
 from fwuav_mj.log_sink import McapSink, ProcessSink
 from fwuav_mj.recorder import SLICES
 from fwuav_mj.summary import derive
@@ -45,7 +45,6 @@ LIBRARY = f"fwuav-mj {__version__}"
 TOPICS = {"/state": "State", "/wings": "Wings", "/wings/strips": "WingStrips", "/tail": "Tail",
           "/control": "Control"}
 FOXGLOVE_TOPICS = {"/tf": FrameTransforms, "/scene": SceneUpdate}
-CHILD_BODIES = ("wing_left", "wing_right", "tail")
 
 
 def git_commit(path: Path) -> str | None:
@@ -75,10 +74,6 @@ def default_log_path(case: str | None, logs_dir: str | Path = "logs") -> Path:
     return Path(logs_dir) / f"{case or 'flight'}-{stamp}.mcap"
 
 
-def _ns(t_s) -> np.ndarray:
-    return np.round(np.asarray(t_s) * 1e9).astype(np.int64)
-
-
 class FlightLogger:
     """Logs one Simulation run. Use ``sim.run(on_step=logger.on_step)`` then
     ``logger.finish(result)``; or ``with FlightLogger(...) as log:``.
@@ -102,13 +97,13 @@ class FlightLogger:
         self.flush_s = flush_s
         m = sim.model
         n_st = sim.wing.n_stations
-        self.layouts = {name: MessageLayout.build(name, nq=m.nq, strips=n_st) for name in TOPICS.values()}
         schemas = [(topic, f"fwuav.{msg}", schema_data()) for topic, msg in TOPICS.items()
                    if topic != "/control" or sim.controller is not None]
         schemas += [(topic, cls.DESCRIPTOR.full_name, build_file_descriptor_set(cls).SerializeToString())
                     for topic, cls in FOXGLOVE_TOPICS.items()]
         sink_cls = ProcessSink if background else McapSink
-        self.sink = sink_cls(str(self.path), LIBRARY, schemas, flush_s)
+        self.context = LogContext.from_sim(sim)
+        self.sink = sink_cls(str(self.path), LIBRARY, schemas, flush_s, self.context)
         self._write_start_metadata(extra_config or {})
         self._write_scene()
         self._strips = np.zeros((0, 4, n_st))
@@ -122,8 +117,6 @@ class FlightLogger:
         self._last_send = time.perf_counter()
         self.finished = False
         self.write_time_s = 0.0  # wall time spent encoding and writing
-        self._child_ids = [m.body(n).id if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n) >= 0 else -1
-                           for n in CHILD_BODIES]
 
     # -- start ----------------------------------------------------------------
     def _write_start_metadata(self, extra: dict) -> None:
@@ -197,57 +190,19 @@ class FlightLogger:
         self.write_time_s += self._last_send - t0
 
     def _write_pending(self) -> None:
+        """Send every recorded row not yet sent to the sink, which encodes them."""
         rec = self.sim.recorder
         end = rec.count
         start = self._next_row
         if end <= start:
             return
-        rows = np.arange(start, end)
         self._next_row = end
-        num = rows[rows % self.every == 0]
-        if num.size:
-            self._write_numbers(rec.data[num])
-        tf = rows[rows % self.every_3d == 0]
-        if tf.size:
-            self._write_tf(rec.data[tf])
-        if self._strip_rows:
-            n = len(self._strip_rows)
-            self._write_strips(rec.data[self._strip_rows], self._strips[:n])
-            self._strip_rows = []
-
-    def _add(self, topic: str, t_ns: np.ndarray, payload: np.ndarray) -> None:
-        self.sink.messages(topic, t_ns, payload)
-
-    def _write_numbers(self, raw: np.ndarray) -> None:
-        sim = self.sim
-        cols = numbers_from_rows(raw, sim)
-        t_ns = _ns(raw[:, 0])
-        for topic, name in (("/state", "State"), ("/wings", "Wings"), ("/tail", "Tail"), ("/control", "Control")):
-            if (name == "Tail" and not sim.has_tail) or (name == "Control" and sim.controller is None):
-                continue
-            self._add(topic, t_ns, self.layouts[name].encode(cols[name]))
-
-    def _write_strips(self, raw: np.ndarray, strips: np.ndarray) -> None:
-        cols = dict(t_s=raw[:, 0], lift_per_span_Npm=strips[:, 0], alpha_e_rad=strips[:, 1],
-                    gamma_m2ps=strips[:, 2], twist_rad=strips[:, 3])
-        self._add("/wings/strips", _ns(raw[:, 0]), self.layouts["WingStrips"].encode(cols))
-
-    def _write_tf(self, raw: np.ndarray) -> None:
-        m = self.sim.model
-        qpos = qpos_from_rows(raw, self.sim)
-        frames = [("world", "fuselage", raw[:, SLICES["fus_pos_w_m"]], raw[:, SLICES["quat_wxyz"]])]
-        for name, b in zip(CHILD_BODIES, self._child_ids):
-            if b < 0:
-                continue
-            j = m.body_jntadr[b]
-            if j < 0:   # welded (the rigid model's tail)
-                rot = np.broadcast_to(m.body_quat[b], (raw.shape[0], 4))
-            else:
-                rot = quat_mul_batch(m.body_quat[b], axis_angle_quats(m.jnt_axis[j], qpos[:, m.jnt_qposadr[j]]))
-            frames.append(("fuselage", name, np.broadcast_to(m.body_pos[b], (raw.shape[0], 3)), rot))
-        # The sink builds the protobuf messages (in the writer process).
-        self.sink.transforms("/tf", _ns(raw[:, 0]), [(p, c, np.ascontiguousarray(x), np.ascontiguousarray(q))
-                                                      for p, c, x, q in frames])
+        first_num = -(-start // self.every) * self.every
+        first_tf = -(-start // self.every_3d) * self.every_3d
+        n = len(self._strip_rows)
+        self.sink.batch(rec.data[first_num:end:self.every], rec.data[first_tf:end:self.every_3d],
+                        rec.data[self._strip_rows], self._strips[:n].copy())
+        self._strip_rows = []
 
     # -- end ------------------------------------------------------------------
     def finish(self, result=None, status: str | None = None, message: str = "") -> None:
@@ -280,68 +235,3 @@ def _qpos_names(model) -> list[str]:
         for k in range(width):
             names[adr + k] = f"{name}[{k}]" if width > 1 else name
     return names
-
-
-def qpos_from_rows(raw: np.ndarray, sim) -> np.ndarray:
-    """The model's qpos (n, nq) at recorder rows (n, WIDTH): free joint, hinges."""
-    qpos = np.zeros((raw.shape[0], sim.model.nq))
-    free = sim._free_qpos
-    qpos[:, free:free + 3] = raw[:, SLICES["fus_pos_w_m"]]
-    qpos[:, free + 3:free + 7] = raw[:, SLICES["quat_wxyz"]]
-    qpos[:, sim._flap_qpos] = raw[:, SLICES["flap_angle_rad"]]
-    if sim._tail_qpos is not None:
-        qpos[:, sim._tail_qpos] = raw[:, SLICES["tail_joint_rad"]][:, 0]
-    return qpos
-
-
-def numbers_from_rows(raw: np.ndarray, sim) -> dict:
-    """Columns of the State, Wings and Tail messages for recorder rows (n, WIDTH)."""
-    n = raw.shape[0]
-    col = lambda name: raw[:, SLICES[name]]
-    dv = derive(raw)
-    R = dv["R_b_to_w"]
-    to_b = lambda v_w: world_to_body_batch(R, v_w)
-    com = col("com_w_m")
-    wr = col("wrench_w").reshape(n, 4, 9)
-    f = wr[:, :, 0:3]
-    moment_about_com = wr[:, :, 3:6] + np.cross(wr[:, :, 6:9] - com[:, None, :], f)
-    weight = sim.vehicle.total_mass_kg * sim.model.opt.gravity
-    total_f_w = f.sum(axis=1) + weight[None, :]
-    deg = np.degrees
-    sc = col("aero_scalars")
-    qpos = qpos_from_rows(raw, sim)
-    act = col("actuator_force")
-    state = dict(
-        t_s=raw[:, 0], position_w_m=com, quat_wxyz=col("quat_wxyz"),
-        euler_deg=deg(np.stack([dv["roll_rad"], dv["pitch_rad"], dv["yaw_rad"]], axis=1)),
-        vel_w_mps=col("com_vel_w_mps"), vel_b_mps=dv["vel_b_mps"], omega_b_radps=col("omega_b_radps"),
-        airspeed_mps=dv["airspeed_mps"], aoa_deg=deg(dv["aoa_rad"]), sideslip_deg=deg(dv["sideslip_rad"]),
-        flight_path_deg=deg(dv["flight_path_rad"]), altitude_m=com[:, 2], climb_rate_mps=col("com_vel_w_mps")[:, 2],
-        force_b_N=to_b(total_f_w), moment_b_Nm=to_b(moment_about_com.sum(axis=1)),
-        fuselage_position_w_m=col("fus_pos_w_m"), qpos=qpos)
-    if sim.rigid:
-        # No servos in the thesis model: the drive torque the flap law needs,
-        # I_hinge phi_ddot - M_aero (as aero.held_fixed estimates it).
-        w = sim.vehicle.wing
-        i_hinge = w.mass_kg * w.radius_of_gyration_m ** 2
-        torque = i_hinge * sc[:, K.C_PHI_DDOT][:, None] - sc[:, [K.C_HINGE_L, K.C_HINGE_R]]
-    else:
-        torque = np.stack([act[:, 0] + act[:, 1], act[:, 2] + act[:, 3]], axis=1)
-    rate = col("flap_rate_radps") if not sim.rigid else np.repeat(sc[:, K.C_PHI_DOT][:, None], 2, axis=1)
-    wings = dict(
-        t_s=raw[:, 0], phi_rad=sc[:, K.C_PHI], phi_dot_radps=sc[:, K.C_PHI_DOT],
-        phi_ddot_radps2=sc[:, K.C_PHI_DDOT], downstroke_weight=sc[:, K.C_W_DOWN],
-        flap_angle_rad=col("flap_angle_rad"), flap_rate_radps=rate,
-        force_left_b_N=to_b(f[:, K.W_WING_L]), moment_left_b_Nm=to_b(moment_about_com[:, K.W_WING_L]),
-        force_right_b_N=to_b(f[:, K.W_WING_R]), moment_right_b_Nm=to_b(moment_about_com[:, K.W_WING_R]),
-        actuator_torque_Nm=torque, actuator_power_W=torque * rate, power_W=(torque * rate).sum(axis=1))
-    ctl = col("control")
-    tail = dict(
-        t_s=raw[:, 0], angle_deg=deg(sc[:, K.C_TAIL_ANGLE]), joint_angle_deg=deg(col("tail_joint_rad")),
-        lift_N=sc[:, K.C_TAIL_LIFT], moment_Nm=-to_b(moment_about_com[:, K.W_TAIL])[:, 1],
-        speed_mps=sc[:, K.C_TAIL_SPEED], force_b_N=to_b(f[:, K.W_TAIL]),
-        command_deg=deg(ctl[:, 3]) if sim.controller is not None else deg(col("tail_joint_rad")),
-        actuator_torque_Nm=act[:, 4])
-    control = dict(t_s=raw[:, 0], altitude_ref_m=ctl[:, 0], altitude_error_m=ctl[:, 1],
-                   pitch_cmd_deg=deg(ctl[:, 2]), tail_cmd_deg=deg(ctl[:, 3]), altitude_integral_m_s=ctl[:, 4])
-    return dict(State=state, Wings=wings, Tail=tail, Control=control)

@@ -113,7 +113,7 @@ class CycleMap:
 
     def cycle_means(self, x) -> dict:
         """Means over one cycle from x: V, alpha, theta, gamma, climb rate, tail angle, power."""
-        from fwuav_mj.logger import numbers_from_rows
+        from fwuav_mj.log_encode import LogContext, numbers_from_rows
         from fwuav_mj.recorder import SLICES
         from fwuav_mj.summary import FlightResult
 
@@ -126,7 +126,7 @@ class CycleMap:
         finally:
             sim.config = cfg
         rows = res.raw[:-1]                      # one full cycle: steps samples
-        wings = numbers_from_rows(rows, sim)["Wings"]
+        wings = numbers_from_rows(rows, LogContext.from_sim(sim))["Wings"]
         n = rows.shape[0]
         deg = math.degrees
         return dict(
