@@ -34,7 +34,7 @@ def _stepping_us(sim: Simulation, steps: int, repeats: int, with_aero: bool) -> 
     return best * 1e6
 
 
-def logging_overhead(sim: Simulation, log_dir, repeats: int = 3) -> dict:
+def logging_overhead(sim: Simulation, log_dir, repeats: int = 5) -> dict:
     """Median wall time of the whole run without and with the MCAP log.
 
     The logged time counts everything logging adds: the logger's start

@@ -93,12 +93,13 @@ def tf_frames(raw: np.ndarray, ctx: LogContext) -> list:
     return frames
 
 
-def encode_batch(ctx: LogContext, layouts: dict, num_raw, tf_raw, strip_raw, strips):
+def encode_batch(ctx: LogContext, layouts: dict, num_raw, tf_raw, strip_t_s, strips):
     """Messages of one batch: [(topic, t_ns (n,), payload)] where payload is an
     (n, size) uint8 array of serialized messages, or for /tf a list of bytes.
 
-    num_raw, tf_raw, strip_raw: recorder rows at the number, /tf and strip
-    rates; strips (n_strip, 4, 2N): lift per span, alpha_e, Gamma, twist.
+    num_raw, tf_raw: recorder rows at the number and /tf rates; strip_t_s
+    (n_strip,) the strip samples' times and strips (n_strip, 4, 2N) their
+    lift per span, alpha_e, Gamma, twist.
     """
     from fwuav_mj.foxglove import frame_transforms
 
@@ -113,10 +114,10 @@ def encode_batch(ctx: LogContext, layouts: dict, num_raw, tf_raw, strip_raw, str
     if len(tf_raw):
         t_ns = _ns(tf_raw[:, 0])
         out.append(("/tf", t_ns, frame_transforms(t_ns, tf_frames(tf_raw, ctx))))
-    if len(strip_raw):
-        cols = dict(t_s=strip_raw[:, 0], lift_per_span_Npm=strips[:, 0], alpha_e_rad=strips[:, 1],
+    if len(strip_t_s):
+        cols = dict(t_s=strip_t_s, lift_per_span_Npm=strips[:, 0], alpha_e_rad=strips[:, 1],
                     gamma_m2ps=strips[:, 2], twist_rad=strips[:, 3])
-        out.append(("/wings/strips", _ns(strip_raw[:, 0]), layouts["WingStrips"].encode(cols)))
+        out.append(("/wings/strips", _ns(strip_t_s), layouts["WingStrips"].encode(cols)))
     return out
 
 

@@ -59,12 +59,12 @@ class McapSink:
         self.context = context
         self._layouts = None
 
-    def batch(self, num_raw, tf_raw, strip_raw, strips) -> None:
+    def batch(self, num_raw, tf_raw, strip_t_s, strips) -> None:
         """Encode and write a batch of recorder rows (fwuav_mj.log_encode)."""
         from fwuav_mj.log_encode import encode_batch, layouts_for
         if self._layouts is None:
             self._layouts = layouts_for(self.context, ("State", "Wings", "WingStrips", "Tail", "Control"))
-        for topic, t_ns, payload in encode_batch(self.context, self._layouts, num_raw, tf_raw, strip_raw, strips):
+        for topic, t_ns, payload in encode_batch(self.context, self._layouts, num_raw, tf_raw, strip_t_s, strips):
             self.messages(topic, t_ns, payload)
 
     def messages(self, topic: str, t_ns, payload) -> None:
@@ -215,8 +215,8 @@ class ProcessSink:
         self.closed = False
         self._w.send("open", str(path), library, schemas, flush_s, context)
 
-    def batch(self, num_raw, tf_raw, strip_raw, strips):
-        self._w.send("batch", num_raw, tf_raw, strip_raw, strips)
+    def batch(self, num_raw, tf_raw, strip_t_s, strips):
+        self._w.send("batch", num_raw, tf_raw, strip_t_s, strips)
 
     def messages(self, topic, t_ns, payload):
         self._w.send("messages", topic, np.asarray(t_ns), payload)

@@ -19,6 +19,7 @@ status.
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 import json
 import math
 import platform
@@ -47,6 +48,7 @@ TOPICS = {"/state": "State", "/wings": "Wings", "/wings/strips": "WingStrips", "
 FOXGLOVE_TOPICS = {"/tf": FrameTransforms, "/scene": SceneUpdate}
 
 
+@functools.lru_cache(maxsize=None)
 def git_commit(path: Path) -> str | None:
     """The repository's HEAD commit (with '-dirty' if modified), or None."""
     try:
@@ -144,7 +146,7 @@ class FlightLogger:
         )
         self.sink.metadata("run_start", start)
         now = time.time_ns()
-        self.sink.attachment("cleo11_compiled.xml", "application/xml", sim.spec.to_xml().encode(), now)
+        self.sink.attachment("cleo11_compiled.xml", "application/xml", sim.model_xml().encode(), now)
         # The XML rounds numbers to 6 digits; the binary model is the flown one exactly.
         mjb = np.empty(mujoco.mj_sizeModel(sim.model), dtype=np.uint8)
         mujoco.mj_saveModel(sim.model, None, mjb)
@@ -201,7 +203,7 @@ class FlightLogger:
         first_tf = -(-start // self.every_3d) * self.every_3d
         n = len(self._strip_rows)
         self.sink.batch(rec.data[first_num:end:self.every], rec.data[first_tf:end:self.every_3d],
-                        rec.data[self._strip_rows], self._strips[:n].copy())
+                        rec.data[self._strip_rows, 0], self._strips[:n].copy())
         self._strip_rows = []
 
     # -- end ------------------------------------------------------------------

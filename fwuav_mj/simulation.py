@@ -197,6 +197,14 @@ class Simulation:
         """(altitude_ref_m, altitude_error_m, pitch_cmd_rad, tail_cmd_rad, integral_m_s), or zeros."""
         return self.controller.terms if self.controller is not None else (0.0, 0.0, 0.0, 0.0, 0.0)
 
+    def _control_row(self) -> np.ndarray:
+        """control_terms() in a reused array (the recorder's row per step)."""
+        if not hasattr(self, "_control_buf"):
+            self._control_buf = np.zeros(5)
+        if self.controller is not None:
+            self._control_buf[:] = self.controller.terms
+        return self._control_buf
+
     def _tail_command(self) -> float:
         """The tail setting now: fixed, or the altitude hold's command."""
         if self.controller is None:
@@ -249,6 +257,12 @@ class Simulation:
     def com_position_w(self) -> np.ndarray:
         """Whole-vehicle centre of mass, world, m (current forward pass)."""
         return self.data.subtree_com[self.fuselage_id].copy()
+
+    def model_xml(self) -> str:
+        """The compiled model as MJCF text (computed once: the spec is fixed)."""
+        if getattr(self, "_model_xml", None) is None:
+            self._model_xml = self.spec.to_xml()
+        return self._model_xml
 
     def advance(self, n_steps: int) -> None:
         """Step n_steps without recording (the callback must be installed).
@@ -343,7 +357,7 @@ class Simulation:
                 t = d.time
                 rec.write(t, com, com_vel, fus_pos, quat, omega, d.qpos[flap_q], d.qvel[flap_v],
                           d.qpos[tail_q] if tail_q >= 0 else tail_fixed, cb.scalars, cb.wrench, d.actuator_force,
-                          np.asarray(self.control_terms()))
+                          self._control_row())
                 if on_step is not None and i % stride == 0:
                     on_step(self)
                 if i % 10 == 0:
