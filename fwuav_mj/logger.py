@@ -21,7 +21,6 @@ from __future__ import annotations
 import datetime as _dt
 import functools
 import json
-import math
 import platform
 import subprocess
 import time
@@ -39,8 +38,6 @@ from fwuav_mj.foxglove import scene_update
 from fwuav_mj.log_encode import LogContext
 from fwuav_mj.log_schema import schema_data
 from fwuav_mj.log_sink import McapSink, ProcessSink
-from fwuav_mj.recorder import SLICES
-from fwuav_mj.summary import derive
 
 LIBRARY = f"fwuav-mj {__version__}"
 TOPICS = {"/state": "State", "/wings": "Wings", "/wings/strips": "WingStrips", "/tail": "Tail",
@@ -97,8 +94,6 @@ class FlightLogger:
         self.strip_every = max(1, int(round(1.0 / (strip_rate_hz * dt))))
         self.every_3d = max(1, int(round(1.0 / (rate_3d_hz * dt))))
         self.flush_s = flush_s
-        m = sim.model
-        n_st = sim.wing.n_stations
         schemas = [(topic, f"fwuav.{msg}", schema_data()) for topic, msg in TOPICS.items()
                    if topic != "/control" or sim.controller is not None]
         schemas += [(topic, cls.DESCRIPTOR.full_name, build_file_descriptor_set(cls).SerializeToString())
@@ -108,7 +103,7 @@ class FlightLogger:
         self.sink = sink_cls(str(self.path), LIBRARY, schemas, flush_s, self.context)
         self._write_start_metadata(extra_config or {})
         self._write_scene()
-        self._strips = np.zeros((0, 4, n_st))
+        self._strips = np.zeros((0, 4, sim.wing.n_stations))
         self._strip_rows: list[int] = []
         self._next_row = 0
         # Batches go to the sink every send_s of wall time (the sink closes a

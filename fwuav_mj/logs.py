@@ -224,7 +224,6 @@ def recover(src, dst) -> dict:
     src, dst = Path(src), Path(dst)
     if src.resolve() == dst.resolve():
         raise InputError("recover: OUT must be a different file from IN")
-    schemas, channels = {}, {}
     kept = dict(messages=0, metadata=0, attachments=0)
     end_error = None
     had_end = False

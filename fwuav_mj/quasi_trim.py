@@ -18,7 +18,6 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from fwuav_mj import aero_kernel as K
 from fwuav_mj.frames import quat_from_euler
 from fwuav_mj.simulation import FlightConfig, Simulation
 

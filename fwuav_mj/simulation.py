@@ -14,7 +14,7 @@ import signal
 import sys
 import threading
 import time as _time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -22,7 +22,6 @@ import numpy as np
 from aero.errors import InputError, check_range
 from aero.kinematics import flap_state
 from aero.wing import WingPair
-from fwuav_mj import aero_kernel as K
 from fwuav_mj.callback import AeroCallback
 from fwuav_mj.frames import quat_from_euler
 from fwuav_mj.model import ModelOptions, build_spec

@@ -65,8 +65,7 @@ class CycleMap:
         self.period_s = 1.0 / config.freq_hz
         self.steps = int(round(self.period_s / config.dt_s))
         if abs(self.steps * config.dt_s - self.period_s) > 1e-9 * self.period_s:
-            # the map must start each cycle at the same flap phase
-            self.steps_exact = False
+            raise ValueError("CycleMap: dt must divide the flap period (see exact_dt)")
         self.evaluations = 0
 
     def set_state(self, x) -> None:
@@ -114,8 +113,6 @@ class CycleMap:
     def cycle_means(self, x) -> dict:
         """Means over one cycle from x: V, alpha, theta, gamma, climb rate, tail angle, power."""
         from fwuav_mj.log_encode import LogContext, numbers_from_rows
-        from fwuav_mj.recorder import SLICES
-        from fwuav_mj.summary import FlightResult
 
         sim = self.sim
         self.set_state(x)
@@ -140,6 +137,12 @@ class CycleMap:
             mean_power_W=float(wings["power_W"].mean()))
 
 
+def exact_dt(freq_hz: float, dt_s: float) -> float:
+    """The timestep nearest dt_s that divides the flap period exactly, so that
+    every shooting cycle ends at the same flap phase as it began."""
+    return 1.0 / (freq_hz * max(1, round(1.0 / (freq_hz * dt_s))))
+
+
 def label_modes(multipliers: np.ndarray, period_s: float) -> list[dict]:
     """Name the Floquet modes: the slowest pair phugoid, the fastest short period."""
     mus = list(multipliers)
@@ -161,14 +164,15 @@ def label_modes(multipliers: np.ndarray, period_s: float) -> list[dict]:
 def find_trim(vehicle, freq_hz: float, tail_pitch_deg=None, inertia: str = "multibody", dt_s: float = 1e-3,
               x0=None, tol: float = 1e-9, max_iter: int = 30, fd_scale: float = 1.0, case: str = "trim-3hz",
               log=None) -> TrimResult:
-    """Periodic trim at freq_hz by Newton shooting (module docstring).
+    """Periodic trim at freq_hz by Newton shooting (module docstring), with the
+    timestep nearest dt_s that divides the flap period.
 
     x0: starting state; default the thesis' initial conditions of the case
     (V0, alpha0 = theta0, q = 0). tol: on the max abs residual of P(x) - x.
     fd_scale scales FD_STEPS (for checks of the multipliers' sensitivity).
     """
     cfg = FlightConfig.from_case(vehicle, case, freq_hz=freq_hz, tail_pitch_deg=tail_pitch_deg, inertia=inertia,
-                                 dt_s=dt_s, duration_s=1.0)
+                                 dt_s=exact_dt(freq_hz, dt_s), duration_s=1.0)
     cmap = CycleMap(vehicle, cfg)
     if x0 is None:
         x0 = np.array([cfg.speed_mps, math.radians(cfg.aoa_deg), 0.0, math.radians(cfg.initial_pitch_deg)])

@@ -64,8 +64,8 @@ def test_multipliers_predict_the_phugoid(vehicle, trim3):
     leading multipliers' modulus: after N = 30 cycles the airspeed deviation
     at phase 0 is about |mu|^N of its size (within a factor 2: the fast pair
     has died out, the phugoid's phase changes the ratio at most by that)."""
-    from fwuav_mj.trim import CycleMap
-    cfg = FlightConfig.from_case(vehicle, "trim-3hz", duration_s=1.0)
+    from fwuav_mj.trim import CycleMap, exact_dt
+    cfg = FlightConfig.from_case(vehicle, "trim-3hz", duration_s=1.0, dt_s=exact_dt(3.0, 1e-3))
     cmap = CycleMap(vehicle, cfg)
     x = trim3.state.copy()
     x[0] += 0.2

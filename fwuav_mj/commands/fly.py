@@ -1,7 +1,6 @@
 """``fwuav fly``: a headless free-flight run of a thesis case."""
 from __future__ import annotations
 
-import math
 
 from fwuav_mj.commands.common import bounded, write_json
 
