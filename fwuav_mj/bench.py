@@ -34,12 +34,14 @@ def _stepping_us(sim: Simulation, steps: int, repeats: int, with_aero: bool) -> 
     return best * 1e6
 
 
-def logging_overhead(sim: Simulation, log_dir, repeats: int = 5) -> dict:
-    """Median wall time of the whole run without and with the MCAP log.
+def logging_overhead(sim: Simulation, log_dir, pairs: int = 7) -> dict:
+    """Wall time of the whole run with its MCAP log against without.
 
     The logged time counts everything logging adds: the logger's start
-    (metadata, attachments, the writer process), the run, and waiting for the
-    writer to finish the file. Returns the fraction (logged / plain - 1).
+    (metadata, attachments), the run, and waiting for the writer to finish
+    the file. Runs alternate plain / logged; the fraction is the median over
+    the pairs of (logged / plain - 1), which a slow drift of the machine's
+    speed does not bias.
     """
     from pathlib import Path
     from statistics import median
@@ -49,7 +51,7 @@ def logging_overhead(sim: Simulation, log_dir, repeats: int = 5) -> dict:
 
     prestart()   # as fwuav fly does, before the model is built
     plain, logged = [], []
-    for k in range(repeats):
+    for k in range(pairs):
         sim.reset()
         t0 = time.perf_counter()
         sim.run(progress=False)
@@ -61,7 +63,8 @@ def logging_overhead(sim: Simulation, log_dir, repeats: int = 5) -> dict:
         logger.finish(res)
         logged.append(time.perf_counter() - t0)
     return dict(run_wall_s=median(plain), logged_run_wall_s=median(logged),
-                logging_overhead_fraction=median(logged) / median(plain) - 1.0)
+                logging_overhead_fraction=median(b / a - 1.0 for a, b in zip(plain, logged)),
+                plain_runs_wall_s=plain, logged_runs_wall_s=logged)
 
 
 def run_bench(vehicle, case: str = "trim-3hz", dt_s: float = 1e-3, steps: int = 4000, repeats: int = 5,

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+from numba import njit
 from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap_protobuf.schema import build_file_descriptor_set
@@ -103,8 +104,12 @@ class FlightLogger:
         self.sink = sink_cls(str(self.path), LIBRARY, schemas, flush_s, self.context)
         self._write_start_metadata(extra_config or {})
         self._write_scene()
-        self._strips = np.zeros((0, 4, sim.wing.n_stations))
-        self._strip_rows: list[int] = []
+        # Strip samples for the whole run, filled by one numba call a sample.
+        capacity = int(round(sim.config.duration_s / sim.config.dt_s)) // self.strip_every + 2
+        self._strips = np.zeros((capacity, 4, sim.wing.n_stations))
+        self._strip_t = np.zeros(capacity)
+        self._n_strips = 0      # samples taken
+        self._sent_strips = 0   # samples handed to the sink
         self._next_row = 0
         # Batches go to the sink every send_s of wall time (the sink closes a
         # chunk at least every flush_s); small batches let a background sink
@@ -160,18 +165,11 @@ class FlightLogger:
     def on_step(self, sim) -> None:
         """Called on every strip sample (step_stride): keep the strips, and
         send the batch every send_s of wall time."""
-        st = sim.callback.stations
-        if len(self._strip_rows) == self._strips.shape[0]:
-            grown = np.zeros((max(64, 2 * self._strips.shape[0]), 4, st.shape[1]))
-            grown[: self._strips.shape[0]] = self._strips
-            self._strips = grown
-        row = self._strips[len(self._strip_rows)]
-        np.multiply(st[K.S_V], st[K.S_GAMMA], out=row[0])
-        row[0] *= self._rho
-        row[1] = st[K.S_AE]
-        row[2] = st[K.S_GAMMA]
-        row[3] = st[K.S_TWIST]
-        self._strip_rows.append(sim.recorder.count - 1)
+        k = self._n_strips
+        if k < self._strips.shape[0]:
+            _capture_strips(self._strips[k], sim.callback.stations, self._rho)
+            self._strip_t[k] = sim.data.time
+            self._n_strips = k + 1
         if time.perf_counter() - self._last_send >= self.send_s:
             t0 = time.perf_counter()
             self._write_pending()
@@ -196,10 +194,10 @@ class FlightLogger:
         self._next_row = end
         first_num = -(-start // self.every) * self.every
         first_tf = -(-start // self.every_3d) * self.every_3d
-        n = len(self._strip_rows)
+        a, b = self._sent_strips, self._n_strips
         self.sink.batch(rec.data[first_num:end:self.every], rec.data[first_tf:end:self.every_3d],
-                        rec.data[self._strip_rows, 0], self._strips[:n].copy())
-        self._strip_rows = []
+                        self._strip_t[a:b].copy(), self._strips[a:b].copy())
+        self._sent_strips = b
 
     # -- end ------------------------------------------------------------------
     def finish(self, result=None, status: str | None = None, message: str = "") -> None:
@@ -221,6 +219,17 @@ class FlightLogger:
         """End the file after an error inside the run (status 'error')."""
         if not self.finished:
             self.finish(status="error", message=message)
+
+
+@njit(cache=True)
+def _capture_strips(row, stations, rho):
+    """One /wings/strips sample from the kernel's station outputs (rows of
+    fwuav_mj.aero_kernel): lift per span rho V Gamma, alpha_e, Gamma, twist."""
+    for k in range(stations.shape[1]):
+        row[0, k] = rho * stations[K.S_V, k] * stations[K.S_GAMMA, k]
+        row[1, k] = stations[K.S_AE, k]
+        row[2, k] = stations[K.S_GAMMA, k]
+        row[3, k] = stations[K.S_TWIST, k]
 
 
 def _qpos_names(model) -> list[str]:

@@ -130,13 +130,18 @@ def test_compare_json_differences(two_logs, tmp_path):
 
 def test_bench_logging_overhead(tmp_path):
     """`fwuav bench --log` reports the logging overhead (issue 4, item 7):
-    logging_overhead_fraction = logged / plain - 1 of the two median wall
-    times it reports. The 0.15 target is met (or not) in the benchmark, not
-    here: tests never assert wall-clock times (developers' brief)."""
+    logging_overhead_fraction, the median of logged / plain - 1 over
+    alternating runs, with the median wall times of both. The 0.15 target is
+    met (or not) in the benchmark, not here: tests never assert wall-clock
+    times (developers' brief)."""
     out = tmp_path / "bench.json"
     r = _cli("bench", "--log", "--json", out, timeout=300)
     assert r.returncode == 0, r.stderr
     res = json.loads(out.read_text())
     frac = res["logging_overhead_fraction"]
     assert math.isfinite(frac)
-    assert frac == pytest.approx(res["logged_run_wall_s"] / res["run_wall_s"] - 1.0, rel=1e-12)
+    plain, logged = res["plain_runs_wall_s"], res["logged_runs_wall_s"]
+    assert len(plain) == len(logged) >= 5
+    ratios = sorted(b / a - 1.0 for a, b in zip(plain, logged))
+    assert frac == pytest.approx(ratios[len(ratios) // 2], rel=1e-12)
+    assert res["run_wall_s"] == pytest.approx(sorted(plain)[len(plain) // 2], rel=1e-12)

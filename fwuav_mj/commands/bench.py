@@ -10,8 +10,8 @@ flap servos driven, without aero (aero_off_step_us) and with the aero passive
 callback (aero_on_step_us), their ratio (aero_step_ratio, target <= 3), and
 the real-time factor of a whole trim-3hz run (simulated s per wall s, target
 >= 10). Times in microseconds, best of several blocks. --log adds the
-logging overhead: median wall time of the run with its MCAP log over the
-run without, minus one."""
+logging overhead: over alternating runs without and with the MCAP log, the
+median of (logged / plain - 1)."""
 
 
 def add_arguments(p):
