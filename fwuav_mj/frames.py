@@ -10,7 +10,6 @@ R_NED = D R D with D = diag(1, -1, -1).
 """
 from __future__ import annotations
 
-import math
 
 import mujoco
 import numpy as np
@@ -40,11 +39,7 @@ def quat_from_euler(roll_rad: float, pitch_rad: float, yaw_rad: float = 0.0) -> 
 
 def euler_from_rotation(R: np.ndarray) -> tuple[float, float, float]:
     """Aerospace (roll, pitch, yaw) in rad of a body-to-world rotation (z-up world)."""
-    r = _D @ R @ _D
-    pitch = -np.arcsin(np.clip(r[2, 0], -1.0, 1.0))
-    roll = np.arctan2(r[2, 1], r[2, 2])
-    yaw = np.arctan2(r[1, 0], r[0, 0])
-    return float(roll), float(pitch), float(yaw)
+    return tuple(float(a[0]) for a in eulers_from_rotations(np.asarray(R, float)[None]))
 
 
 def euler_from_quat(quat_wxyz) -> tuple[float, float, float]:
@@ -59,18 +54,11 @@ def air_data(vel_w, R_b_to_w, wind_w=(0.0, 0.0, 0.0)) -> dict:
     attitude; wind_w: (3,) wind velocity, world. Angles in rad.
     alpha = atan2(-w_b, u_b) (air from below the nose is positive),
     beta = asin(v_air_b_y_right / V), gamma = asin(climb / V) (ground path,
-    equal to the air path with no wind).
+    equal to the air path with no wind). The one-sample case of air_data_batch.
     """
-    v_air_w = np.asarray(vel_w, float) - np.asarray(wind_w, float)
-    v_b = np.empty(3)
-    mujoco.mju_mulMatTVec(v_b, np.ascontiguousarray(R_b_to_w), v_air_w)   # R^T v
-    speed = float(math.sqrt(v_air_w[0] ** 2 + v_air_w[1] ** 2 + v_air_w[2] ** 2))
-    if speed <= 0.0:
-        return dict(airspeed_mps=0.0, aoa_rad=0.0, sideslip_rad=0.0, flight_path_rad=0.0)
-    return dict(airspeed_mps=speed,
-                aoa_rad=float(np.arctan2(-v_b[2], v_b[0])),
-                sideslip_rad=float(np.arcsin(np.clip(-v_b[1] / speed, -1, 1))),
-                flight_path_rad=float(np.arcsin(np.clip(vel_w[2] / max(np.linalg.norm(vel_w), 1e-300), -1, 1))))
+    out = air_data_batch(np.asarray(vel_w, float)[None], np.asarray(R_b_to_w, float)[None], wind_w)
+    out.pop("vel_b_mps")
+    return {k: float(v[0]) for k, v in out.items()}
 
 
 # -- batches (n samples at once), for the recorder and the logs -------------

@@ -269,16 +269,28 @@ class Simulation:
         Same stepping as run(): controls at each step's time, mj_step1/2
         (or mj_forward + mj_step for RK4). Used by the trim solver.
         """
-        m, d = self.model, self.data
-        split = self.config.integrator != "rk4"
         for _ in range(n_steps):
-            if split:
-                mujoco.mj_step1(m, d)
-                self._set_controls(d.time)
-                mujoco.mj_step2(m, d)
-            else:
-                self._set_controls(d.time)
-                mujoco.mj_step(m, d)
+            self._begin_step()
+            self._end_step()
+
+    def _begin_step(self) -> None:
+        """Positions, velocities and the passive (aero) callback at d.time, and
+        the subtree velocities the records and the altitude hold read."""
+        m, d = self.model, self.data
+        if self.config.integrator != "rk4":
+            mujoco.mj_step1(m, d)
+        else:
+            mujoco.mj_forward(m, d)    # RK4 cannot split: evaluate now, step whole below
+        mujoco.mj_subtreeVel(m, d)
+
+    def _end_step(self) -> None:
+        """Controls at d.time, then actuation, acceleration and integration."""
+        m, d = self.model, self.data
+        self._set_controls(d.time)
+        if self.config.integrator != "rk4":
+            mujoco.mj_step2(m, d)
+        else:
+            mujoco.mj_step(m, d)
 
     # -- running -------------------------------------------------------------
     def __enter__(self):
@@ -327,9 +339,10 @@ class Simulation:
             old[sig] = signal.signal(sig, request_stop)
         return old
 
-    def _run(self, progress, on_step) -> FlightResult:
-        m, d, c = self.model, self.data, self.config
-        n_steps = int(round(c.duration_s / c.dt_s))
+    def _run(self, progress, on_step, duration_s: float | None = None) -> FlightResult:
+        """The run loop; duration_s overrides the config's (the trim's one cycle)."""
+        d, c = self.data, self.config
+        n_steps = int(round((c.duration_s if duration_s is None else duration_s) / c.dt_s))
         rec = self.recorder = Recorder(n_steps + 1)
         bar = _progress_bar(n_steps, c.case or "flight", progress)
         fid = self.fuselage_id
@@ -346,13 +359,8 @@ class Simulation:
         wall0 = _time.perf_counter()
         i = 0
         try:
-            split = c.integrator != "rk4"
             for i in range(n_steps + 1):
-                if split:
-                    mujoco.mj_step1(m, d)      # positions, velocities, passive (aero) at d.time
-                else:
-                    mujoco.mj_forward(m, d)    # RK4: evaluate at d.time, then a full mj_step
-                mujoco.mj_subtreeVel(m, d)
+                self._begin_step()
                 t = d.time
                 rec.write(t, com, com_vel, fus_pos, quat, omega, d.qpos[flap_q], d.qvel[flap_v],
                           d.qpos[tail_q] if tail_q >= 0 else tail_fixed, cb.scalars, cb.wrench, d.actuator_force,
@@ -365,11 +373,7 @@ class Simulation:
                         break
                 if i == n_steps:
                     break
-                self._set_controls(t)
-                if split:
-                    mujoco.mj_step2(m, d)      # actuation, acceleration, integration
-                else:
-                    mujoco.mj_step(m, d)
+                self._end_step()
                 if bar is not None and i % 200 == 0:
                     bar.update(min(200, n_steps - bar.n))
         except KeyboardInterrupt:

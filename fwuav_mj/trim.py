@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from fwuav_mj.frames import air_data, quat_from_euler, rotation_from_quat
+from fwuav_mj.frames import air_data, euler_from_rotation, quat_from_euler, rotation_from_quat
 from fwuav_mj.simulation import FlightConfig, Simulation
 
 STATE_NAMES = ("airspeed_mps", "aoa_rad", "q_radps", "pitch_rad")
@@ -90,7 +90,7 @@ class CycleMap:
         mujoco.mj_subtreeVel(m, d)
         R = rotation_from_quat(d.xquat[sim.fuselage_id])
         a = air_data(d.subtree_linvel[sim.fuselage_id], R)
-        pitch = math.asin(max(-1.0, min(1.0, R[2, 0])))
+        pitch = euler_from_rotation(R)[1]
         q = -d.qvel[sim._free_qvel + 4]
         return np.array([a["airspeed_mps"], a["aoa_rad"], q, pitch])
 
@@ -116,12 +116,7 @@ class CycleMap:
 
         sim = self.sim
         self.set_state(x)
-        cfg = sim.config
-        sim.config = FlightConfig(**{**cfg.to_dict(), "duration_s": self.steps * cfg.dt_s})
-        try:
-            res = sim._run(progress=False, on_step=None)
-        finally:
-            sim.config = cfg
+        res = sim._run(progress=False, on_step=None, duration_s=self.steps * sim.config.dt_s)
         rows = res.raw[:-1]                      # one full cycle: steps samples
         wings = numbers_from_rows(rows, LogContext.from_sim(sim))["Wings"]
         n = rows.shape[0]

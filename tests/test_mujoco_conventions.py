@@ -60,31 +60,30 @@ def _set_random_state(sim):
     mujoco.mj_forward(m, d)
 
 
-def _point_fd_velocity(m, d, body_id, r_local, h=1e-6):
-    """Central difference of the world position of a point fixed in body_id.
-
-    qpos is advanced with mj_integratePos (what mj_step does with qvel), so
-    this is the physical velocity MuJoCo simulates, computed without cvel.
-    """
-    d2 = mujoco.MjData(m)
+def _posed_at_plus_minus_h(m, d, h):
+    """Two MjData at qpos advanced by +h and -h along qvel with
+    mj_integratePos (what mj_step does with qvel), kinematics computed."""
     out = []
     for sgn in (+1.0, -1.0):
+        d2 = mujoco.MjData(m)
         d2.qpos[:] = d.qpos
         mujoco.mj_integratePos(m, d2.qpos, d.qvel, sgn * h)
         mujoco.mj_kinematics(m, d2)
-        out.append(d2.xpos[body_id] + d2.xmat[body_id].reshape(3, 3) @ r_local)
-    return (out[0] - out[1]) / (2 * h)
+        out.append(d2)
+    return out
+
+
+def _point_fd_velocity(m, d, body_id, r_local, h=1e-6):
+    """Central difference of the world position of a point fixed in body_id:
+    the physical velocity MuJoCo simulates, computed without cvel."""
+    plus, minus = (d2.xpos[body_id] + d2.xmat[body_id].reshape(3, 3) @ r_local
+                   for d2 in _posed_at_plus_minus_h(m, d, h))
+    return (plus - minus) / (2 * h)
 
 
 def _body_fd_rotation_rate(m, d, body_id, h=1e-6):
     """World angular velocity of body_id from a central difference of xmat."""
-    d2 = mujoco.MjData(m)
-    R = []
-    for sgn in (+1.0, -1.0):
-        d2.qpos[:] = d.qpos
-        mujoco.mj_integratePos(m, d2.qpos, d.qvel, sgn * h)
-        mujoco.mj_kinematics(m, d2)
-        R.append(d2.xmat[body_id].reshape(3, 3).copy())
+    R = [d2.xmat[body_id].reshape(3, 3).copy() for d2 in _posed_at_plus_minus_h(m, d, h)]
     W = (R[0] - R[1]) / (2 * h) @ d.xmat[body_id].reshape(3, 3).T   # = [omega]x
     return np.array([W[2, 1], W[0, 2], W[1, 0]])
 
