@@ -1,26 +1,25 @@
 """The MCAP writing end of a log, in-process or in a child process.
 
-The simulation encodes batches of messages with numpy (fwuav_mj.logger) and
-hands them to a sink. ``McapSink`` owns the ``mcap`` Writer. ``ProcessSink``
-runs a McapSink in a child process on the other core: writing MCAP in Python
-costs 4-8 us a message, more than half a simulation step at 500 Hz, and it
-overlaps with the simulation there. Commands travel over the child's stdin as
-length-prefixed pickled (name, args) tuples; one child serves the process's
-logs one after another.
+The simulation records rows into shared memory (fwuav_mj.run_buffers) and
+tells a sink which rows are new; the sink derives, encodes
+(fwuav_mj.log_encode) and writes the messages. ``McapSink`` owns the MCAP
+writer. ``ProcessSink`` runs a McapSink in a child process on the other core,
+so that encoding and writing (about 25 % of a run's time) overlap with the
+simulation. Commands travel over the child's stdin as length-prefixed
+pickled (name, args) tuples, all small but the start's attachments; one child
+serves the process's logs one after another.
 
 If the parent dies (SIGKILL), the child sees the pipe close, writes what it
-has received, flushes and closes the file without its footer: the log is
+has been told of, flushes and closes the file without its footer: the log is
 then incomplete but every flushed chunk is readable (``fwuav recover``).
 """
 from __future__ import annotations
 
 import os
 import pickle
-import queue
 import signal
 import subprocess
 import sys
-import threading
 import time
 
 import numpy as np
@@ -53,27 +52,39 @@ class McapSink:
                                                                                 data=data),
                                                  message_encoding="protobuf", context=self._ctx)
                          for topic, name, data in schemas}
+        self._raw_log = {topic: ch.base.log for topic, ch in self.channels.items()}
         self.flush_s = flush_s
         self._last_flush = time.perf_counter()
         self.closed = False
         self.context = context
         self._layouts = None
+        self.buffers = None
 
-    def batch(self, num_raw, tf_raw, strip_t_s, strips) -> None:
-        """Encode and write a batch of recorder rows (fwuav_mj.log_encode)."""
+    def attach_buffers(self, buffers) -> None:
+        """The run's fwuav_mj.run_buffers.RunBuffers, which batch() reads."""
+        self.buffers = buffers
+
+    def batch(self, num_rows: tuple, tf_rows: tuple, strip_samples: tuple) -> None:
+        """Encode and write new rows of the buffers: num_rows and tf_rows are
+        (start, stop, step) of recorder rows at the number and /tf rates,
+        strip_samples (start, stop) of strip samples (fwuav_mj.log_encode)."""
         from fwuav_mj.log_encode import encode_batch, layouts_for
         if self._layouts is None:
             self._layouts = layouts_for(self.context, ("State", "Wings", "WingStrips", "Tail", "Control"))
-        for topic, t_ns, payload in encode_batch(self.context, self._layouts, num_raw, tf_raw, strip_t_s, strips):
+        b, s = self.buffers, slice(*strip_samples)
+        for topic, t_ns, payload in encode_batch(self.context, self._layouts, b.rows[slice(*num_rows)],
+                                                 b.rows[slice(*tf_rows)], b.strip_t_s[s], b.strips[s]):
             self.messages(topic, t_ns, payload)
 
     def messages(self, topic: str, t_ns, payload) -> None:
         """Messages of one topic: t_ns (n,) int log times, payload (n, size) uint8 rows
         or a list of bytes."""
-        log = self.channels[topic].log
+        # The channel's compiled core: its Python wrapper's checks would cost a
+        # microsecond a message, and our payloads are always bytes.
+        log = self._raw_log[topic]
         rows = payload if isinstance(payload, list) else [r.tobytes() for r in payload]
         for t, data in zip(np.asarray(t_ns).tolist(), rows):
-            log(data, log_time=t)
+            log(data, t, None)
         if time.perf_counter() - self._last_flush >= self.flush_s:
             self.flush()
 
@@ -130,6 +141,9 @@ def serve(stream, ack) -> None:
         name, args = pickle.loads(body)
         if name == "open":
             sink = McapSink(*args)
+        elif name == "attach_buffers":
+            from fwuav_mj.run_buffers import RunBuffers
+            sink.attach_buffers(RunBuffers.attach(*args))
         elif name == "finish":
             sink.finish()
             sink = None
@@ -148,37 +162,28 @@ class WriterProcess:
         self._proc = subprocess.Popen([sys.executable, "-m", "fwuav_mj.log_sink"],
                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE)
         self._pipe = self._proc.stdin
-        try:  # a 1 MiB pipe (Linux) so that a batch rarely waits for the child
+        try:  # a 1 MiB pipe (Linux): the start's attachments go in without waiting for the child
             import fcntl
             fcntl.fcntl(self._pipe.fileno(), 1031, 1 << 20)   # F_SETPIPE_SZ
         except (ImportError, OSError):
             pass
-        # A feeder thread does the pipe writes: a blocked write releases the
-        # GIL, so the simulation goes on while the child catches up.
-        self._queue: queue.Queue = queue.Queue()
-        self._feeder = threading.Thread(target=self._feed, name="fwuav-log-feeder", daemon=True)
-        self._feeder.start()
         self.error = None
         self.busy = False
 
     def alive(self) -> bool:
         return self._proc.poll() is None and self.error is None
 
-    def _feed(self):
-        while True:
-            item = self._queue.get()
-            try:
-                body = pickle.dumps(item, protocol=pickle.HIGHEST_PROTOCOL)
-                self._pipe.write(len(body).to_bytes(8, "little"))
-                self._pipe.write(body)
-                if item[0] in ("flush", "finish"):
-                    self._pipe.flush()
-            except (OSError, ValueError) as exc:   # the child has gone
-                self.error = exc
-                return
-
     def send(self, name, *args):
-        self._queue.put((name, args))
+        """Write one command. A child that has gone is noted (``error``), not
+        raised: the run goes on and the log's end reports the failure."""
+        if self.error is not None:
+            return
+        try:
+            body = pickle.dumps((name, args), protocol=pickle.HIGHEST_PROTOCOL)
+            self._pipe.write(len(body).to_bytes(8, "little") + body)
+            self._pipe.flush()
+        except (OSError, ValueError) as exc:
+            self.error = exc
 
     def wait_finished(self, timeout_s: float) -> None:
         """Block until the child acknowledges the end of the current file."""
@@ -215,8 +220,11 @@ class ProcessSink:
         self.closed = False
         self._w.send("open", str(path), library, schemas, flush_s, context)
 
-    def batch(self, num_raw, tf_raw, strip_t_s, strips):
-        self._w.send("batch", num_raw, tf_raw, strip_t_s, strips)
+    def attach_buffers(self, buffers):
+        self._w.send("attach_buffers", buffers.spec)
+
+    def batch(self, num_rows, tf_rows, strip_samples):
+        self._w.send("batch", num_rows, tf_rows, strip_samples)
 
     def messages(self, topic, t_ns, payload):
         self._w.send("messages", topic, np.asarray(t_ns), payload)

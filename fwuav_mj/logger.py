@@ -10,8 +10,11 @@ fuselage -> wing_left, wing_right, tail) and /scene (one frame-locked
 foxglove.SceneUpdate with the vehicle's geometry) for Foxglove's 3D panel.
 Log time = simulated time (ns); message timestamps carry the same time.
 
-Crash safety: rows are encoded in batches and sent to the sink at least
-every ``flush_s`` of wall time, and the sink flushes (closes its chunk and
+The run records into memory the writer process shares
+(fwuav_mj.run_buffers); the logger tells the sink which rows are new.
+
+Crash safety: new rows are handed to the sink in batches at least every
+``flush_s`` of wall time, and the sink flushes (closes its chunk and
 writes it) at least as often, so after a kill every chunk before the last
 flush is readable. Ctrl-C and divergence end the file normally with their
 status.
@@ -39,6 +42,8 @@ from fwuav_mj.foxglove import scene_update
 from fwuav_mj.log_encode import LogContext
 from fwuav_mj.log_schema import schema_data
 from fwuav_mj.log_sink import McapSink, ProcessSink
+from fwuav_mj.recorder import WIDTH
+from fwuav_mj.run_buffers import RunBuffers
 
 LIBRARY = f"fwuav-mj {__version__}"
 TOPICS = {"/state": "State", "/wings": "Wings", "/wings/strips": "WingStrips", "/tail": "Tail",
@@ -104,17 +109,14 @@ class FlightLogger:
         self.sink = sink_cls(str(self.path), LIBRARY, schemas, flush_s, self.context)
         self._write_start_metadata(extra_config or {})
         self._write_scene()
-        # Strip samples for the whole run, filled by one numba call a sample.
-        capacity = int(round(sim.config.duration_s / sim.config.dt_s)) // self.strip_every + 2
-        self._strips = np.zeros((capacity, 4, sim.wing.n_stations))
-        self._strip_t = np.zeros(capacity)
+        self.buffers: RunBuffers | None = None   # made when the run starts (recorder_rows)
         self._n_strips = 0      # samples taken
         self._sent_strips = 0   # samples handed to the sink
         self._next_row = 0
         # Batches go to the sink every send_s of wall time (the sink closes a
         # chunk at least every flush_s); small batches let a background sink
         # write while the simulation runs.
-        self.send_s = min(0.05, flush_s)
+        self.send_s = min(0.02, flush_s)
         self._rho = sim.vehicle.environment.air_density_kgpm3
         self._last_send = time.perf_counter()
         self.finished = False
@@ -162,13 +164,25 @@ class FlightLogger:
         """Simulation.run calls on_step every this many steps."""
         return self.strip_every
 
+    def recorder_rows(self, n_rows: int) -> np.ndarray:
+        """Simulation.run records its n_rows rows here: shared memory the
+        writer process encodes from (one run per logger)."""
+        if self.buffers is not None:
+            raise RuntimeError("a FlightLogger logs one run; make a new one for the next")
+        n_samples = (n_rows - 1) // self.strip_every + 1   # on_step's calls
+        self.buffers = RunBuffers.create(n_rows, WIDTH, n_samples, self.sim.wing.n_stations)
+        self.sink.attach_buffers(self.buffers)
+        return self.buffers.rows
+
     def on_step(self, sim) -> None:
         """Called on every strip sample (step_stride): keep the strips, and
         send the batch every send_s of wall time."""
-        k = self._n_strips
-        if k < self._strips.shape[0]:
-            _capture_strips(self._strips[k], sim.callback.stations, self._rho)
-            self._strip_t[k] = sim.data.time
+        b, k = self.buffers, self._n_strips
+        if b is None:
+            raise RuntimeError("FlightLogger.on_step outside Simulation.run(on_step=logger.on_step)")
+        if k < b.strip_t_s.shape[0]:
+            _capture_strips(b.strips[k], sim.callback.stations, self._rho)
+            b.strip_t_s[k] = sim.data.time
             self._n_strips = k + 1
         if time.perf_counter() - self._last_send >= self.send_s:
             t0 = time.perf_counter()
@@ -185,19 +199,20 @@ class FlightLogger:
         self.write_time_s += self._last_send - t0
 
     def _write_pending(self) -> None:
-        """Send every recorded row not yet sent to the sink, which encodes them."""
-        rec = self.sim.recorder
-        end = rec.count
+        """Tell the sink of every recorded row and strip sample not yet sent;
+        it encodes them from the shared buffers."""
+        if self.buffers is None:
+            return
+        end = self.sim.recorder.count
         start = self._next_row
         if end <= start:
             return
         self._next_row = end
         first_num = -(-start // self.every) * self.every
         first_tf = -(-start // self.every_3d) * self.every_3d
-        a, b = self._sent_strips, self._n_strips
-        self.sink.batch(rec.data[first_num:end:self.every], rec.data[first_tf:end:self.every_3d],
-                        self._strip_t[a:b].copy(), self._strips[a:b].copy())
-        self._sent_strips = b
+        self.sink.batch((first_num, end, self.every), (first_tf, end, self.every_3d),
+                        (self._sent_strips, self._n_strips))
+        self._sent_strips = self._n_strips
 
     # -- end ------------------------------------------------------------------
     def finish(self, result=None, status: str | None = None, message: str = "") -> None:
@@ -211,8 +226,12 @@ class FlightLogger:
         self.sink.metadata("run_end", dict(
             end_time_utc=_dt.datetime.now(_dt.timezone.utc).isoformat(), status=str(status),
             message=str(message or summary.get("message", "")), summary=json.dumps(summary)))
-        self.sink.finish()
-        self.finished = True
+        try:
+            self.sink.finish()
+        finally:
+            if self.buffers is not None:
+                self.buffers.release()
+            self.finished = True
         self.write_time_s += time.perf_counter() - t0
 
     def abort(self, message: str) -> None:

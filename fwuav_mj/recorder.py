@@ -65,10 +65,15 @@ def _write_row(row, t, com, com_vel, fus_pos, quat, omega, flap, flap_rate, tail
 
 
 class Recorder:
-    """Rows of CHANNELS for up to ``capacity`` steps."""
+    """Rows of CHANNELS for up to ``capacity`` steps; ``data`` (capacity, WIDTH)
+    float64 to record into given memory (a logger's shared buffer)."""
 
-    def __init__(self, capacity: int):
-        self.data = np.zeros((capacity, WIDTH))
+    def __init__(self, capacity: int, data: np.ndarray | None = None):
+        if data is None:
+            data = np.zeros((capacity, WIDTH))
+        elif data.shape != (capacity, WIDTH) or data.dtype != np.float64:
+            raise ValueError(f"recorder data must be float64 ({capacity}, {WIDTH}), got {data.dtype} {data.shape}")
+        self.data = data
         self.count = 0
 
     def write(self, *values) -> None:

@@ -308,7 +308,8 @@ class Simulation:
         on_step(sim): called after a step's forward pass and its row in
         ``sim.recorder``, every ``on_step.__self__.step_stride`` steps when
         it is a bound method of an object with that attribute (a logger),
-        else every step.
+        else every step. If that object has ``recorder_rows(n_rows)``, the
+        run records into the array it returns (a logger's shared memory).
         """
         own_callback = not self.callback.installed
         if own_callback:
@@ -343,7 +344,9 @@ class Simulation:
         """The run loop; duration_s overrides the config's (the trim's one cycle)."""
         d, c = self.data, self.config
         n_steps = int(round((c.duration_s if duration_s is None else duration_s) / c.dt_s))
-        rec = self.recorder = Recorder(n_steps + 1)
+        owner = getattr(on_step, "__self__", None)
+        rows = owner.recorder_rows(n_steps + 1) if hasattr(owner, "recorder_rows") else None
+        rec = self.recorder = Recorder(n_steps + 1, data=rows)
         bar = _progress_bar(n_steps, c.case or "flight", progress)
         fid = self.fuselage_id
         com, com_vel = d.subtree_com[fid], d.subtree_linvel[fid]
@@ -353,7 +356,7 @@ class Simulation:
         tail_q = self._tail_qpos if self._tail_qpos is not None else -1
         tail_fixed = self.tail_setting_rad if self.has_tail else 0.0
         cb = self.callback
-        stride = getattr(getattr(on_step, "__self__", None), "step_stride", 1)
+        stride = getattr(owner, "step_stride", 1)
         warn0 = sum(d.warning[w].number for w in _BAD_WARNINGS)
         self.status, self.message = STATUS_OK, "completed"
         wall0 = _time.perf_counter()

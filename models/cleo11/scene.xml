@@ -7,7 +7,7 @@
   </visual>
 
   <asset>
-    <texture type="skybox" builtin="gradient" rgb1="0.55 0.75 0.95" rgb2="0.95 0.97 1.0" width="512" height="3072"/>
+    <texture type="skybox" builtin="gradient" rgb1="0.55 0.75 0.95" rgb2="0.95 0.97 1.0" width="64" height="384"/>
     <texture type="2d" name="groundplane" builtin="checker" mark="edge" rgb1="0.35 0.45 0.30" rgb2="0.30 0.40 0.26"
              markrgb="0.8 0.8 0.8" width="300" height="300"/>
     <material name="groundplane" texture="groundplane" texuniform="true" texrepeat="5 5" reflectance="0.1"/>
