@@ -3,10 +3,9 @@ from __future__ import annotations
 
 import shutil
 
-import pytest
 
 from aero.vehicle import load_vehicle
-from fwuav_mj.calibration import FREE, TOLERANCES, errors_and_met, thesis_targets, write_values
+from fwuav_mj.calibration import FREE, errors_and_met, thesis_targets, write_values
 from fwuav_mj.simulation import FlightConfig, Simulation
 
 

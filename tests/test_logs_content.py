@@ -21,7 +21,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import mcap
 import mujoco
 import numpy as np
 import pytest
