@@ -2,8 +2,8 @@
 
 aero_off_step_us / aero_on_step_us: mean wall time of one MuJoCo step of the
 same model at the same dt, with the flap servos driven, without and with the
-aero passive callback (best of ``repeats`` blocks). aero_step_ratio is their
-ratio. realtime_factor: simulated seconds per wall second of a whole
+aero passive callback (best of ``repeats`` blocks each, alternating).
+aero_step_ratio is their ratio. realtime_factor: simulated seconds per wall second of a whole
 ``fwuav fly --case trim-3hz`` run (recording included, no log).
 """
 from __future__ import annotations
@@ -15,26 +15,35 @@ import mujoco
 from fwuav_mj.simulation import FlightConfig, Simulation
 
 
-def _stepping_us(sim: Simulation, steps: int, repeats: int, with_aero: bool) -> float:
+def _block_us(sim: Simulation, steps: int, with_aero: bool) -> float:
+    """Mean wall time of one step over a block of ``steps`` steps from the initial state."""
     m, d = sim.model, sim.data
-    best = float("inf")
-    for _ in range(repeats):
-        sim.reset()
+    sim.reset()
+    if with_aero:
+        sim.callback.install()
+    try:
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            sim._set_controls(d.time)   # flap servos (multibody) or posed wings (rigid)
+            mujoco.mj_step(m, d)
+        return (time.perf_counter() - t0) / steps * 1e6
+    finally:
         if with_aero:
-            sim.callback.install()
-        try:
-            t0 = time.perf_counter()
-            for _ in range(steps):
-                sim._set_controls(d.time)   # flap servos (multibody) or posed wings (rigid)
-                mujoco.mj_step(m, d)
-            best = min(best, (time.perf_counter() - t0) / steps)
-        finally:
-            if with_aero:
-                sim.callback.remove()
-    return best * 1e6
+            sim.callback.remove()
 
 
-def logging_overhead(sim: Simulation, log_dir, pairs: int = 7) -> dict:
+def _stepping_us(sim: Simulation, steps: int, repeats: int) -> tuple[float, float]:
+    """Best block time (us a step) without and with the aero callback. The
+    blocks alternate, so that a slow spell of the machine (this VM's speed
+    wanders by +-30 %) falls on both alike."""
+    off = on = float("inf")
+    for _ in range(repeats):
+        off = min(off, _block_us(sim, steps, with_aero=False))
+        on = min(on, _block_us(sim, steps, with_aero=True))
+    return off, on
+
+
+def logging_overhead(sim: Simulation, log_dir, pairs: int = 9) -> dict:
     """Wall time of the whole run with its MCAP log against without.
 
     The logged time counts everything logging adds: the logger's start
@@ -67,13 +76,12 @@ def logging_overhead(sim: Simulation, log_dir, pairs: int = 7) -> dict:
                 plain_runs_wall_s=plain, logged_runs_wall_s=logged)
 
 
-def run_bench(vehicle, case: str = "trim-3hz", dt_s: float = 1e-3, steps: int = 4000, repeats: int = 5,
+def run_bench(vehicle, case: str = "trim-3hz", dt_s: float = 1e-3, steps: int = 2000, repeats: int = 10,
               log_dir=None, inertia: str = "multibody") -> dict:
     cfg = FlightConfig.from_case(vehicle, case, dt_s=dt_s, inertia=inertia)
     sim = Simulation(vehicle, cfg)
     sim.run(progress=False)          # warm-up: numba compilation and caches
-    off = _stepping_us(sim, steps, repeats, with_aero=False)
-    on = _stepping_us(sim, steps, repeats, with_aero=True)
+    off, on = _stepping_us(sim, steps, repeats)
     sim.reset()
     t0 = time.perf_counter()
     res = sim.run(progress=False)

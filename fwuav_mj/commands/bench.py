@@ -9,17 +9,19 @@ Times, in one run on the same model at the same dt: one MuJoCo step with the
 flap servos driven, without aero (aero_off_step_us) and with the aero passive
 callback (aero_on_step_us), their ratio (aero_step_ratio, target <= 3), and
 the real-time factor of a whole trim-3hz run (simulated s per wall s, target
->= 10). Times in microseconds, best of several blocks. --log adds the
-logging overhead: over alternating runs without and with the MCAP log, the
-median of (logged / plain - 1)."""
+>= 10). Times in microseconds: the best of 10 blocks each, the blocks with
+and without aero alternating. --log adds the logging overhead: over 9
+alternating runs without and with the MCAP log (whole trim-3hz runs, the
+logger's start and the wait for the file's end included), the median of
+(logged / plain - 1)."""
 
 
 def add_arguments(p):
     p.add_argument("--vehicle", metavar="PATH", help="vehicle file (default models/cleo11/cleo11.toml)")
     p.add_argument("--dt", type=bounded("dt", 0.0, 0.01, "s", low_open=True), default=1e-3, metavar="S",
                    help="MuJoCo timestep, s (default 0.001)")
-    p.add_argument("--steps", type=bounded("steps", 100, 10 ** 7, integer=True), default=4000, metavar="N",
-                   help="steps per timing block (default 4000)")
+    p.add_argument("--steps", type=bounded("steps", 100, 10 ** 7, integer=True), default=2000, metavar="N",
+                   help="steps per timing block (default 2000)")
     p.add_argument("--inertia", choices=("multibody", "rigid"), default="multibody",
                    help="model to time (default multibody)")
     p.add_argument("--log", action="store_true",
@@ -45,6 +47,8 @@ def run(args) -> int:
     if "logging_overhead_fraction" in res:
         print(f"logging_overhead     {res['logging_overhead_fraction']:8.3f}   (run {res['run_wall_s']:.3f} s, "
               f"logged {res['logged_run_wall_s']:.3f} s; target <= 0.15)")
+        pairs = [b / a - 1.0 for a, b in zip(res["plain_runs_wall_s"], res["logged_runs_wall_s"])]
+        print(f"  {len(pairs)} run pairs: logged / plain - 1 from {min(pairs):.3f} to {max(pairs):.3f}")
     if args.json:
         write_json(args.json, res)
     return 0
