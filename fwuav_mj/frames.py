@@ -10,6 +10,7 @@ R_NED = D R D with D = diag(1, -1, -1).
 """
 from __future__ import annotations
 
+import math
 
 import mujoco
 import numpy as np
@@ -45,6 +46,13 @@ def euler_from_rotation(R: np.ndarray) -> tuple[float, float, float]:
 def euler_from_quat(quat_wxyz) -> tuple[float, float, float]:
     """Aerospace (roll, pitch, yaw), rad, of a MuJoCo quaternion."""
     return euler_from_rotation(rotation_from_quat(quat_wxyz))
+
+
+def pitch_from_quat(quat_wxyz) -> float:
+    """Pitch theta, rad (nose up +), of a MuJoCo quaternion: asin R[2, 0] as
+    in eulers_from_rotations, in scalar math for a per-step controller."""
+    w, x, y, z = (float(c) for c in quat_wxyz)
+    return math.asin(max(-1.0, min(1.0, 2.0 * (x * z - w * y))))
 
 
 def air_data(vel_w, R_b_to_w, wind_w=(0.0, 0.0, 0.0)) -> dict:

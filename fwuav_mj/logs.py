@@ -130,17 +130,22 @@ def read_records(path):
             raise InputError(f"log {path.name}: not an MCAP file (bad magic)")
         fh.seek(0)
         reader = StreamReader(fh, validate_crcs=True)
-        error = "the file ends before its footer (the run was killed or the file truncated)"
+        no_footer = "the file ends before its footer (the run was killed or the file truncated)"
+        error = no_footer
+        size, record_end = path.stat().st_size, 8
         try:
             for record in reader.records:
+                record_end = fh.tell()
                 yield record
                 if isinstance(record, Footer):
                     error = None
         except (McapError, EOFError, ValueError, OSError, struct.error) as exc:  # truncated record or chunk
-            error = f"the file stops inside a record ({type(exc).__name__}); the run was killed or the file truncated"
+            # Cut exactly after a whole record, the reader fails on the next
+            # opcode: that is a missing footer, not a broken record.
+            if record_end != size:
+                error = (f"the file stops inside a record ({type(exc).__name__}); "
+                         "the run was killed or the file truncated")
         yield ("end", error)
-
-
 
 
 def load(path, topics=None) -> Run:

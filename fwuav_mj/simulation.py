@@ -23,7 +23,7 @@ from aero.errors import InputError, check_range
 from aero.kinematics import flap_state
 from aero.wing import WingPair
 from fwuav_mj.callback import AeroCallback
-from fwuav_mj.frames import quat_from_euler
+from fwuav_mj.frames import pitch_from_quat, quat_from_euler
 from fwuav_mj.model import ModelOptions, build_spec
 from fwuav_mj.recorder import Recorder
 from fwuav_mj.summary import FlightResult
@@ -210,9 +210,8 @@ class Simulation:
             return self.tail_setting_rad
         d = self.data
         fid = self.fuselage_id
-        qw, qx, qy, qz = d.xquat[fid]
-        theta = math.asin(max(-1.0, min(1.0, 2.0 * (qx * qz - qw * qy))))   # R[2, 0], nose up +
-        return self.controller.update(self.config.dt_s, d.subtree_com[fid][2], d.subtree_linvel[fid][2], theta,
+        return self.controller.update(self.config.dt_s, d.subtree_com[fid][2], d.subtree_linvel[fid][2],
+                                      pitch_from_quat(d.xquat[fid]),
                                       -d.qvel[self._free_qvel + 4])
 
     def _zero_internal_momentum(self) -> None:

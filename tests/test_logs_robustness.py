@@ -319,3 +319,41 @@ def test_error_inside_run_ends_log_with_status_error(vehicle, tmp_path):
     assert "boom" in run.end["message"]
     t = run["/state"].t_s
     assert t[0] == 0.0 and 0.49 <= t[-1] <= 0.5 + 1e-9
+
+
+# ------------------------------------------------ where a cut file stops
+
+def _top_level_record_ends(data: bytes) -> list[int]:
+    """Byte offsets where each top-level MCAP record ends (MCAP spec: after
+    the 8-byte magic, records are opcode u8, length u64 LE, body), walked
+    here without the mcap package."""
+    ends, pos = [], 8
+    while pos + 9 <= len(data):
+        pos += 9 + int.from_bytes(data[pos + 1:pos + 9], "little")
+        if pos > len(data):
+            break
+        ends.append(pos)
+    return ends
+
+
+def test_cut_at_a_record_boundary_is_a_missing_footer_not_a_broken_record(vehicle, tmp_path):
+    """fwuav_mj.logs.read_records names how a file stops: cut right after a
+    whole record, it 'ends before its footer'; cut inside one, it 'stops
+    inside a record'. Both read every record before the cut."""
+    from fwuav_mj.logger import FlightLogger
+    from fwuav_mj.logs import read_records
+    from fwuav_mj.simulation import FlightConfig, Simulation
+
+    sim = Simulation(vehicle, FlightConfig.from_case(vehicle, "trim-3hz", duration_s=0.3))
+    lg = FlightLogger(sim, tmp_path / "whole.mcap")
+    lg.finish(sim.run(progress=False, on_step=lg.on_step))
+    data = (tmp_path / "whole.mcap").read_bytes()
+    ends = _top_level_record_ends(data)
+    cut_at = ends[len(ends) // 2]
+    for name, size, says in (("boundary", cut_at, "ends before its footer"),
+                             ("inside", cut_at + 5, "stops inside a record")):
+        f = tmp_path / f"{name}.mcap"
+        f.write_bytes(data[:size])
+        records = list(read_records(f))
+        assert records[-1][0] == "end" and says in records[-1][1], (name, records[-1])
+        assert len(records) > 3

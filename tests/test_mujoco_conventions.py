@@ -31,7 +31,7 @@ import pytest
 
 from fwuav_mj import aero_kernel as K
 from fwuav_mj.callback import dof_chain
-from fwuav_mj.frames import euler_from_quat, quat_from_euler, rotation_from_quat
+from fwuav_mj.frames import euler_from_quat, pitch_from_quat, quat_from_euler, rotation_from_quat
 from fwuav_mj.simulation import FlightConfig, Simulation
 
 BODIES = ("fuselage", "wing_left", "wing_right", "tail")
@@ -323,6 +323,7 @@ def test_euler_quaternion_round_trip(roll, pitch, yaw):
     q = quat_from_euler(roll, pitch, yaw)
     assert abs(np.linalg.norm(q) - 1.0) < 1e-15
     np.testing.assert_allclose(euler_from_quat(q), (roll, pitch, yaw), rtol=0, atol=1e-12)
+    assert pitch_from_quat(q) == pytest.approx(pitch, rel=0, abs=1e-12)   # the altitude hold's scalar form
 
 
 def test_aerospace_angle_signs():
