@@ -130,6 +130,12 @@ def serve(stream, ack) -> None:
     ``ack``); files follow one another. End of input (the parent is gone)
     abandons the open file, flushed but without its footer, and exits."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)   # the parent decides when a log ends
+    # Import now what the first file needs, while the parent builds its model.
+    import foxglove  # noqa: F401
+
+    import fwuav_mj.foxglove  # noqa: F401
+    import fwuav_mj.log_encode  # noqa: F401
+    import fwuav_mj.run_buffers  # noqa: F401
     sink = None
     while True:
         head = _read_exact(stream, 8)
