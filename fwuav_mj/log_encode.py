@@ -1,7 +1,8 @@
 """Turn recorder rows into log messages (in the log writer's process).
 
-The simulation hands raw recorder rows (fwuav_mj.recorder) to the log sink;
-the functions here derive the reported quantities and encode the messages
+The log sink reads raw recorder rows (fwuav_mj.recorder) from the run's
+shared memory (fwuav_mj.run_buffers); the functions here derive the reported
+quantities and encode the messages
 (fwuav_mj.log_schema layouts, Foxglove /tf). They take a small picklable
 :class:`LogContext` instead of the Simulation so that they run in the writer
 process, off the simulation's core.

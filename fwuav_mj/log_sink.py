@@ -52,7 +52,7 @@ class McapSink:
                                                                                 data=data),
                                                  message_encoding="protobuf", context=self._ctx)
                          for topic, name, data in schemas}
-        self._raw_log = {topic: ch.base.log for topic, ch in self.channels.items()}
+        self._raw_log = {topic: _raw_logger(ch) for topic, ch in self.channels.items()}
         self.flush_s = flush_s
         self._last_flush = time.perf_counter()
         self.closed = False
@@ -79,8 +79,6 @@ class McapSink:
     def messages(self, topic: str, t_ns, payload) -> None:
         """Messages of one topic: t_ns (n,) int log times, payload (n, size) uint8 rows
         or a list of bytes."""
-        # The channel's compiled core: its Python wrapper's checks would cost a
-        # microsecond a message, and our payloads are always bytes.
         log = self._raw_log[topic]
         rows = payload if isinstance(payload, list) else [r.tobytes() for r in payload]
         for t, data in zip(np.asarray(t_ns).tolist(), rows):
@@ -104,14 +102,26 @@ class McapSink:
             for ch in self.channels.values():
                 ch.close()
             self.closed = True
+            self.buffers = None
 
-    def abandon(self) -> None:
-        """Flush what there is and stop without the footer (the parent died):
-        the file stays as a kill leaves it, readable and recoverable."""
-        if not self.closed:
+    def abandon(self, exit_code: int = 0) -> None:
+        """Flush what there is and end this process without the footer (the
+        parent died, or writing failed): the file stays as a kill leaves it,
+        readable and recoverable."""
+        try:
             self.writer.flush()
-            self.closed = True
-            os._exit(0)   # no finalizers: they would write the footer
+        finally:
+            os._exit(exit_code)   # no finalizers: they would write the footer
+
+
+def _raw_logger(channel):
+    """log(data, log_time_ns, sink_id) of a foxglove Channel: its compiled
+    core when the SDK exposes it (``Channel.base``, foxglove-sdk 0.30), whose
+    Python wrapper's type checks would cost a microsecond a message."""
+    base = getattr(channel, "base", None)
+    if base is not None and hasattr(base, "log"):
+        return base.log
+    return lambda data, t, _sink_id: channel.log(data, log_time=t)
 
 
 def _read_exact(stream, n: int) -> bytes | None:
@@ -124,49 +134,77 @@ def _read_exact(stream, n: int) -> bytes | None:
     return bytes(buf)
 
 
-def serve(stream, ack) -> None:
+def serve(stream, ack, fd_socket) -> None:
     """Child side: read length-prefixed pickled (name, args) commands. 'open'
-    starts a file, 'finish' ends it (footer written, one byte acknowledged on
-    ``ack``); files follow one another. End of input (the parent is gone)
-    abandons the open file, flushed but without its footer, and exits."""
+    starts a file, 'attach_buffers' maps the run's shared memory (its
+    descriptor arrives on ``fd_socket``), 'finish' ends the file (footer
+    written, one byte acknowledged on ``ack``); files follow one another. End
+    of input (the parent is gone), or any failure here, abandons the open
+    file: flushed but without its footer, so that it never looks complete."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)   # the parent decides when a log ends
     # Import now what the first file needs, while the parent builds its model.
+    import socket
+
     import foxglove  # noqa: F401
 
     import fwuav_mj.foxglove  # noqa: F401
     import fwuav_mj.log_encode  # noqa: F401
-    import fwuav_mj.run_buffers  # noqa: F401
+    from fwuav_mj.run_buffers import RunBuffers
     sink = None
-    while True:
-        head = _read_exact(stream, 8)
-        body = None if head is None else _read_exact(stream, int.from_bytes(head, "little"))
-        if body is None:
-            if sink is not None:
-                sink.abandon()
-            return
-        name, args = pickle.loads(body)
-        if name == "open":
-            sink = McapSink(*args)
-        elif name == "attach_buffers":
-            from fwuav_mj.run_buffers import RunBuffers
-            sink.attach_buffers(RunBuffers.attach(*args))
-        elif name == "finish":
-            sink.finish()
-            sink = None
-            ack.write(b"F")
-            ack.flush()
-        else:
-            getattr(sink, name)(*args)
+    try:
+        while True:
+            head = _read_exact(stream, 8)
+            body = None if head is None else _read_exact(stream, int.from_bytes(head, "little"))
+            if body is None:
+                break
+            name, args = pickle.loads(body)
+            if name == "open":
+                sink = McapSink(*args)
+            elif name == "attach_buffers":
+                # The descriptor was sent before the command, so it is there
+                # even if the parent has died since.
+                _msg, fds, _flags, _addr = socket.recv_fds(fd_socket, 1, 1)
+                sink.attach_buffers(RunBuffers.attach(*args, fds[0]))
+            elif name == "finish":
+                sink.finish()
+                sink = None
+                RunBuffers.forget_large()
+                ack.write(b"F")
+                ack.flush()
+            else:
+                getattr(sink, name)(*args)
+    except BaseException:
+        import traceback
+        traceback.print_exc()
+        if sink is not None:
+            sink.abandon(exit_code=1)
+        raise
+    if sink is not None:
+        sink.abandon()
+
+
+class LogWriteError(RuntimeError):
+    """The log writer process ended or stopped answering before the file was finished."""
 
 
 class WriterProcess:
     """One child process (``python -m fwuav_mj.log_sink``) that writes this
     process's logs, one file at a time. Started once and kept (``shared()``),
-    so that a run does not wait for a new interpreter to start."""
+    so that a run does not wait for a new interpreter to start. Commands go
+    down its stdin; the shared memory's descriptors down a Unix socket.
+
+    A command write blocks while the pipe is full, i.e. while the child is
+    far behind (the pipe holds 1 MiB; a batch command is ~100 bytes)."""
 
     def __init__(self):
-        self._proc = subprocess.Popen([sys.executable, "-m", "fwuav_mj.log_sink"],
-                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+        import socket
+        self._fd_socket, child_end = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
+        try:
+            self._proc = subprocess.Popen([sys.executable, "-m", "fwuav_mj.log_sink", str(child_end.fileno())],
+                                          stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                          pass_fds=(child_end.fileno(),))
+        finally:
+            child_end.close()
         self._pipe = self._proc.stdin
         try:  # a 1 MiB pipe (Linux): the start's attachments go in without waiting for the child
             import fcntl
@@ -179,24 +217,48 @@ class WriterProcess:
     def alive(self) -> bool:
         return self._proc.poll() is None and self.error is None
 
-    def send(self, name, *args):
-        """Write one command. A child that has gone is noted (``error``), not
-        raised: the run goes on and the log's end reports the failure."""
+    def send(self, name, *args, fd: int | None = None):
+        """Write one command (and first the descriptor ``fd``, if given). A
+        child that has gone is noted (``error``), not raised: the run goes on
+        and the log's end reports the failure. An interrupt in the middle of
+        a write may have cut the command, so the child is stopped."""
         if self.error is not None:
             return
         try:
+            if fd is not None:
+                import socket
+                socket.send_fds(self._fd_socket, [b"D"], [fd])
             body = pickle.dumps((name, args), protocol=pickle.HIGHEST_PROTOCOL)
             self._pipe.write(len(body).to_bytes(8, "little") + body)
             self._pipe.flush()
         except (OSError, ValueError) as exc:
             self.error = exc
+        except BaseException as exc:
+            self.stop(exc)
+            raise
+
+    def stop(self, cause: BaseException | None = None) -> None:
+        """Stop the child (its open file is left without a footer); shared()
+        then starts a new one."""
+        self.error = self.error or cause or RuntimeError("stopped")
+        if self._proc.poll() is None:
+            self._proc.kill()
+        try:
+            self._proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            pass
+
+    def exit_code(self):
+        return self._proc.poll()
 
     def wait_finished(self, timeout_s: float) -> None:
         """Block until the child acknowledges the end of the current file."""
         import select
         ready, _, _ = select.select([self._proc.stdout], [], [], timeout_s)
-        if not ready or self._proc.stdout.read(1) != b"F":
-            raise RuntimeError(f"log writer process did not finish the file (exit {self._proc.poll()})")
+        if not ready:
+            raise TimeoutError(f"no answer in {timeout_s:g} s")
+        if self._proc.stdout.read(1) != b"F":
+            raise EOFError("the writer process has exited")
 
 
 _SHARED: WriterProcess | None = None
@@ -223,11 +285,12 @@ class ProcessSink:
         if self._w.busy:
             raise RuntimeError("another log is being written in this process")
         self._w.busy = True
+        self.path = str(path)
         self.closed = False
-        self._w.send("open", str(path), library, schemas, flush_s, context)
+        self._w.send("open", self.path, library, schemas, flush_s, context)
 
     def attach_buffers(self, buffers):
-        self._w.send("attach_buffers", buffers.spec)
+        self._w.send("attach_buffers", buffers.spec, fd=buffers.fd)
 
     def batch(self, num_rows, tf_rows, strip_samples):
         self._w.send("batch", num_rows, tf_rows, strip_samples)
@@ -245,15 +308,28 @@ class ProcessSink:
         self._w.send("flush")
 
     def finish(self, timeout_s: float = 300.0):
+        """End the file and wait for the writer. Raises LogWriteError if the
+        writer has died or does not answer (it is then stopped)."""
         if self.closed:
             return
-        self._w.send("finish")
+        self.closed = True
+        w = self._w
         try:
-            self._w.wait_finished(timeout_s)
+            w.send("finish")
+            w.wait_finished(timeout_s)
+        except BaseException as exc:
+            cause = w.error or exc
+            w.stop(exc)
+            if isinstance(exc, Exception):
+                raise LogWriteError(
+                    f"log {self.path}: the writer process ended before finishing it "
+                    f"(exit {w.exit_code()}; {type(cause).__name__}: {cause}); the file is incomplete: "
+                    f"'fwuav recover' rewrites what was flushed") from exc
+            raise
         finally:
-            self._w.busy = False
-            self.closed = True
+            w.busy = False
 
 
 if __name__ == "__main__":
-    serve(sys.stdin.buffer, sys.stdout.buffer)
+    import socket as _socket
+    serve(sys.stdin.buffer, sys.stdout.buffer, _socket.socket(fileno=int(sys.argv[1])))

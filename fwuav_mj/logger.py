@@ -81,7 +81,8 @@ def default_log_path(case: str | None, logs_dir: str | Path = "logs") -> Path:
 
 class FlightLogger:
     """Logs one Simulation run. Use ``sim.run(on_step=logger.on_step)`` then
-    ``logger.finish(result)``; or ``with FlightLogger(...) as log:``.
+    ``logger.finish(result)``; or ``with FlightLogger(...) as log:`` (an
+    exception in the block ends the file with status 'error').
 
     rate_hz: numbers (/state, /wings, /tail); strip_rate_hz: /wings/strips;
     rate_3d_hz: /tf. Each is rounded to a whole number of steps. background:
@@ -121,6 +122,16 @@ class FlightLogger:
         self._last_send = time.perf_counter()
         self.finished = False
         self.write_time_s = 0.0  # wall time spent encoding and writing
+
+    def __enter__(self) -> "FlightLogger":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        if exc is not None:
+            self.abort(f"run failed: {exc_type.__name__}: {exc}")
+        else:
+            self.finish()
+        return False
 
     # -- start ----------------------------------------------------------------
     def _write_start_metadata(self, extra: dict) -> None:
@@ -207,32 +218,45 @@ class FlightLogger:
         start = self._next_row
         if end <= start:
             return
-        self._next_row = end
         first_num = -(-start // self.every) * self.every
         first_tf = -(-start // self.every_3d) * self.every_3d
-        self.sink.batch((first_num, end, self.every), (first_tf, end, self.every_3d),
-                        (self._sent_strips, self._n_strips))
-        self._sent_strips = self._n_strips
+        strips = (self._sent_strips, self._n_strips)
+        # Marked sent first: an interrupt in the send must not send them twice.
+        self._next_row, self._sent_strips = end, self._n_strips
+        self.sink.batch((first_num, end, self.every), (first_tf, end, self.every_3d), strips)
 
     # -- end ------------------------------------------------------------------
     def finish(self, result=None, status: str | None = None, message: str = "") -> None:
-        """Write the rest, the end metadata (status, summary) and the index."""
+        """Write the rest, the end metadata (status, summary) and the index.
+
+        Raises fwuav_mj.log_sink.LogWriteError if the writer process died or
+        stopped answering (the file is then incomplete), and RuntimeError if
+        ``result`` has rows but the run was not given ``on_step`` (after
+        ending the file with status 'error')."""
         if self.finished:
             return
         t0 = time.perf_counter()
-        self._write_pending()
-        summary = result.summary() if result is not None else {}
-        status = status or summary.get("status") or "unknown"
-        self.sink.metadata("run_end", dict(
-            end_time_utc=_dt.datetime.now(_dt.timezone.utc).isoformat(), status=str(status),
-            message=str(message or summary.get("message", "")), summary=json.dumps(summary)))
+        finished_ok = False
+        not_logged = self.buffers is None and result is not None and len(result.t_s) > 0
         try:
+            self._write_pending()
+            summary = result.summary() if result is not None else {}
+            status = status or summary.get("status") or "unknown"
+            if not_logged:
+                status, message = "error", "the run was not given on_step=logger.on_step: no samples were logged"
+            self.sink.metadata("run_end", dict(
+                end_time_utc=_dt.datetime.now(_dt.timezone.utc).isoformat(), status=str(status),
+                message=str(message or summary.get("message", "")), summary=json.dumps(summary)))
             self.sink.finish()
+            finished_ok = True
         finally:
-            if self.buffers is not None:
-                self.buffers.release()
             self.finished = True
-        self.write_time_s += time.perf_counter() - t0
+            if self.buffers is not None:
+                # Reused only once the writer has finished with it.
+                self.buffers.release(reuse=finished_ok)
+            self.write_time_s += time.perf_counter() - t0
+        if not_logged:
+            raise RuntimeError(f"log {self.path}: {message}")
 
     def abort(self, message: str) -> None:
         """End the file after an error inside the run (status 'error')."""

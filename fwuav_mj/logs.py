@@ -176,9 +176,13 @@ def load(path, topics=None) -> Run:
             attachments[rec.name] = rec.data
     if "run_start" not in metadata:
         raise InputError(f"log {path.name}: not an fwuav-mj log (no run_start metadata)")
-    if end_error is None and not any(c.topic in REQUIRED_TOPICS for c in channels.values()):
+    # A complete log without /state is broken unless its run ended in error
+    # before the first sample; a run killed before its first flush has its
+    # start metadata and nothing else.
+    ended = metadata.get("run_end", {}).get("status")
+    if end_error is None and ended in (None, "ok") and not any(c.topic in REQUIRED_TOPICS
+                                                               for c in channels.values()):
         raise InputError(f"log {path.name}: not an fwuav-mj log (no /state topic)")
-    # A run killed before its first flush has its start metadata and nothing else.
     out_topics = {}
     for cid, rows in samples.items():
         ch = channels[cid]

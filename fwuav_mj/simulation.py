@@ -308,7 +308,9 @@ class Simulation:
         ``sim.recorder``, every ``on_step.__self__.step_stride`` steps when
         it is a bound method of an object with that attribute (a logger),
         else every step. If that object has ``recorder_rows(n_rows)``, the
-        run records into the array it returns (a logger's shared memory).
+        run records into the array it returns (a logger's shared memory,
+        which the process's next logged run reuses: the returned
+        FlightResult holds a copy, ``sim.recorder`` only until then).
         """
         own_callback = not self.callback.installed
         if own_callback:

@@ -208,6 +208,32 @@ def test_ctrl_c_ends_the_log_as_interrupted(tmp_path):
     _kill_leftovers(writers)
 
 
+def test_fly_whose_writer_dies_prints_its_summary_and_exits_4(tmp_path):
+    """fwuav fly --help (exit status 4): when the log writer process dies
+    mid-run, the flight goes on; at its end (here Ctrl-C) fly prints the
+    summary, then one line on stderr naming the incomplete log, and exits 4."""
+    log = tmp_path / "dead-writer.mcap"
+    proc = subprocess.Popen([*CLI, "fly", "--duration", "600", "--log", str(log)], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        _wait_for_size(proc, log, 300_000)
+        writers = _writer_children(proc.pid)
+        assert len(writers) == 1
+        os.kill(writers[0], signal.SIGKILL)
+        time.sleep(0.5)
+        assert proc.poll() is None, "the flight must go on without its writer"
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 4, (out, err)
+    assert "status      interrupted" in out and "INCOMPLETE" in out
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1 and str(log) in lines[0] and "writer process ended" in lines[0], err
+
+
 # ------------------------------------------------------------ 8. bad files
 
 def _write_foreign_mcap(path: Path) -> None:

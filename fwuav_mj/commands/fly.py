@@ -12,7 +12,11 @@ climb-3.5hz, freeflight-4.7hz; every input can be overridden.
 
 Units: speeds m/s, angles deg (pitch and AoA nose up +, tail angle trailing
 edge down +), frequency Hz, times s. Means in the summary are over the last 5
-flap cycles (window_s). Status: ok, diverged, ground, interrupted."""
+flap cycles (window_s). Status: ok, diverged, ground, interrupted.
+
+Exit status: 0 ok or ground, 1 diverged or interrupted, 2 bad input, 4 the
+run flew (its summary is printed) but its log could not be finished (the
+line on stderr says why; `fwuav recover` rewrites what was flushed)."""
 
 CASES = ("tailless", "trim-3hz", "climb-3.5hz", "freeflight-4.7hz")
 
@@ -123,6 +127,8 @@ def _vec(v):
 
 
 def run(args) -> int:
+    import sys
+
     from aero.vehicle import load_vehicle
     from fwuav_mj.simulation import STATUS_OK, Simulation
 
@@ -139,23 +145,33 @@ def run(args) -> int:
         overrides = {k: v for k, v in vars(args).items() if k not in ("_run", "command") and v not in (None, False)}
         logger = FlightLogger(sim, path, rate_hz=args.log_rate, strip_rate_hz=args.strip_rate,
                               rate_3d_hz=args.tf_rate, extra_config=dict(overrides=overrides))
+    from fwuav_mj.log_sink import LogWriteError
     try:
         result = sim.run(progress=None if not args.quiet else False,
                          on_step=logger.on_step if logger else None)
     except BaseException as exc:
         if logger:
-            logger.abort(f"run failed: {type(exc).__name__}: {exc}")
+            try:
+                logger.abort(f"run failed: {type(exc).__name__}: {exc}")
+            except LogWriteError as log_exc:   # report it, but the run's own error is the one raised
+                print(f"fwuav fly: {log_exc}", file=sys.stderr)
         raise
+    log_error = None
     if logger:
-        logger.finish(result)
+        try:
+            logger.finish(result)
+        except LogWriteError as exc:
+            log_error = exc
     summary = result.summary()
     if args.summary_json:
         write_json(args.summary_json, summary)
     if not args.quiet:
         print(format_summary(summary))
         if logger:
-            print(f"log         {logger.path}")
+            print(f"log         {logger.path}" + ("  (INCOMPLETE, see below)" if log_error else ""))
     elif summary["status"] != STATUS_OK:
-        import sys
         print(f"fwuav fly: {summary['status']}: {summary['message']}", file=sys.stderr)
+    if log_error is not None:
+        print(f"fwuav fly: {log_error}", file=sys.stderr)
+        return 4
     return 0 if summary["status"] in (STATUS_OK, "ground") else 1
