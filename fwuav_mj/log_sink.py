@@ -280,6 +280,12 @@ def prestart() -> None:
 class ProcessSink:
     """A McapSink in the shared writer process, with the same methods."""
 
+    @staticmethod
+    def supported() -> bool:
+        """The writer process needs POSIX descriptor passing (Linux, macOS)."""
+        import socket
+        return os.name == "posix" and hasattr(socket, "send_fds")
+
     def __init__(self, path: str, library: str, schemas: list, flush_s: float = FLUSH_S, context=None):
         self._w = shared()
         if self._w.busy:

@@ -86,8 +86,8 @@ class FlightLogger:
 
     rate_hz: numbers (/state, /wings, /tail); strip_rate_hz: /wings/strips;
     rate_3d_hz: /tf. Each is rounded to a whole number of steps. background:
-    write the MCAP file in a child process (fwuav_mj.log_sink); False writes
-    it in this process.
+    write the MCAP file in a child process (fwuav_mj.log_sink, POSIX only);
+    False, or a system without descriptor passing, writes it in this process.
     """
 
     def __init__(self, sim, path, rate_hz: float = 500.0, strip_rate_hz: float = 100.0,
@@ -105,7 +105,7 @@ class FlightLogger:
                    if topic != "/control" or sim.controller is not None]
         schemas += [(topic, cls.DESCRIPTOR.full_name, build_file_descriptor_set(cls).SerializeToString())
                     for topic, cls in FOXGLOVE_TOPICS.items()]
-        sink_cls = ProcessSink if background else McapSink
+        sink_cls = ProcessSink if background and ProcessSink.supported() else McapSink
         self.context = LogContext.from_sim(sim)
         self.sink = sink_cls(str(self.path), LIBRARY, schemas, flush_s, self.context)
         self._write_start_metadata(extra_config or {})
