@@ -187,7 +187,8 @@ def test_ctrl_c_ends_the_log_as_interrupted(tmp_path):
     proc = _start_fly(log)
     writers = []
     try:
-        _wait_for_size(proc, log, 300_000)
+        # past the start's attachments (~0.45 MB): the first chunk of samples is on disk
+        _wait_for_size(proc, log, 1_000_000)
         writers = _writer_children(proc.pid)
         proc.send_signal(signal.SIGINT)
         _out, err = proc.communicate(timeout=20)
