@@ -20,6 +20,7 @@ VEHICLE_XML = MODEL_DIR / "cleo11.xml"
 SCENE_XML = MODEL_DIR / "scene.xml"
 
 FUSELAGE_RADIUS_M = 0.025  # drawn fuselage radius (visual only)
+TAIL_BOOM_RADIUS_M = 0.004  # drawn tail boom radius (visual only)
 
 
 def wing_planform_vertices(chord_law: ChordLaw, side: int, thickness_m: float, sections: int = 25) -> np.ndarray:
@@ -92,9 +93,9 @@ def build_spec(vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjSpec
         _set_inertial(fus, vehicle.total_mass_kg, np.zeros(3), inertia)
     else:
         _set_inertial(fus, parts["fuselage"].mass_kg, parts["fuselage"].com_m, parts["fuselage"].inertia_kgm2)
-    half = 0.5 * vehicle.fuselage.length_m - FUSELAGE_RADIUS_M
+    half_length_m = 0.5 * vehicle.fuselage.length_m - FUSELAGE_RADIUS_M   # capsule segment
     g = spec.geom("fuselage_body")
-    g.fromto = [-half, 0.0, 0.0, half, 0.0, 0.0]
+    g.fromto = [-half_length_m, 0.0, 0.0, half_length_m, 0.0, 0.0]
     g.size = [FUSELAGE_RADIUS_M, 0.0, 0.0]
 
     for name, side in (("wing_left", +1), ("wing_right", -1)):
@@ -121,6 +122,9 @@ def build_spec(vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjSpec
     if options.with_tail:
         t = vehicle.tail
         tail.pos = [-t.arm_m, 0.0, 0.0]
+        boom = spec.geom("tail_boom")   # drawn only: from the body's tail to the tail hinge
+        boom.fromto = [-half_length_m, 0.0, 0.0, -t.arm_m, 0.0, 0.0]
+        boom.size = [TAIL_BOOM_RADIUS_M, 0.0, 0.0]
         part = parts["tail"]
         # parts["tail"] is in body axes at the setting angle; the body holds it
         # in its own (tail) frame.
@@ -129,8 +133,8 @@ def build_spec(vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjSpec
         if rigid:  # welded at its setting, its mass in the one rigid body
             spec.delete(spec.actuator("tail_pitch"))
             spec.delete(spec.joint("tail_pitch"))
-            half = -0.5 * np.radians(t.setting_deg)  # rotation about -y by the setting
-            tail.quat = [np.cos(half), 0.0, np.sin(half), 0.0]
+            half_angle = -0.5 * np.radians(t.setting_deg)  # rotation about -y by the setting
+            tail.quat = [np.cos(half_angle), 0.0, np.sin(half_angle), 0.0]
             tail.explicitinertial = False   # massless: part of the fuselage body
         else:
             _set_inertial(tail, part.mass_kg, np.zeros(3), R.T @ part.inertia_kgm2 @ R)
@@ -138,6 +142,7 @@ def build_spec(vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjSpec
             spec.joint("tail_pitch").ref = 0.0
     else:
         spec.delete(spec.actuator("tail_pitch"))
+        spec.delete(spec.geom("tail_boom"))
         spec.delete(tail)
     return spec
 

@@ -41,6 +41,7 @@
       <freejoint name="root"/>
       <camera name="track" mode="trackcom" pos="-1.6 -1.6 0.8" xyaxes="0.707 -0.707 0 0.3 0.3 0.9"/>
       <geom name="fuselage_body" class="visual" type="capsule" material="body"/>
+      <geom name="tail_boom" class="visual" type="capsule" material="body"/>
       <site name="imu"/>
       <body name="wing_left">
         <joint name="flap_left" class="flap" axis="1 0 0"/>
