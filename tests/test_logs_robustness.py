@@ -30,9 +30,21 @@ CLI = [sys.executable, "-m", "fwuav_mj.cli"]
 WRITER_MODULE = "fwuav_mj.log_sink"
 
 
-def _start_fly(log: Path, duration="600"):
-    return subprocess.Popen([*CLI, "fly", "--duration", duration, "--log", str(log), "--quiet"], cwd=ROOT,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+def _start_fly(log: Path, duration="600", quiet=True):
+    return subprocess.Popen([*CLI, "fly", "--duration", duration, "--log", str(log), *(["--quiet"] if quiet else [])],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _interrupt(proc, timeout_s: float) -> tuple[str, str]:
+    """Ctrl-C to a running fly; its (stdout, stderr). A fly still running
+    after timeout_s is killed (a failing test must not leave it behind)."""
+    try:
+        proc.send_signal(signal.SIGINT)
+        return proc.communicate(timeout=timeout_s)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
 
 
 def _wait_for_size(proc, path: Path, size: int, timeout_s: float = 60.0) -> None:
@@ -190,12 +202,8 @@ def test_ctrl_c_ends_the_log_as_interrupted(tmp_path):
         # past the start's attachments (~0.45 MB): the first chunk of samples is on disk
         _wait_for_size(proc, log, 1_000_000)
         writers = _writer_children(proc.pid)
-        proc.send_signal(signal.SIGINT)
-        _out, err = proc.communicate(timeout=20)
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
+        _out, err = _interrupt(proc, timeout_s=20)
     assert "Traceback" not in err, err
     run = load(log)
     assert run.complete is True
@@ -214,8 +222,7 @@ def test_fly_whose_writer_dies_prints_its_summary_and_exits_4(tmp_path):
     mid-run, the flight goes on; at its end (here Ctrl-C) fly prints the
     summary, then one line on stderr naming the incomplete log, and exits 4."""
     log = tmp_path / "dead-writer.mcap"
-    proc = subprocess.Popen([*CLI, "fly", "--duration", "600", "--log", str(log)], cwd=ROOT,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = _start_fly(log, quiet=False)
     try:
         _wait_for_size(proc, log, 300_000)
         writers = _writer_children(proc.pid)
@@ -223,12 +230,8 @@ def test_fly_whose_writer_dies_prints_its_summary_and_exits_4(tmp_path):
         os.kill(writers[0], signal.SIGKILL)
         time.sleep(0.5)
         assert proc.poll() is None, "the flight must go on without its writer"
-        proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=30)
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
+        out, err = _interrupt(proc, timeout_s=30)
     assert proc.returncode == 4, (out, err)
     assert "status      interrupted" in out and "INCOMPLETE" in out
     lines = [line for line in err.splitlines() if line.strip()]
