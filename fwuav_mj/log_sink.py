@@ -18,6 +18,7 @@ from __future__ import annotations
 import os
 import pickle
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -143,8 +144,6 @@ def serve(stream, ack, fd_socket) -> None:
     file: flushed but without its footer, so that it never looks complete."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)   # the parent decides when a log ends
     # Import now what the first file needs, while the parent builds its model.
-    import socket
-
     import foxglove  # noqa: F401
 
     import fwuav_mj.foxglove  # noqa: F401
@@ -197,7 +196,6 @@ class WriterProcess:
     far behind (the pipe holds 1 MiB; a batch command is ~100 bytes)."""
 
     def __init__(self):
-        import socket
         self._fd_socket, child_end = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
         try:
             self._proc = subprocess.Popen([sys.executable, "-m", "fwuav_mj.log_sink", str(child_end.fileno())],
@@ -226,7 +224,6 @@ class WriterProcess:
             return
         try:
             if fd is not None:
-                import socket
                 socket.send_fds(self._fd_socket, [b"D"], [fd])
             body = pickle.dumps((name, args), protocol=pickle.HIGHEST_PROTOCOL)
             self._pipe.write(len(body).to_bytes(8, "little") + body)
@@ -283,7 +280,6 @@ class ProcessSink:
     @staticmethod
     def supported() -> bool:
         """The writer process needs POSIX descriptor passing (Linux, macOS)."""
-        import socket
         return os.name == "posix" and hasattr(socket, "send_fds")
 
     def __init__(self, path: str, library: str, schemas: list, flush_s: float = FLUSH_S, context=None):
@@ -337,5 +333,4 @@ class ProcessSink:
 
 
 if __name__ == "__main__":
-    import socket as _socket
-    serve(sys.stdin.buffer, sys.stdout.buffer, _socket.socket(fileno=int(sys.argv[1])))
+    serve(sys.stdin.buffer, sys.stdout.buffer, socket.socket(fileno=int(sys.argv[1])))

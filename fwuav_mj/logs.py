@@ -130,8 +130,7 @@ def read_records(path):
             raise InputError(f"log {path.name}: not an MCAP file (bad magic)")
         fh.seek(0)
         reader = StreamReader(fh, validate_crcs=True)
-        no_footer = "the file ends before its footer (the run was killed or the file truncated)"
-        error = no_footer
+        error = "the file ends before its footer (the run was killed or the file truncated)"
         size, record_end = path.stat().st_size, 8
         try:
             for record in reader.records:

@@ -17,6 +17,7 @@ is not too large: mapping fresh pages costs about 1.2 us a 4 KiB page here,
 """
 from __future__ import annotations
 
+import errno
 import itertools
 import mmap
 import os
@@ -54,7 +55,6 @@ def _anonymous_file(size: int) -> int:
             try:
                 os.posix_fallocate(fd, 0, size)
             except OSError as exc:
-                import errno
                 if exc.errno not in (errno.EOPNOTSUPP, errno.EINVAL):
                     raise
     except BaseException:
