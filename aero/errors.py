@@ -1,29 +1,32 @@
-"""Errors that the command line turns into one-line messages."""
+"""The error the aerodynamics raise for a parameter they cannot use.
+
+Its message is one line that names the parameter and what is allowed, so that
+a caller can show it as it is (the ``fwuav`` command line does).
+"""
+from __future__ import annotations
 
 
-class InputError(ValueError):
-    """Bad user input: a value out of range, a malformed file, a missing file.
-
-    The message is one line that names the offending field and what is allowed.
-    """
+class ParameterError(ValueError):
+    """A parameter or table outside what the aerodynamic model can use."""
 
 
 def check_range(name: str, value, low: float, high: float, unit: str = "",
                 low_open: bool = False, high_open: bool = False) -> float:
     """Return ``value`` as a float if it is finite and inside [low, high].
 
-    Raises InputError naming ``name`` and the allowed range otherwise. Open ends
-    exclude the bound itself (``low_open=True`` means value > low).
+    Raises ParameterError naming ``name`` and the allowed range otherwise. Open
+    ends exclude the bound itself (``low_open=True`` means value > low). This is
+    the one range check of the code base; run inputs and the vehicle file use it.
     """
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise InputError(f"{name}: expected a number, got {value!r}") from None
+        raise ParameterError(f"{name}: expected a number, got {value!r}") from None
     lo_ok = x > low if low_open else x >= low
     hi_ok = x < high if high_open else x <= high
     if not (x == x) or not lo_ok or not hi_ok:  # x != x is NaN
         lb = "(" if low_open else "["
         hb = ")" if high_open else "]"
         u = f" {unit}" if unit else ""
-        raise InputError(f"{name}: must be in {lb}{low:g}, {high:g}{hb}{u}, got {value!r}")
+        raise ParameterError(f"{name}: must be in {lb}{low:g}, {high:g}{hb}{u}, got {value!r}")
     return x

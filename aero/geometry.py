@@ -59,11 +59,6 @@ class ChordLaw:
         self.poly = np.asarray(chord_poly_m, dtype=float)  # highest power first
         self.fit_strip_count = int(fit_strip_count)
 
-    @classmethod
-    def from_vehicle(cls, vehicle) -> "ChordLaw":
-        w = vehicle.wing
-        return cls(w.span_fit_A_m, w.span_fit_B, w.span_fit_C, w.chord_poly_m, w.fit_strip_count)
-
     @property
     def semi_span_m(self) -> float:
         return self.A

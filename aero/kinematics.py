@@ -61,11 +61,6 @@ class FlapKinematics:
         if len(self.fourier_a_rad) != len(self.fourier_b_rad) + 1:
             raise ValueError("fourier_a_rad needs one more entry (a0) than fourier_b_rad")
 
-    @classmethod
-    def from_vehicle(cls, vehicle, freq_hz: float) -> "FlapKinematics":
-        k = vehicle.kinematics
-        return cls(tuple(k.fourier_a_rad), tuple(k.fourier_b_rad), float(freq_hz))
-
     @property
     def omega_radps(self) -> float:
         return 2.0 * np.pi * self.freq_hz

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from aero.errors import InputError
+from aero.errors import ParameterError
 from aero.flow import held_fixed_strip_air_velocity, inflow_angle_rad
 
 DOWN, UP = 0, 1
@@ -65,7 +65,7 @@ def _bilinear_weights(grid: np.ndarray, x: np.ndarray, name: str):
     tol = 1e-12 * max(1.0, float(np.max(np.abs(grid))))
     if np.any(x < grid[0] - tol) or np.any(x > grid[-1] + tol) or np.any(~np.isfinite(x)):
         bad = x[(x < grid[0] - tol) | (x > grid[-1] + tol) | ~np.isfinite(x)].ravel()[0]
-        raise InputError(f"twist table: {name} = {bad:g} is outside the table [{grid[0]:g}, {grid[-1]:g}]")
+        raise ParameterError(f"twist table: {name} = {bad:g} is outside the table [{grid[0]:g}, {grid[-1]:g}]")
     i = np.clip(np.searchsorted(grid, x, side="right") - 1, 0, grid.size - 2)
     t = np.clip((x - grid[i]) / (grid[i + 1] - grid[i]), 0.0, 1.0)
     return i, t
@@ -83,7 +83,7 @@ class TwistTable:
         shortest = min(down_len, 1.0 - down_len)
         if not 0.0 <= self.blend_fraction < shortest:
             # Two reversal windows would overlap inside the shorter stroke.
-            raise InputError(f"twist.blend_fraction: must be in [0, {shortest:.3f}) (the shorter stroke's "
+            raise ParameterError(f"twist.blend_fraction: must be in [0, {shortest:.3f}) (the shorter stroke's "
                              f"share of the cycle), got {self.blend_fraction:g}")
 
     def query(self, stroke: int, phi_rad, y_m):
@@ -117,11 +117,11 @@ class TwistTable:
         for s, tab in enumerate(self.strokes):
             name = STROKE_NAMES[s]
             if tab.phi_rad[0] > phi_min + 1e-12 or tab.phi_rad[-1] < phi_max - 1e-12:
-                raise InputError(
+                raise ParameterError(
                     f"twist table: {name}stroke phi_w range [{tab.phi_rad[0]:.4f}, {tab.phi_rad[-1]:.4f}] rad "
                     f"does not cover the flap range [{phi_min:.4f}, {phi_max:.4f}] rad")
             if tab.y_m[0] > 1e-12 or tab.y_m[-1] < y_max - 1e-12:
-                raise InputError(f"twist table: {name}stroke y range [{tab.y_m[0]:g}, {tab.y_m[-1]:g}] m "
+                raise ParameterError(f"twist table: {name}stroke y range [{tab.y_m[0]:g}, {tab.y_m[-1]:g}] m "
                                  f"does not cover the wing [0, {y_max:g}] m")
 
     def at_stations(self, station_y_m):
@@ -187,35 +187,35 @@ def read_twist_csv(path, reversal_phases, blend_fraction=0.0) -> TwistTable:
     """
     path = Path(path)
     if not path.is_file():
-        raise InputError(f"twist.table_csv: no such file {str(path)!r}")
+        raise ParameterError(f"twist.table_csv: no such file {str(path)!r}")
     with path.open(newline="") as fh:
         reader = csv.DictReader(fh)
         cols = tuple(c.strip() for c in (reader.fieldnames or ()))
         if cols != CSV_COLUMNS:
-            raise InputError(f"twist CSV {path.name}: columns must be {','.join(CSV_COLUMNS)}, got {','.join(cols) or 'none'}")
+            raise ParameterError(f"twist CSV {path.name}: columns must be {','.join(CSV_COLUMNS)}, got {','.join(cols) or 'none'}")
         rows = {DOWN: [], UP: []}
         for n, row in enumerate(reader, start=2):
             stroke = row["stroke"].strip().lower()
             if stroke not in STROKE_NAMES:
-                raise InputError(f"twist CSV {path.name}: line {n}: stroke must be 'down' or 'up', got {row['stroke']!r}")
+                raise ParameterError(f"twist CSV {path.name}: line {n}: stroke must be 'down' or 'up', got {row['stroke']!r}")
             try:
                 vals = [float(row[c]) for c in CSV_COLUMNS[1:]]
             except (TypeError, ValueError):
-                raise InputError(f"twist CSV {path.name}: line {n}: phi_w_rad, y_m, theta_gt_rad must be numbers") from None
+                raise ParameterError(f"twist CSV {path.name}: line {n}: phi_w_rad, y_m, theta_gt_rad must be numbers") from None
             if not all(np.isfinite(vals)):
-                raise InputError(f"twist CSV {path.name}: line {n}: values must be finite")
+                raise ParameterError(f"twist CSV {path.name}: line {n}: values must be finite")
             rows[STROKE_NAMES.index(stroke)].append(vals)
     tables = []
     for s in (DOWN, UP):
         data = np.array(rows[s], dtype=float).reshape(-1, 3)
         phis, ys = np.unique(data[:, 0]), np.unique(data[:, 1])
         if phis.size < 2 or ys.size < 2 or data.shape[0] != phis.size * ys.size:
-            raise InputError(f"twist CSV {path.name}: the {STROKE_NAMES[s]}stroke rows must fill a full "
+            raise ParameterError(f"twist CSV {path.name}: the {STROKE_NAMES[s]}stroke rows must fill a full "
                              f"(phi_w, y) grid of at least 2 x 2 points")
         theta = np.full((phis.size, ys.size), np.nan)
         theta[np.searchsorted(phis, data[:, 0]), np.searchsorted(ys, data[:, 1])] = data[:, 2]
         if np.isnan(theta).any():
-            raise InputError(f"twist CSV {path.name}: the {STROKE_NAMES[s]}stroke grid has repeated or missing points")
+            raise ParameterError(f"twist CSV {path.name}: the {STROKE_NAMES[s]}stroke grid has repeated or missing points")
         tables.append(StrokeTable(phis, ys, theta))
     return TwistTable(tables[0], tables[1], reversal_phases, blend_fraction)
 

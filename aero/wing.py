@@ -1,12 +1,10 @@
-"""The flapping wing pair of a vehicle, ready to evaluate: geometry, lifting
-line, twist and kinematics, built once from the vehicle file.
+"""The flapping wing pair, ready to evaluate: geometry, lifting line, twist
+and kinematics, built once.
 
 Used by the held-fixed evaluation (aero.held_fixed) and by the MuJoCo passive
 callback, so that both run exactly the same aerodynamics.
 """
 from __future__ import annotations
-
-from pathlib import Path
 
 import numpy as np
 
@@ -14,24 +12,7 @@ from aero import loads
 from aero.geometry import ChordLaw
 from aero.kinematics import FlapKinematics
 from aero.lifting_line import LiftingLine
-from aero.twist import TwistTable, prescribed_twist, read_twist_csv
-
-
-def build_twist(vehicle, station_y_m, semi_span_m) -> TwistTable:
-    """The vehicle's twist table (prescribed at its design point, or its CSV)."""
-    tw = vehicle.twist
-    kin_design = FlapKinematics.from_vehicle(vehicle, tw.design_freq_hz)
-    if tw.source == "table":
-        path = Path(tw.table_csv)
-        if not path.is_absolute():
-            path = Path(vehicle.path).parent / path
-        return read_twist_csv(path, kin_design.reversal_phases(), tw.blend_fraction)
-    rad = np.radians
-    return prescribed_twist(
-        kin_design, station_y_m, tw.design_speed_mps, rad(tw.design_aoa_deg),
-        ((rad(tw.down_root_aoa_deg), rad(tw.down_tip_aoa_deg)),
-         (rad(tw.up_root_aoa_deg), rad(tw.up_tip_aoa_deg))),
-        tw.compliance, semi_span_m, tw.table_phi_points, tw.blend_fraction)
+from aero.twist import TwistTable
 
 
 class WingPair:
@@ -42,24 +23,27 @@ class WingPair:
     wing root (>= 0); ``side`` (2N,) is +1 for the left wing, -1 for the right.
     """
 
-    def __init__(self, vehicle, freq_hz: float, strips_per_wing: int | None = None):
-        w = vehicle.wing
-        n = int(strips_per_wing if strips_per_wing is not None else w.strips_per_wing)
-        self.vehicle = vehicle
-        self.chord_law = ChordLaw.from_vehicle(vehicle)
-        self.strips = self.chord_law.strips(n)
-        self.line = LiftingLine.from_strips(self.strips, w.lift_slope_per_rad)
-        self.kinematics = FlapKinematics.from_vehicle(vehicle, freq_hz)
+    def __init__(self, chord_law: ChordLaw, kinematics: FlapKinematics, twist_table: TwistTable,
+                 strips_per_wing: int, lift_slope_per_rad: float, air_density_kgpm3: float,
+                 profile_drag_coeff: float, wing_mass_kg: float, wing_cg_from_hinge_m: float,
+                 wing_radius_of_gyration_m: float):
+        n = int(strips_per_wing)
+        self.chord_law = chord_law
+        self.strips = chord_law.strips(n)
+        self.line = LiftingLine.from_strips(self.strips, lift_slope_per_rad)
+        self.kinematics = kinematics
         self.span_y_m = np.abs(self.line.y_m)
         self.side = np.where(self.line.y_m > 0.0, 1.0, -1.0)
         self.n_per_wing = n
-        self.twist_table = build_twist(vehicle, self.strips.y_m, self.chord_law.semi_span_m)
-        phi = self.kinematics.angle_rad(np.linspace(0.0, self.kinematics.period_s, 2001))
-        self.twist_table.check_covers(float(phi.min()), float(phi.max()), float(self.span_y_m.max()))
-        (self.phi_down, self.table_down), (self.phi_up, self.table_up) = \
-            self.twist_table.at_stations(self.line.y_m)
-        self.rho = vehicle.environment.air_density_kgpm3
-        self.cd0 = w.profile_drag_coeff
+        self.twist_table = twist_table
+        phi = kinematics.angle_rad(np.linspace(0.0, kinematics.period_s, 2001))
+        twist_table.check_covers(float(phi.min()), float(phi.max()), float(self.span_y_m.max()))
+        (self.phi_down, self.table_down), (self.phi_up, self.table_up) = twist_table.at_stations(self.line.y_m)
+        self.rho = air_density_kgpm3
+        self.cd0 = profile_drag_coeff
+        self.mass_kg = wing_mass_kg                      # one wing
+        self.cg_from_hinge_m = wing_cg_from_hinge_m
+        self.hinge_inertia_kgm2 = wing_mass_kg * wing_radius_of_gyration_m ** 2   # about the flap axis
         self.chord_m = np.ascontiguousarray(self.line.chord_m)
         self.width_m = np.ascontiguousarray(self.line.width_m)
         self.G_halves, self.W_halves = self.line.G_halves, self.line.W_halves

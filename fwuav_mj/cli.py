@@ -7,7 +7,7 @@ import argparse
 import importlib
 import sys
 
-from aero.errors import InputError
+from fwuav_mj.errors import ParameterError
 
 # subcommand -> module in fwuav_mj.commands (imported lazily: MuJoCo and
 # matplotlib load only for the commands that need them)
@@ -53,7 +53,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args._run(args) or 0)
-    except InputError as exc:
+    except ParameterError as exc:
         print(f"fwuav {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

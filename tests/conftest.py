@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from aero.vehicle import default_vehicle_path, load_vehicle
+from fwuav_mj.vehicle import default_vehicle_path, load_vehicle
 
 # Thesis eq 3.1 (rad): a0, a1, b1, a2, b2, a3, b3.
 THESIS_A = (-0.009228, 0.4244, 0.0668, -0.01609)   # a0, a1, a2, a3
@@ -152,5 +152,5 @@ def thesis_vehicle(vehicle):
 @pytest.fixture(scope="session")
 def wing_design(thesis_vehicle):
     """The wing pair with the thesis twist at the validation frequency, 2.8 Hz (section 3.4.1)."""
-    from aero.wing import WingPair
-    return WingPair(thesis_vehicle, 2.8)
+    from fwuav_mj.vehicle.aero_model import wing_pair
+    return wing_pair(thesis_vehicle, 2.8)

@@ -11,6 +11,7 @@ import pytest
 
 from aero.geometry import ChordLaw
 from aero.kinematics import FlapKinematics
+from fwuav_mj.vehicle.aero_model import flap_kinematics
 from conftest import (THESIS_A, THESIS_B, THESIS_CHORD_POLY, THESIS_SPAN_FIT, thesis_chord_of_section,
                       thesis_phi, thesis_phi_ddot, thesis_phi_dot)
 
@@ -31,7 +32,7 @@ def law():
 def test_vehicle_kinematics_are_eq_3_1(vehicle):
     """The vehicle file's flap law is eq 3.1: a0 = -0.009228, a1 = 0.4244,
     b1 = 0.04015, a2 = 0.0668, b2 = -0.0109, a3 = -0.01609, b3 = 0.004194 (exact)."""
-    k = FlapKinematics.from_vehicle(vehicle, F)
+    k = flap_kinematics(vehicle, F)
     assert tuple(k.fourier_a_rad) == THESIS_A
     assert tuple(k.fourier_b_rad) == THESIS_B
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from aero.held_fixed import held_fixed_forces
-from aero.wing import WingPair
+from fwuav_mj.vehicle.aero_model import wing_pair
 from conftest import thesis_phi, thesis_phi_ddot, thesis_phi_dot
 
 F_318 = 2.85
@@ -20,7 +20,7 @@ CYCLES = 5
 
 @pytest.fixture(scope="module")
 def periodic(vehicle):
-    return held_fixed_forces(WingPair(vehicle, F_318), 7.0, np.radians(4.0), cycles=CYCLES)
+    return held_fixed_forces(wing_pair(vehicle, F_318), 7.0, np.radians(4.0), cycles=CYCLES)
 
 
 SERIES = ("phi_rad", "phi_dot_radps", "fz_aero_N", "fz_am_N", "fz_inertia_N", "fx_aero_N",
@@ -106,7 +106,7 @@ def test_body_forces_are_eqs_3_14_to_3_16(vehicle, periodic, i):
     (left wing), I_hinge = m k^2 = 0.033 * 0.245^2 (vehicle file). The strip loads
     are recomputed from air velocities built by hand,
     u = (-V cos a, V sin a cos phi - y phi_dot); 1e-12 relative."""
-    wing = WingPair(vehicle, F_318)
+    wing = wing_pair(vehicle, F_318)
     t = periodic.t_s[i]
     phi, phi_dot, phi_ddot = thesis_phi(t, F_318), thesis_phi_dot(t, F_318), thesis_phi_ddot(t, F_318)
     V, a = 7.0, np.radians(4.0)
@@ -131,7 +131,7 @@ def test_body_forces_are_eqs_3_14_to_3_16(vehicle, periodic, i):
 def test_aero_does_not_import_mujoco():
     """DESIGN.md section 1: aero/ is pure numpy, no MuJoCo import (usable and
     testable on its own)."""
-    code = ("import aero, aero.wing, aero.held_fixed, aero.vehicle, aero.loads, aero.twist, "
+    code = ("import aero, aero.wing, aero.held_fixed, fwuav_mj.vehicle, aero.loads, aero.twist, "
             "aero.lifting_line, aero.geometry, aero.kinematics, aero.flow, aero.errors, sys; "
             "assert 'mujoco' not in sys.modules, 'mujoco imported'")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)

@@ -10,10 +10,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from aero.errors import InputError
+from aero.errors import ParameterError
 from aero.twist import DOWN, UP, StrokeTable, TwistTable, read_twist_csv, write_twist_csv
-from aero.vehicle import load_vehicle
-from aero.wing import WingPair
+from fwuav_mj.vehicle import load_vehicle
+from fwuav_mj.vehicle.aero_model import wing_pair
 from conftest import edit_field, thesis_phi, thesis_phi_dot
 
 V_D, ALPHA_D, F_D = 7.0, np.radians(4.0), 2.8      # thesis section 3.4.1 design point
@@ -73,7 +73,7 @@ def test_prescribed_aoa_reproduced_at_design_point(thesis_vehicle, kappa):
     windows, at all 100 stations, both wings. Tolerance 1e-6 rad (the nodes hold
     the exact phi_dot of eq 3.1)."""
     v = thesis_vehicle.replace(**{"twist.compliance": kappa})
-    w = WingPair(v, F_D)
+    w = wing_pair(v, F_D)
     y = w.span_y_m
     for stroke in (DOWN, UP):
         times = grid_node_times(w, stroke)
@@ -122,7 +122,7 @@ def test_compliance_zero_is_flat_wing(thesis_vehicle):
     of phi_w and time within a stroke: downstroke 5 - 4 = 1 deg at every station,
     upstroke (5 - 9 y/0.4544) - 4 deg, at mid-stroke times (1e-12 rad)."""
     v = thesis_vehicle.replace(**{"twist.compliance": 0.0})
-    w = WingPair(v, F_D)
+    w = wing_pair(v, F_D)
     T = w.kinematics.period_s
     tab = w.twist_table
     y = w.span_y_m
@@ -180,7 +180,7 @@ def test_table_twist_through_wing_pair(tmp_path, vehicle_path, vehicle_text):
     text = edit_field(vehicle_text, "twist", "source", "value", '"table"')
     text = edit_field(text, "twist", "table_csv", "value", '"measured.csv"')
     (tmp_path / "v.toml").write_text(text)
-    w = WingPair(load_vehicle(tmp_path / "v.toml"), 2.85)
+    w = wing_pair(load_vehicle(tmp_path / "v.toml"), 2.85)
     T = w.kinematics.period_s
     top, bot = w.kinematics.reversal_phases()
     for stroke, (a, b) in ((DOWN, (top, bot)), (UP, (bot, top + 1.0))):
@@ -194,9 +194,9 @@ def test_table_twist_through_wing_pair(tmp_path, vehicle_path, vehicle_text):
 @pytest.mark.parametrize("phi,y", [(0.61, 0.1), (-0.51, 0.1), (0.0, 0.46), (0.0, -0.01), (np.nan, 0.1)])
 def test_query_outside_table_is_input_error(phi, y):
     """A query outside the table (phi grid [-0.5, 0.6] rad, y [0, 0.4544] m) is an
-    InputError, never an extrapolation (DESIGN.md section 3); one-line message."""
+    ParameterError, never an extrapolation (DESIGN.md section 3); one-line message."""
     tab = bilinear_table(PHI_GRID, Y_GRID)
-    with pytest.raises(InputError) as exc:
+    with pytest.raises(ParameterError) as exc:
         tab.query(DOWN, phi, y)
     assert "\n" not in str(exc.value)
 
@@ -204,13 +204,13 @@ def test_query_outside_table_is_input_error(phi, y):
 def test_table_not_covering_flap_range_is_input_error(tmp_path, vehicle_text):
     """A table over phi in [-0.2, 0.2] rad cannot serve a wing flapping over
     -21.6 ... +26.7 deg (-0.377 ... 0.467 rad, eq 3.1): building the WingPair is an
-    InputError."""
+    ParameterError."""
     write_twist_csv(bilinear_table(np.array([-0.2, 0.0, 0.2]), Y_GRID), tmp_path / "short.csv")
     text = edit_field(vehicle_text, "twist", "source", "value", '"table"')
     text = edit_field(text, "twist", "table_csv", "value", '"short.csv"')
     (tmp_path / "v.toml").write_text(text)
-    with pytest.raises(InputError, match="phi_w"):
-        WingPair(load_vehicle(tmp_path / "v.toml"), 2.8)
+    with pytest.raises(ParameterError, match="phi_w"):
+        wing_pair(load_vehicle(tmp_path / "v.toml"), 2.8)
 
 
 def _csv_lines(tmp_path):
@@ -223,7 +223,7 @@ def _csv_lines(tmp_path):
                                   "not-number", "no-up-rows", "no-file"])
 def test_malformed_csv_is_input_error(tmp_path, case):
     """CSVs with wrong columns, missing or repeated grid points, a bad stroke name,
-    a non-number, a stroke without rows, or no file: InputError with a one-line
+    a non-number, a stroke without rows, or no file: ParameterError with a one-line
     message (DESIGN.md section 3, measured table of a full grid per stroke; the
     7 x 9 grid has 63 rows per stroke)."""
     lines = _csv_lines(tmp_path)
@@ -245,7 +245,7 @@ def test_malformed_csv_is_input_error(tmp_path, case):
     path = tmp_path / "bad.csv"
     if case != "no-file":
         path.write_text("\n".join(lines) + "\n")
-    with pytest.raises(InputError) as exc:
+    with pytest.raises(ParameterError) as exc:
         read_twist_csv(path, (0.009, 0.58))
     assert "\n" not in str(exc.value)
 
@@ -272,17 +272,17 @@ def test_blend_weight_continuous_across_reversals(wing_design):
 
 @pytest.mark.parametrize("window", [0.15, 0.3, 0.45, 0.5])
 def test_blend_weight_continuous_for_every_allowed_window(window):
-    """The vehicle schema accepts blend_fraction up to 0.5 (aero.vehicle.Twist).
+    """The vehicle schema accepts blend_fraction up to 0.5 (fwuav_mj.vehicle.Twist).
     With the thesis flap law's reversals (top at phase 0.00897, bottom at 0.58209,
     eq 3.1: upstroke 42.7 % of the cycle) the weight must still have no jump:
     sampled every dp = 1e-4 of a cycle, no step larger than dp / window (the ramp
-    slope) -- or the table must refuse the window with an InputError."""
+    slope) -- or the table must refuse the window with an ParameterError."""
     st = StrokeTable(np.array([-1.0, 1.0]), np.array([0.0, 1.0]), np.zeros((2, 2)))
     dp = 1e-4
     try:
         tab = TwistTable(st, st, (0.008974540811527112, 0.5820864781985016), window)
         wgt = tab.downstroke_weight(np.arange(-0.2, 1.2, dp))
-    except InputError:
+    except ParameterError:
         return
     assert np.all((wgt >= 0.0) & (wgt <= 1.0))
     assert np.max(np.abs(np.diff(wgt))) <= dp / window * (1 + 1e-9)
@@ -298,7 +298,7 @@ def test_twist_has_no_jump_at_reversal(thesis_vehicle, reversal):
     y = None
     jumps = {}
     for blend in (0.0, 0.05):
-        w = WingPair(thesis_vehicle.replace(**{"twist.blend_fraction": blend}), F_D)
+        w = wing_pair(thesis_vehicle.replace(**{"twist.blend_fraction": blend}), F_D)
         y = w.span_y_m
         T = w.kinematics.period_s
         p = w.twist_table.top_phase if reversal == "top" else w.twist_table.bottom_phase

@@ -4,9 +4,9 @@ from __future__ import annotations
 import shutil
 
 
-from aero.vehicle import load_vehicle
-from fwuav_mj.calibration import FREE, errors_and_met, thesis_targets, write_values
-from fwuav_mj.simulation import FlightConfig, Simulation
+from fwuav_mj.vehicle import load_vehicle
+from fwuav_mj.studies.calibration import FREE, errors_and_met, thesis_targets, write_values
+from fwuav_mj.sim.simulation import FlightConfig, Simulation
 
 
 def test_calibrated_vehicle_meets_thesis_trim():

@@ -21,10 +21,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from fwuav_mj import aero_kernel as K
-from fwuav_mj.callback import CallbackBusyError
-from fwuav_mj.frames import quat_from_euler, rotation_from_quat
-from fwuav_mj.simulation import FlightConfig, Simulation
+from fwuav_mj.sim import kernel as K
+from fwuav_mj.sim.callback import CallbackBusyError
+from fwuav_mj.sim.frames import quat_from_euler, rotation_from_quat
+from fwuav_mj.sim.simulation import FlightConfig, Simulation
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -28,11 +28,11 @@ from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap.reader import make_reader
 
-from fwuav_mj.log_schema import MESSAGES, message_class
-from fwuav_mj.logger import FlightLogger
+from fwuav_mj.logs.schema import MESSAGES, message_class
+from fwuav_mj.logs.writer import FlightLogger
 from fwuav_mj.logs import load, transforms
-from fwuav_mj.replay import model_from_run, repose
-from fwuav_mj.simulation import FlightConfig, Simulation
+from fwuav_mj.logs.replay import model_from_run, repose
+from fwuav_mj.sim.simulation import FlightConfig, Simulation
 
 ROOT = Path(__file__).resolve().parent.parent
 OWN_TOPICS = {"/state": "State", "/wings": "Wings", "/wings/strips": "WingStrips", "/tail": "Tail"}

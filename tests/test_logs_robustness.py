@@ -27,7 +27,7 @@ from fwuav_mj.logs import load
 
 ROOT = Path(__file__).resolve().parent.parent
 CLI = [sys.executable, "-m", "fwuav_mj.cli"]
-WRITER_MODULE = "fwuav_mj.log_sink"
+WRITER_MODULE = "fwuav_mj.logs.sink"
 
 
 def _start_fly(log: Path, duration="600", quiet=True):
@@ -73,7 +73,7 @@ def _cmdline(pid: int) -> str:
 
 
 def _writer_children(parent_pid: int) -> list[int]:
-    """pids of the fwuav_mj.log_sink writer processes whose parent is parent_pid."""
+    """pids of the fwuav_mj.logs.sink writer processes whose parent is parent_pid."""
     out = []
     for d in Path("/proc").iterdir():
         if not d.name.isdigit():
@@ -134,7 +134,7 @@ def killed(tmp_path_factory):
 def test_killed_run_leaves_no_writer_process(killed):
     """Issue 4 item 5 (log_sink: the child sees the pipe close, writes what it
     has and exits): the writer process of a SIGKILLed fly is gone soon after."""
-    assert len(killed["writers"]) == 1, "expected one fwuav_mj.log_sink child of fly"
+    assert len(killed["writers"]) == 1, "expected one fwuav_mj.logs.sink child of fly"
     assert killed["left"] == [], f"writer process(es) {killed['left']} still running 10 s after the kill"
 
 
@@ -324,8 +324,8 @@ def test_error_inside_run_ends_log_with_status_error(vehicle, tmp_path):
     and /state holds the samples up to the failure."""
     import mujoco
 
-    from fwuav_mj.logger import FlightLogger
-    from fwuav_mj.simulation import FlightConfig, Simulation
+    from fwuav_mj.logs.writer import FlightLogger
+    from fwuav_mj.sim.simulation import FlightConfig, Simulation
 
     class FailingLogger(FlightLogger):
         def on_step(self, sim):
@@ -370,9 +370,9 @@ def test_cut_at_a_record_boundary_is_a_missing_footer_not_a_broken_record(vehicl
     """fwuav_mj.logs.read_records names how a file stops: cut right after a
     whole record, it 'ends before its footer'; cut inside one, it 'stops
     inside a record'. Both read every record before the cut."""
-    from fwuav_mj.logger import FlightLogger
+    from fwuav_mj.logs.writer import FlightLogger
     from fwuav_mj.logs import read_records
-    from fwuav_mj.simulation import FlightConfig, Simulation
+    from fwuav_mj.sim.simulation import FlightConfig, Simulation
 
     sim = Simulation(vehicle, FlightConfig.from_case(vehicle, "trim-3hz", duration_s=0.3))
     lg = FlightLogger(sim, tmp_path / "whole.mcap")

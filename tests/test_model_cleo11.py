@@ -5,12 +5,12 @@ section 1.1: fuselage 270 g with avionics, each wing 33 g), the vehicle file
 models/cleo11/cleo11.toml ([vehicle] inertia of the whole vehicle about its CG
 at phi_w = 0; the tail's mass is part of the fuselage's 270 g), the comment of
 cleo11.xml (the fuselage frame origin is the whole-vehicle centre of mass at
-phi_w = 0) and aero.mass_properties.vehicle_inertia (the vehicle file's tensor,
+phi_w = 0) and fwuav_mj.vehicle.mass.vehicle_inertia (the vehicle file's tensor,
 body axes x nose, y left, z up).
 
 The composite inertia is computed here from MuJoCo's own compiled numbers
 (body_mass, body_inertia in the principal frame ximat, centre xipos), not from
-aero.mass_properties' parts.
+fwuav_mj.vehicle.mass' parts.
 """
 from __future__ import annotations
 
@@ -20,8 +20,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from aero.mass_properties import vehicle_inertia
-from fwuav_mj.model import MODEL_DIR, ModelOptions, build_model
+from fwuav_mj.vehicle.mass import vehicle_inertia
+from fwuav_mj.sim.model import MODEL_DIR, ModelOptions, build_model
 
 VEHICLE_BODIES = ("fuselage", "wing_left", "wing_right", "tail")
 
@@ -134,7 +134,7 @@ def test_composite_inertia_equals_vehicle_file(vehicle, model_tail, model_notail
 
 @pytest.mark.parametrize("with_tail", [True, False])
 def test_fuselage_origin_is_vehicle_cg_at_phi_zero(vehicle, model_tail, model_notail, with_tail):
-    """cleo11.xml and aero.mass_properties: the fuselage frame origin is the
+    """cleo11.xml and fwuav_mj.vehicle.mass: the fuselage frame origin is the
     whole-vehicle centre of mass at phi_w = 0 (tail at its setting, its own CG
     on the hinge). MuJoCo's subtree_com of the fuselage and the composite CG
     computed here must both be at the fuselage origin to 1e-12 m."""

@@ -29,10 +29,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from fwuav_mj import aero_kernel as K
-from fwuav_mj.callback import dof_chain
-from fwuav_mj.frames import euler_from_quat, pitch_from_quat, quat_from_euler, rotation_from_quat
-from fwuav_mj.simulation import FlightConfig, Simulation
+from fwuav_mj.sim import kernel as K
+from fwuav_mj.sim.callback import dof_chain
+from fwuav_mj.sim.frames import euler_from_quat, pitch_from_quat, quat_from_euler, rotation_from_quat
+from fwuav_mj.sim.simulation import FlightConfig, Simulation
 
 BODIES = ("fuselage", "wing_left", "wing_right", "tail")
 
@@ -231,7 +231,7 @@ def test_strip_air_velocity_is_minus_mujoco_point_velocity_in_wing_frame(sim):
 def _stat(cb):
     """The callback's static station rows (N_STAT, 2N): ``cb.stat`` if the
     callback exposes it, else its slice of the packed ``static`` buffer as
-    documented in fwuav_mj.aero_kernel (prm (N_PRM) first, then stat)."""
+    documented in fwuav_mj.sim.kernel (prm (N_PRM) first, then stat)."""
     stat = getattr(cb, "stat", None)
     if stat is not None:
         return stat
@@ -312,7 +312,7 @@ def test_dof_chain_lists_exactly_the_dofs_that_move_each_body(sim):
         assert len(chain) == (6 if name == "fuselage" else 7), name
 
 
-# -- fwuav_mj.frames -----------------------------------------------------------
+# -- fwuav_mj.sim.frames -----------------------------------------------------------
 
 @pytest.mark.parametrize("roll,pitch,yaw", [(0.0, 0.0, 0.0), (0.3, -0.2, 1.1), (-1.2, 0.8, -2.9),
                                             (2.5, 1.3, 0.4), (-3.0, -1.4, 3.0)])

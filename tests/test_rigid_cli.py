@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from aero.geometry import ChordLaw
-from aero.mass_properties import parallel_axis, vehicle_parts
+from fwuav_mj.vehicle.aero_model import chord_law
+from fwuav_mj.vehicle.mass import parallel_axis, vehicle_parts
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -46,7 +46,7 @@ def _composite_of_parts(vehicle, phi):
     """Whole-vehicle inertia about its instantaneous CG and that CG (body
     axes) from the vehicle file's parts, each wing turned about its hinge
     (axis +x left, -x right) by phi; pure numpy, no MuJoCo."""
-    strips = ChordLaw.from_vehicle(vehicle).strips(vehicle.wing.strips_per_wing)
+    strips = chord_law(vehicle).strips(vehicle.wing.strips_per_wing)
     parts = vehicle_parts(vehicle, strips.mean_chord_m)
     w = vehicle.wing
     posed = []

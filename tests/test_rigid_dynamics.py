@@ -20,10 +20,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from aero.mass_properties import vehicle_inertia
-from fwuav_mj import aero_kernel as K
-from fwuav_mj.frames import quat_from_euler, rotation_from_quat
-from fwuav_mj.simulation import FlightConfig, Simulation
+from fwuav_mj.vehicle.mass import vehicle_inertia
+from fwuav_mj.sim import kernel as K
+from fwuav_mj.sim.frames import quat_from_euler, rotation_from_quat
+from fwuav_mj.sim.simulation import FlightConfig, Simulation
 
 
 @pytest.fixture(autouse=True)
@@ -357,7 +357,7 @@ def test_eq_5_17_leaves_roll_and_yaw_equations_alone(vehicle):
     """Eq 5.17 changes only M_y; eq 4.12's roll and yaw rows keep I_yy in
     their gyroscopic terms: I_xx p_dot = M_x - q r (I_zz - I_yy), I_zz r_dot
     = M_z - p q (I_yy - I_xx) (I_xz = 0 here). Doubling I_yy instead
-    (fwuav_mj.model, "eq 5.17's -q_dot I_yy moment is I_yy doubled") also
+    (fwuav_mj.sim.model, "eq 5.17's -q_dot I_yy moment is I_yy doubled") also
     doubles I_yy in those terms, adding q r I_yy / I_xx to p_dot and
     -p q I_yy / I_zz to r_dot: at (p, q, r) = (0.7, -1.2, 0.9) rad/s that is
     -0.86 and +0.39 rad/s^2: the model gives (0.31, 0.17) rad/s^2 where eqs

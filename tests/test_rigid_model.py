@@ -2,7 +2,7 @@
 
 Multibody: the fuselage, two massive wings and the tail, whose composite
 inertia at phi_w = 0 (tail at its setting) must be the vehicle file's tensor
-(models/cleo11/cleo11.toml [vehicle], aero.mass_properties.vehicle_inertia).
+(models/cleo11/cleo11.toml [vehicle], fwuav_mj.vehicle.mass.vehicle_inertia).
 Rigid (thesis section 4, eqs 4.8 and 4.12): one body of total mass (fuselage
 270 g with the tail, plus 2 x 33 g wings, thesis section 1.1) and exactly the
 vehicle file's constant inertia; wings only posed (placeholder masses of the
@@ -19,9 +19,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from aero.mass_properties import vehicle_inertia
-from fwuav_mj.inertia import composite_inertia
-from fwuav_mj.model import ModelOptions, build_model
+from fwuav_mj.vehicle.mass import vehicle_inertia
+from fwuav_mj.studies.inertia import composite_inertia
+from fwuav_mj.sim.model import ModelOptions, build_model
 
 
 def _quat_mat(q):
@@ -63,7 +63,7 @@ def test_multibody_composite_inertia_is_the_vehicle_files(vehicle, multibody):
     """At phi_w = 0 with the tail at its setting (-16 deg, thesis section
     5.2.3) the whole multibody vehicle about its CoM has the vehicle file's
     inertia (Ixx 0.0049, Iyy 0.0039, Izz 0.0083, Ixz 0 kg m^2) to 1e-9 kg m^2,
-    computed three ways: fwuav_mj.inertia.composite_inertia; a parallel-axis
+    computed three ways: fwuav_mj.studies.inertia.composite_inertia; a parallel-axis
     sum written here from the compiled body_mass / body_ipos / body_iquat /
     body_inertia and the bodies' poses (R, p) built from body_pos/body_quat
     and the joint angles; MuJoCo's own composite rigid-body inertia crb of

@@ -1,5 +1,5 @@
-"""Issue 5, the independent rigid-body reference (aero.rigid_body) and the
-MuJoCo rigid model against it (fwuav_mj.verify_rigid).
+"""Issue 5, the independent rigid-body reference (fwuav_mj.reference.rigid_body) and the
+MuJoCo rigid model against it (fwuav_mj.studies.verify_rigid).
 
 The reference integrates thesis eqs 4.1, 4.2, 4.8 and 4.12 (NED frames, R2 of
 eq 3.8, 3-2-1 Euler angles) with fixed-step RK4. Its own physics is checked
@@ -21,9 +21,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from aero.rigid_body import D, RigidBodyReference, r2_body_to_ned
-from aero.wing import WingPair
-from fwuav_mj.frames import quat_from_euler, rotation_from_quat
+from fwuav_mj.reference.rigid_body import D, RigidBodyReference, r2_body_to_ned
+from fwuav_mj.vehicle.aero_model import wing_pair
+from fwuav_mj.sim.frames import quat_from_euler, rotation_from_quat
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -44,7 +44,7 @@ class _NoLoads(RigidBodyReference):
 
 @pytest.fixture(scope="module")
 def no_loads(vehicle):
-    return _NoLoads(vehicle, WingPair(vehicle, 3.0))
+    return _NoLoads(vehicle, wing_pair(vehicle, 3.0))
 
 
 @pytest.mark.parametrize("pitch_deg", [0.0, 10.0])
@@ -93,7 +93,7 @@ def test_r2_is_a_rotation_and_matches_the_mujoco_attitude():
     """R2 (eq 3.8, body to NED, 3-2-1 Euler angles) is orthonormal with
     det +1 (1e-12), and for random angles (roll, yaw in (-pi, pi), pitch in
     (-pi/2, pi/2)) the MuJoCo attitude of the same angles,
-    fwuav_mj.frames.quat_from_euler, is the same rotation seen in z-up axes:
+    fwuav_mj.sim.frames.quat_from_euler, is the same rotation seen in z-up axes:
     R_mj = D R2 D with D = diag(1, -1, -1), to 1e-12. Checks one known
     angle too: pitch nose-up 30 deg turns the NED nose to (cos, 0, -sin)."""
     rng = np.random.default_rng(5)
@@ -113,12 +113,12 @@ def test_r2_is_a_rotation_and_matches_the_mujoco_attitude():
 # ------------------------------------------------- MuJoCo rigid vs reference
 
 def test_verify_rigid_meets_the_issue_targets(vehicle):
-    """fwuav_mj.verify_rigid.verify_rigid(vehicle, "trim-3hz", 2.0, 1e-3):
+    """fwuav_mj.studies.verify_rigid.verify_rigid(vehicle, "trim-3hz", 2.0, 1e-3):
     the MuJoCo rigid model and the independent numpy RK4 of eqs 4.1-4.12
     agree: max_rel_dev_airspeed < 1e-3, max_abs_dev_pitch_deg < 0.05,
     max_abs_dev_q_radps < 0.01 (issue 5), the run completes (status ok) over
     the requested 2 s at 1e-3 s."""
-    from fwuav_mj.verify_rigid import verify_rigid
+    from fwuav_mj.studies.verify_rigid import verify_rigid
     r = verify_rigid(vehicle, "trim-3hz", 2.0, 1e-3)
     assert r["status"] == "ok"
     assert r["case"] == "trim-3hz" and r["duration_s"] == 2.0 and r["dt_s"] == 1e-3

@@ -1,4 +1,4 @@
-"""The shared memory a logged run records into (fwuav_mj.run_buffers), and
+"""The shared memory a logged run records into (fwuav_mj.logs.buffers), and
 how the log ends when the writer process fails.
 
 What must hold: another process mapping a buffer from its descriptor sees
@@ -24,18 +24,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fwuav_mj import log_sink, run_buffers
-from fwuav_mj.log_sink import LogWriteError
-from fwuav_mj.logger import FlightLogger
+from fwuav_mj.logs import buffers as run_buffers, sink as log_sink
+from fwuav_mj.logs.sink import LogWriteError
+from fwuav_mj.logs.writer import FlightLogger
 from fwuav_mj.logs import load
-from fwuav_mj.run_buffers import RunBuffers
-from fwuav_mj.simulation import FlightConfig, Simulation
+from fwuav_mj.logs.buffers import RunBuffers
+from fwuav_mj.sim.simulation import FlightConfig, Simulation
 
 ROOT = Path(__file__).resolve().parent.parent
 
 _CHILD = """
 import os, pickle, sys
-from fwuav_mj.run_buffers import RunBuffers
+from fwuav_mj.logs.buffers import RunBuffers
 spec, fd = pickle.loads(sys.stdin.buffer.read())
 b = RunBuffers.attach(spec, fd)
 sys.stdout.write(repr((float(b.rows.sum()), float(b.strip_t_s.sum()), float(b.strips[:, 2].sum()),
@@ -198,9 +198,9 @@ def test_failed_finish_does_not_hand_the_arena_to_the_next_run(vehicle, tmp_path
 
 _DIES_EARLY = textwrap.dedent("""
     import os, signal, sys
-    from aero.vehicle import load_vehicle
-    from fwuav_mj.logger import FlightLogger
-    from fwuav_mj.simulation import FlightConfig, Simulation
+    from fwuav_mj.vehicle import load_vehicle
+    from fwuav_mj.logs.writer import FlightLogger
+    from fwuav_mj.sim.simulation import FlightConfig, Simulation
 
     class DiesAt30(FlightLogger):
         def on_step(self, sim):

@@ -9,10 +9,10 @@ import sys
 import numpy as np
 import pytest
 
-from aero.vehicle import load_vehicle
-from fwuav_mj.simulation import FlightConfig, Simulation
-from fwuav_mj.sweep import run_sweep, sweep_points
-from fwuav_mj.trim import find_trim
+from fwuav_mj.vehicle import load_vehicle
+from fwuav_mj.sim.simulation import FlightConfig, Simulation
+from fwuav_mj.studies.sweep import run_sweep, sweep_points
+from fwuav_mj.studies.trim import find_trim
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +64,7 @@ def test_multipliers_predict_the_phugoid(vehicle, trim3):
     leading multipliers' modulus: after N = 30 cycles the airspeed deviation
     at phase 0 is about |mu|^N of its size (within a factor 2: the fast pair
     has died out, the phugoid's phase changes the ratio at most by that)."""
-    from fwuav_mj.trim import CycleMap, exact_dt
+    from fwuav_mj.studies.trim import CycleMap, exact_dt
     cfg = FlightConfig.from_case(vehicle, "trim-3hz", duration_s=1.0, dt_s=exact_dt(3.0, 1e-3))
     cmap = CycleMap(vehicle, cfg)
     x = trim3.state.copy()

@@ -1,4 +1,4 @@
-"""The vehicle file (aero.vehicle): the shipped Cleo 1.1 file and its validation.
+"""The vehicle file (fwuav_mj.vehicle): the shipped Cleo 1.1 file and its validation.
 
 DESIGN.md sections 3 and 7: every number in one file with unit, source and (for
 estimates) calibration bounds; any unknown or missing key, wrong type, wrong
@@ -11,8 +11,8 @@ import math
 
 import pytest
 
-from aero.errors import InputError
-from aero.vehicle import load_vehicle
+from fwuav_mj.errors import InputError
+from fwuav_mj.vehicle import load_vehicle
 from conftest import (THESIS_A, THESIS_B, THESIS_CHORD_POLY, THESIS_SPAN_FIT, edit_field, edit_line,
                       insert_after_header)
 

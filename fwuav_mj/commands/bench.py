@@ -30,8 +30,8 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from aero.vehicle import load_vehicle
-    from fwuav_mj.bench import run_bench
+    from fwuav_mj.vehicle import load_vehicle
+    from fwuav_mj.studies.bench import run_bench
 
     import tempfile
     with tempfile.TemporaryDirectory(prefix="fwuav-bench-") as tmp:

@@ -26,8 +26,8 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from aero.vehicle import default_vehicle_path, load_vehicle
-    from fwuav_mj.calibration import TOLERANCES, calibrate, write_values
+    from fwuav_mj.vehicle import default_vehicle_path, load_vehicle
+    from fwuav_mj.studies.calibration import TOLERANCES, calibrate, write_values
 
     path = args.vehicle or default_vehicle_path()
     vehicle = load_vehicle(path)

@@ -6,7 +6,7 @@ import json
 import math
 from pathlib import Path
 
-from aero.errors import InputError, check_range
+from fwuav_mj.errors import InputError, ParameterError, check_range
 
 
 def bounded(name: str, low: float, high: float, unit: str = "", low_open=False, integer=False):
@@ -16,7 +16,7 @@ def bounded(name: str, low: float, high: float, unit: str = "", low_open=False, 
             value = check_range(name, text, low, high, unit, low_open=low_open)
             if integer and value != math.floor(value):
                 raise InputError(f"{name}: must be an integer, got {text!r}")
-        except InputError as exc:
+        except ParameterError as exc:
             raise argparse.ArgumentTypeError(str(exc)) from None
         return int(value) if integer else value
     parse.__name__ = name  # argparse names the type in its messages

@@ -42,7 +42,7 @@ def run(args) -> int:
     for r in rows:
         print(f"{r['metric']:<24} {fmt(r['a']):>11} {fmt(r['b']):>11} {fmt(r['difference']):>11}  {r['unit']}")
     if args.plots:
-        from fwuav_mj.replay import plot_runs
+        from fwuav_mj.logs.replay import plot_runs
         paths = plot_runs([ra, rb], ["A", "B"], args.plots)
         print(f"wrote {len(paths)} overlaid plots in {args.plots}")
     if args.json:

@@ -66,7 +66,7 @@ def add_flight_arguments(p, duration_default_help="the case's"):
 
 
 def config_from_args(vehicle, args, **extra):
-    from fwuav_mj.simulation import FlightConfig
+    from fwuav_mj.sim.simulation import FlightConfig
     overrides = dict(freq_hz=args.freq, speed_mps=args.speed, aoa_deg=args.aoa, pitch_deg=args.pitch,
                      tail_pitch_deg=args.tail_pitch, duration_s=args.duration, dt_s=args.dt,
                      strips=args.strips, altitude_m=args.altitude, integrator=args.integrator,
@@ -129,23 +129,23 @@ def _vec(v):
 def run(args) -> int:
     import sys
 
-    from aero.vehicle import load_vehicle
-    from fwuav_mj.simulation import STATUS_OK, Simulation
+    from fwuav_mj.vehicle import load_vehicle
+    from fwuav_mj.sim.simulation import STATUS_OK, Simulation
 
     if not args.no_log:
-        from fwuav_mj.log_sink import prestart
+        from fwuav_mj.logs.sink import prestart
         prestart()   # the writer process starts while the model is built
     vehicle = load_vehicle(args.vehicle)
     config = config_from_args(vehicle, args)
     sim = Simulation(vehicle, config)
     logger = None
     if not args.no_log:
-        from fwuav_mj.logger import FlightLogger, default_log_path
+        from fwuav_mj.logs.writer import FlightLogger, default_log_path
         path = args.log or default_log_path(config.case)
         overrides = {k: v for k, v in vars(args).items() if k not in ("_run", "command") and v not in (None, False)}
         logger = FlightLogger(sim, path, rate_hz=args.log_rate, strip_rate_hz=args.strip_rate,
                               rate_3d_hz=args.tf_rate, extra_config=dict(overrides=overrides))
-    from fwuav_mj.log_sink import LogWriteError
+    from fwuav_mj.logs.sink import LogWriteError
     try:
         result = sim.run(progress=None if not args.quiet else False,
                          on_step=logger.on_step if logger else None)

@@ -39,11 +39,11 @@ def add_arguments(p):
 def run(args) -> int:
     from pathlib import Path
 
-    from aero.errors import InputError
+    from fwuav_mj.errors import InputError
     from aero.held_fixed import held_fixed_forces
-    from aero.vehicle import load_vehicle
-    from aero.wing import WingPair
-    from fwuav_mj.reports import forces_plots, write_forces_csv
+    from fwuav_mj.vehicle import load_vehicle
+    from fwuav_mj.vehicle.aero_model import wing_pair
+    from fwuav_mj.studies.reports import forces_plots, write_forces_csv
 
     vehicle = load_vehicle(args.vehicle)
     case = vehicle.cases.get("forces")
@@ -52,7 +52,7 @@ def run(args) -> int:
     freq = args.freq if args.freq is not None else case.freq_hz
     speed = args.speed if args.speed is not None else case.speed_mps
     aoa = args.aoa if args.aoa is not None else case.aoa_deg
-    wing = WingPair(vehicle, freq, args.strips)
+    wing = wing_pair(vehicle, freq, args.strips)
     res = held_fixed_forces(wing, speed, np.radians(aoa), args.cycles, args.samples)
     cycles = res.cycle_means()
     out = Path(args.out)

@@ -25,9 +25,9 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from aero.vehicle import load_vehicle
-    from fwuav_mj.inertia import fly_both, inertia_over_cycle, plots
-    from fwuav_mj.simulation import FlightConfig
+    from fwuav_mj.vehicle import load_vehicle
+    from fwuav_mj.studies.inertia import fly_both, inertia_over_cycle, plots
+    from fwuav_mj.sim.simulation import FlightConfig
 
     vehicle = load_vehicle(args.vehicle)
     cfg = FlightConfig.from_case(vehicle, args.case)

@@ -38,7 +38,7 @@ def run(args) -> int:
     if "/state" not in run_.topics:
         return 3
     if args.plots:
-        from fwuav_mj.replay import plot_runs
+        from fwuav_mj.logs.replay import plot_runs
         paths = plot_runs([run_], [run_.path.stem], args.plots)
         print(f"wrote {len(paths)} plots in {args.plots}")
     if args.csv:
@@ -47,7 +47,7 @@ def run(args) -> int:
     if args.npz:
         print(f"wrote {run_.to_npz(args.npz)}")
     if args.video:
-        from fwuav_mj.replay import render_video
+        from fwuav_mj.logs.replay import render_video
         frames = render_video(run_, args.video, fps=args.fps)
         print(f"wrote {args.video} ({frames} frames)")
     return 0 if run_.complete else 3

@@ -38,7 +38,7 @@ def run(args) -> int:
     import sys
     from pathlib import Path
 
-    from fwuav_mj.sweep import run_sweep, sweep_points, trim_map, write_csv
+    from fwuav_mj.studies.sweep import run_sweep, sweep_points, trim_map, write_csv
 
     points = sweep_points(args.freqs, args.tail_pitch or [None], args.speed or [None])
     bar = None

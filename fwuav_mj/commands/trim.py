@@ -37,8 +37,8 @@ def run(args) -> int:
 
     import numpy as np
 
-    from aero.vehicle import load_vehicle
-    from fwuav_mj.trim import find_trim
+    from fwuav_mj.vehicle import load_vehicle
+    from fwuav_mj.studies.trim import find_trim
 
     vehicle = load_vehicle(args.vehicle)
     x0 = None

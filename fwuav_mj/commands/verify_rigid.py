@@ -24,8 +24,8 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from aero.vehicle import load_vehicle
-    from fwuav_mj.verify_rigid import verify_rigid
+    from fwuav_mj.vehicle import load_vehicle
+    from fwuav_mj.studies.verify_rigid import verify_rigid
 
     res = verify_rigid(load_vehicle(args.vehicle), args.case, args.duration, args.dt)
     print(f"{args.case}, {args.duration:g} s at dt {args.dt:g} s, both RK4")

@@ -13,7 +13,7 @@ with time constant -T / ln|mu| and, for complex pairs, period 2 pi T / |phi|.
 The slow pair (largest |mu|) is the phugoid, the fast one the short period.
 
 State conventions: V and alpha of the whole-vehicle centre of mass's
-velocity (fwuav_mj.frames), q the fuselage's nose-up pitch rate, theta its
+velocity (fwuav_mj.sim.frames), q the fuselage's nose-up pitch rate, theta its
 pitch. Each shooting sets the wings on the flap law at phase 0.
 """
 from __future__ import annotations
@@ -24,8 +24,8 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from fwuav_mj.frames import air_data, euler_from_rotation, quat_from_euler, rotation_from_quat
-from fwuav_mj.simulation import FlightConfig, Simulation
+from fwuav_mj.sim.frames import air_data, euler_from_rotation, quat_from_euler, rotation_from_quat
+from fwuav_mj.sim.simulation import FlightConfig, Simulation
 
 STATE_NAMES = ("airspeed_mps", "aoa_rad", "q_radps", "pitch_rad")
 # Newton tolerance and finite-difference steps per state (m/s, rad, rad/s, rad).
@@ -112,7 +112,7 @@ class CycleMap:
 
     def cycle_means(self, x) -> dict:
         """Means over one cycle from x: V, alpha, theta, gamma, climb rate, tail angle, power."""
-        from fwuav_mj.log_encode import LogContext, numbers_from_rows
+        from fwuav_mj.logs.encode import LogContext, numbers_from_rows
 
         sim = self.sim
         self.set_state(x)

@@ -5,13 +5,13 @@ start, the compiled MJCF and the vehicle file as attachments, then time
 series on named topics, and at the end the status and summary as metadata.
 
 Topics (protobuf): /state, /wings, /wings/strips, /tail with the project's
-own messages (fwuav_mj.log_schema); /tf (foxglove.FrameTransforms: world ->
+own messages (fwuav_mj.logs.schema); /tf (foxglove.FrameTransforms: world ->
 fuselage -> wing_left, wing_right, tail) and /scene (one frame-locked
 foxglove.SceneUpdate with the vehicle's geometry) for Foxglove's 3D panel.
 Log time = simulated time (ns); message timestamps carry the same time.
 
 The run records into memory the writer process shares
-(fwuav_mj.run_buffers); the logger tells the sink which rows are new.
+(fwuav_mj.logs.buffers); the logger tells the sink which rows are new.
 
 Crash safety: new rows are handed to the sink in batches at least every
 ``flush_s`` of wall time, and the sink flushes (closes its chunk and
@@ -37,13 +37,13 @@ from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap_protobuf.schema import build_file_descriptor_set
 
 from fwuav_mj import __version__
-from fwuav_mj import aero_kernel as K
-from fwuav_mj.foxglove import scene_update
-from fwuav_mj.log_encode import LogContext
-from fwuav_mj.log_schema import schema_data
-from fwuav_mj.log_sink import McapSink, ProcessSink
-from fwuav_mj.recorder import WIDTH
-from fwuav_mj.run_buffers import RunBuffers
+from fwuav_mj.sim import kernel as K
+from fwuav_mj.logs.foxglove import scene_update
+from fwuav_mj.logs.encode import LogContext
+from fwuav_mj.logs.schema import schema_data
+from fwuav_mj.logs.sink import McapSink, ProcessSink
+from fwuav_mj.sim.recorder import WIDTH
+from fwuav_mj.logs.buffers import RunBuffers
 
 LIBRARY = f"fwuav-mj {__version__}"
 TOPICS = {"/state": "State", "/wings": "Wings", "/wings/strips": "WingStrips", "/tail": "Tail",
@@ -86,7 +86,7 @@ class FlightLogger:
 
     rate_hz: numbers (/state, /wings, /tail); strip_rate_hz: /wings/strips;
     rate_3d_hz: /tf. Each is rounded to a whole number of steps. background:
-    write the MCAP file in a child process (fwuav_mj.log_sink, POSIX only);
+    write the MCAP file in a child process (fwuav_mj.logs.sink, POSIX only);
     False, or a system without descriptor passing, writes it in this process.
     """
 
@@ -229,7 +229,7 @@ class FlightLogger:
     def finish(self, result=None, status: str | None = None, message: str = "") -> None:
         """Write the rest, the end metadata (status, summary) and the index.
 
-        Raises fwuav_mj.log_sink.LogWriteError if the writer process died or
+        Raises fwuav_mj.logs.sink.LogWriteError if the writer process died or
         stopped answering (the file is then incomplete), and RuntimeError if
         ``result`` has rows but the run was not given ``on_step`` (after
         ending the file with status 'error')."""
@@ -267,7 +267,7 @@ class FlightLogger:
 @njit(cache=True)
 def _capture_strips(row, stations, rho):
     """One /wings/strips sample from the kernel's station outputs (rows of
-    fwuav_mj.aero_kernel): lift per span rho V Gamma, alpha_e, Gamma, twist."""
+    fwuav_mj.sim.kernel): lift per span rho V Gamma, alpha_e, Gamma, twist."""
     for k in range(stations.shape[1]):
         row[0, k] = rho * stations[K.S_V, k] * stations[K.S_GAMMA, k]
         row[1, k] = stations[K.S_AE, k]

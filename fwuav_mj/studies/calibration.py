@@ -5,7 +5,7 @@ that have bounds in the vehicle file are tuned, and only inside those bounds
 (DESIGN.md section 7). Two stages:
 
 1. Steady balance: bounded least squares (scipy) on the cycle-mean wrench of
-   the vehicle held at a target state (fwuav_mj.quasi_trim): force along and
+   the vehicle held at a target state (fwuav_mj.studies.held_loads): force along and
    normal to the flight path and pitching moment, each zero. A weak pull
    towards the starting estimates picks one solution of the underdetermined
    problem.
@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from aero.geometry import ChordLaw
-from fwuav_mj.quasi_trim import mean_loads
+from fwuav_mj.vehicle.aero_model import chord_law
+from fwuav_mj.studies.held_loads import mean_loads
 
 CASE = "trim-3hz"
 FREE = (
@@ -83,7 +83,7 @@ def steady_balance(vehicle, start: dict, state: tuple[float, float, float], freq
     x0 = np.clip(np.array([start[n] for n in names]), lo, hi)
     scale = hi - lo
     weight = vehicle.total_mass_kg * vehicle.environment.gravity_mps2
-    chord = ChordLaw.from_vehicle(vehicle).strips(vehicle.wing.strips_per_wing).mean_chord_m
+    chord = chord_law(vehicle).strips(vehicle.wing.strips_per_wing).mean_chord_m
 
     def residual(z):
         x = lo + z * scale
@@ -99,7 +99,7 @@ def steady_balance(vehicle, start: dict, state: tuple[float, float, float], freq
 
 
 def free_flight(vehicle, duration_s=None):
-    from fwuav_mj.simulation import FlightConfig, Simulation
+    from fwuav_mj.sim.simulation import FlightConfig, Simulation
     cfg = FlightConfig.from_case(vehicle, CASE, duration_s=duration_s)
     return Simulation(vehicle, cfg).run(progress=False).summary()
 

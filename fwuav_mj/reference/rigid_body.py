@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aero.loads import fuselage_drag, tail_lift, wing_inertia_force_n
-from aero.mass_properties import rot_y, vehicle_inertia
+from fwuav_mj.vehicle.mass import rot_y, vehicle_inertia
 
 D = np.diag([1.0, -1.0, -1.0])   # z-up body axes <-> NED body axes
 

@@ -2,14 +2,14 @@
 writer process maps too.
 
 The simulation records into these arrays and the writer process
-(fwuav_mj.log_sink) encodes straight from them: a batch command carries only
+(fwuav_mj.logs.sink) encodes straight from them: a batch command carries only
 row ranges, so handing a run's ~20 MB to the writer costs the simulation
 neither pickling nor pipe copies (they had cost it 10-30 % of its run time).
 
 The memory (an "arena") is a file with no name: a memfd on Linux (unlike
 /dev/shm, often a 64 MB tmpfs in containers, it is limited only by RAM), an
 unlinked temporary file elsewhere (POSIX). Its descriptor goes to the writer
-over a Unix socket (fwuav_mj.log_sink), so that the writer gets the memory
+over a Unix socket (fwuav_mj.logs.sink), so that the writer gets the memory
 even if this process dies before the writer has mapped it, and no file is
 ever left behind. An arena is kept for the process's next logged run when it
 is not too large: mapping fresh pages costs about 1.2 us a 4 KiB page here,
@@ -84,7 +84,7 @@ _attached: tuple | None = None     # the writer side's (arena id, size, mapping)
 
 
 class RunBuffers:
-    """rows (n_rows, width): fwuav_mj.recorder rows; strip_t_s (n_samples,) and
+    """rows (n_rows, width): fwuav_mj.sim.recorder rows; strip_t_s (n_samples,) and
     strips (n_samples, 4, n_stations): the /wings/strips samples (lift per
     span, alpha_e, Gamma, twist). Make with :meth:`create` (the simulation's
     side); the writer maps them with :meth:`attach` from :attr:`spec` and the

@@ -1,9 +1,9 @@
 """Turn recorder rows into log messages (in the log writer's process).
 
-The log sink reads raw recorder rows (fwuav_mj.recorder) from the run's
-shared memory (fwuav_mj.run_buffers); the functions here derive the reported
+The log sink reads raw recorder rows (fwuav_mj.sim.recorder) from the run's
+shared memory (fwuav_mj.logs.buffers); the functions here derive the reported
 quantities and encode the messages
-(fwuav_mj.log_schema layouts, Foxglove /tf). They take a small picklable
+(fwuav_mj.logs.schema layouts, Foxglove /tf). They take a small picklable
 :class:`LogContext` instead of the Simulation so that they run in the writer
 process, off the simulation's core.
 """
@@ -13,11 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fwuav_mj import aero_kernel as K
-from fwuav_mj.frames import axis_angle_quats, quat_mul_batch, world_to_body_batch
-from fwuav_mj.log_schema import MessageLayout
-from fwuav_mj.recorder import SLICES
-from fwuav_mj.summary import derive
+from fwuav_mj.sim import kernel as K
+from fwuav_mj.sim.frames import axis_angle_quats, quat_mul_batch, world_to_body_batch
+from fwuav_mj.logs.schema import MessageLayout
+from fwuav_mj.sim.recorder import SLICES
+from fwuav_mj.sim.result import derive
 
 CHILD_BODIES = ("wing_left", "wing_right", "tail")
 
@@ -102,7 +102,7 @@ def encode_batch(ctx: LogContext, layouts: dict, num_raw, tf_raw, strip_t_s, str
     (n_strip,) the strip samples' times and strips (n_strip, 4, 2N) their
     lift per span, alpha_e, Gamma, twist.
     """
-    from fwuav_mj.foxglove import frame_transforms
+    from fwuav_mj.logs.foxglove import frame_transforms
 
     out = []
     if len(num_raw):

@@ -12,7 +12,7 @@ import time
 
 import mujoco
 
-from fwuav_mj.simulation import FlightConfig, Simulation
+from fwuav_mj.sim.simulation import FlightConfig, Simulation
 
 
 def _block_us(sim: Simulation, steps: int, with_aero: bool) -> float:
@@ -55,8 +55,8 @@ def logging_overhead(sim: Simulation, log_dir, pairs: int = 9) -> dict:
     from pathlib import Path
     from statistics import median
 
-    from fwuav_mj.log_sink import prestart
-    from fwuav_mj.logger import FlightLogger
+    from fwuav_mj.logs.sink import prestart
+    from fwuav_mj.logs.writer import FlightLogger
 
     prestart()   # as fwuav fly does, before the model is built
     plain, logged = [], []

@@ -1,25 +1,21 @@
-"""The vehicle file: load, validate and hold every parameter of the vehicle.
+"""The vehicle file's schema: every parameter with its unit and physical range.
 
 A vehicle file (TOML, e.g. ``models/cleo11/cleo11.toml``) holds every number of
-the model as ``key = { value, unit, source[, bounds] }``. This module defines
-the schema once (the dataclasses below: each field names its unit and its
-physical range) and loads a file into a :class:`Vehicle`. Any unknown or missing
-key, a wrong type, a wrong unit, a value outside its physical range, or an
-estimate outside its calibration bounds is an :class:`~aero.errors.InputError`
-with a one-line message that names the key.
-
-No parameter value is written in code: the ranges here are the limits of what
-is physical, not the parameters themselves.
+the model as ``key = { value, unit, source[, bounds, estimate] }``
+(docs/parameters.md). The dataclasses below define the schema once: each
+field names its unit and the range of what is physical (the limits of a
+real vehicle, not the parameters themselves). :mod:`fwuav_mj.vehicle.file`
+loads a file into a :class:`Vehicle`; no parameter value is written in code.
 """
 from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from aero.errors import InputError
+from aero.errors import ParameterError, check_range
+from fwuav_mj.errors import InputError
 
 INF = math.inf
 
@@ -139,7 +135,7 @@ class Case:
     thesis_tail_angle_deg: float | None = _p("deg", -90.0, 90.0)
 
 
-_CASE_OPTIONAL = {"pitch_deg", "expected", "thesis_airspeed_mps", "thesis_pitch_deg",
+CASE_OPTIONAL = {"pitch_deg", "expected", "thesis_airspeed_mps", "thesis_pitch_deg",
                   "thesis_aoa_deg", "thesis_tail_angle_deg"}
 
 SECTIONS = {
@@ -204,21 +200,16 @@ class Vehicle:
                 raise InputError(f"{dotted}: unknown parameter")
             p = params[dotted]
             f = {f.name: f for f in dataclasses.fields(SECTIONS[sec])}[key]
-            v = _check_value(dotted, value, f.metadata)
-            _check_bounds(dotted, v, p.bounds, f.metadata["unit"])
+            v = check_value(dotted, value, f.metadata)
+            check_bounds(dotted, v, p.bounds, f.metadata["unit"])
             params[dotted] = dataclasses.replace(p, value=v)
             sections[sec] = dataclasses.replace(sections[sec], **{key: v})
         return dataclasses.replace(self, params=params, **sections)
 
 
-def default_vehicle_path() -> Path:
-    """The Cleo 1.1 vehicle file shipped in ``models/cleo11``."""
-    return Path(__file__).resolve().parent.parent / "models" / "cleo11" / "cleo11.toml"
-
-
-def _check_value(name: str, value, meta: dict):
+def check_value(name: str, value, meta: dict):
+    """``value`` checked against a schema entry's type, length and range."""
     kind, length = meta["kind"], meta["length"]
-    unit = meta["unit"]
     if kind is bool:
         if not isinstance(value, bool):
             raise InputError(f"{name}: expected true or false, got {value!r}")
@@ -234,9 +225,7 @@ def _check_value(name: str, value, meta: dict):
     if kind is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise InputError(f"{name}: expected an integer, got {value!r}")
-        lo, hi = meta["low"], meta["high"]
-        if not lo <= value <= hi:
-            raise InputError(f"{name}: must be in [{lo:g}, {hi:g}] {unit}, got {value!r}".rstrip())
+        _check_number(name, value, meta)
         return value
     return _check_number(name, value, meta)
 
@@ -244,116 +233,18 @@ def _check_value(name: str, value, meta: dict):
 def _check_number(name: str, value, meta: dict) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InputError(f"{name}: expected a number, got {value!r}")
-    x = float(value)
-    lo, hi, unit = meta["low"], meta["high"], meta["unit"]
-    lo_ok = x > lo if meta["low_open"] else x >= lo
-    if not math.isfinite(x) or not lo_ok or x > hi:
-        lb = "(" if meta["low_open"] else "["
-        raise InputError(f"{name}: must be in {lb}{lo:g}, {hi:g}] {unit}, got {value!r}".rstrip())
-    return x
+    if not math.isfinite(float(value)):
+        raise InputError(f"{name}: must be a finite number, got {value!r}")
+    try:
+        return check_range(name, value, meta["low"], meta["high"], meta["unit"], low_open=meta["low_open"])
+    except ParameterError as exc:    # a vehicle file's value: the user's input
+        raise InputError(str(exc)) from None
 
 
-def _check_bounds(name: str, value, bounds, unit: str) -> None:
+def check_bounds(name: str, value, bounds, unit: str) -> None:
+    """A value inside its calibration bounds [low, high] (None: no bounds)."""
     if bounds is None:
         return
     lo, hi = bounds
     if not lo <= value <= hi:
         raise InputError(f"{name}: {value!r} is outside its calibration bounds [{lo:g}, {hi:g}] {unit}".rstrip())
-
-
-def _parse_param(name: str, raw, meta: dict) -> Param:
-    if not isinstance(raw, dict):
-        raise InputError(f"{name}: expected {{ value, unit, source }}, got {raw!r}")
-    extra = set(raw) - {"value", "unit", "source", "bounds", "estimate"}
-    if extra:
-        raise InputError(f"{name}: unknown field {sorted(extra)[0]!r} (allowed: value, unit, source, bounds, estimate)")
-    for req in ("value", "unit", "source"):
-        if req not in raw:
-            raise InputError(f"{name}: missing field {req!r}")
-    if raw["unit"] != meta["unit"]:
-        raise InputError(f"{name}: unit must be {meta['unit']!r}, got {raw['unit']!r}")
-    source = raw["source"]
-    if not isinstance(source, str) or not source.startswith(SOURCE_PREFIXES):
-        raise InputError(f"{name}: source must start with one of {', '.join(SOURCE_PREFIXES)}")
-    value = _check_value(name, raw["value"], meta)
-    bounds = raw.get("bounds")
-    needs_bounds = source.startswith(("estimate:", "calibrated:")) and meta["kind"] is float \
-        and meta["length"] is None
-    if bounds is not None:
-        if (not isinstance(bounds, list) or len(bounds) != 2
-                or not all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in bounds)
-                or not bounds[0] <= bounds[1]):
-            raise InputError(f"{name}: bounds must be [low, high] numbers, got {bounds!r}")
-        bounds = (float(bounds[0]), float(bounds[1]))
-        _check_bounds(name, value, bounds, meta["unit"])
-    elif needs_bounds and source.startswith("calibrated:"):
-        raise InputError(f"{name}: a calibrated value needs its bounds")
-    estimate = raw.get("estimate")
-    if estimate is not None:
-        estimate = _check_value(f"{name}.estimate", estimate, meta)
-        _check_bounds(f"{name}.estimate", estimate, bounds, meta["unit"])
-    return Param(value, raw["unit"], source, bounds, estimate)
-
-
-def _parse_section(sec_name: str, raw, cls, params: dict, optional: set[str] = frozenset()):
-    if not isinstance(raw, dict):
-        raise InputError(f"{sec_name}: expected a table")
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    for key in raw:
-        if key not in fields:
-            raise InputError(f"{sec_name}.{key}: unknown key (allowed: {', '.join(fields)})")
-    values = {}
-    for key, f in fields.items():
-        name = f"{sec_name}.{key}"
-        if key not in raw:
-            if key in optional:
-                values[key] = None
-                continue
-            raise InputError(f"{name}: missing key")
-        p = _parse_param(name, raw[key], f.metadata)
-        params[name] = p
-        values[key] = p.value
-    return cls(**values)
-
-
-def load_vehicle(path: str | Path | None = None) -> Vehicle:
-    """Load and validate a vehicle file (default: the shipped Cleo 1.1)."""
-    path = Path(path) if path is not None else default_vehicle_path()
-    if not path.is_file():
-        raise InputError(f"vehicle file: no such file {str(path)!r}")
-    try:
-        with path.open("rb") as fh:
-            raw = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"vehicle file {path.name}: not valid TOML ({exc})") from None
-    except OSError as exc:
-        raise InputError(f"vehicle file {path.name}: cannot read ({exc.strerror})") from None
-    try:
-        return _build(path, raw)
-    except InputError as exc:
-        raise InputError(f"{path.name}: {exc}") from None
-
-
-def _build(path: Path, raw: dict) -> Vehicle:
-    allowed = set(SECTIONS) | {"cases"}
-    for key in raw:
-        if key not in allowed:
-            raise InputError(f"{key}: unknown section (allowed: {', '.join(sorted(allowed))})")
-    params: dict[str, Param] = {}
-    sections = {}
-    for name, cls in SECTIONS.items():
-        if name not in raw:
-            raise InputError(f"{name}: missing section")
-        sections[name] = _parse_section(name, raw[name], cls, params)
-    cases = {}
-    raw_cases = raw.get("cases", {})
-    if not isinstance(raw_cases, dict):
-        raise InputError("cases: expected a table of [cases.<name>] tables")
-    for case_name, case_raw in raw_cases.items():
-        cases[case_name] = _parse_section(f"cases.{case_name}", case_raw, Case, params, _CASE_OPTIONAL)
-    tw = sections["twist"]
-    if tw.source not in ("prescribed", "table"):
-        raise InputError(f"twist.source: must be 'prescribed' or 'table', got {tw.source!r}")
-    if tw.source == "table" and not tw.table_csv:
-        raise InputError("twist.table_csv: required when twist.source = 'table'")
-    return Vehicle(path=path, cases=cases, params=params, **sections)

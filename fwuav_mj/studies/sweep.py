@@ -1,6 +1,6 @@
 """Trim sweeps over flap frequency (and tail setting, initial speed).
 
-Each point is an independent trim solve (fwuav_mj.trim), run in a separate
+Each point is an independent trim solve (fwuav_mj.studies.trim), run in a separate
 process: MuJoCo's passive callback is process-global, so parallel points need
 processes. Backends: serial, a local process pool, or a Dask distributed
 cluster (optional extra fwuav-mj[cluster]). Every point is deterministic, so
@@ -27,8 +27,8 @@ def trim_point(point: dict, vehicle_path: str | None = None, inertia: str = "mul
     """One sweep point (runs in a worker process): a row of COLUMNS."""
     import numpy as np
 
-    from aero.vehicle import load_vehicle
-    from fwuav_mj.trim import find_trim
+    from fwuav_mj.vehicle import load_vehicle
+    from fwuav_mj.studies.trim import find_trim
 
     vehicle = load_vehicle(vehicle_path)
     x0 = None
@@ -71,7 +71,7 @@ def run_sweep(points, vehicle_path=None, inertia="multibody", workers: int = 1, 
         try:
             from dask.distributed import Client, LocalCluster, as_completed
         except ImportError:
-            from aero.errors import InputError
+            from fwuav_mj.errors import InputError
             raise InputError("--dask/--scheduler: needs the optional extra: pip install 'fwuav-mj[cluster]'") from None
         cluster = None
         if scheduler:

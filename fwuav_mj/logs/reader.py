@@ -21,7 +21,7 @@ from mcap.stream_reader import StreamReader
 from mcap.records import Attachment, Channel, Footer, Message, Metadata, Schema
 from mcap_protobuf.decoder import DecoderFactory
 
-from aero.errors import InputError
+from fwuav_mj.errors import InputError
 
 REQUIRED_TOPICS = ("/state",)
 

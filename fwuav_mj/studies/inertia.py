@@ -13,9 +13,9 @@ import math
 import mujoco
 import numpy as np
 
-from aero.kinematics import FlapKinematics
-from fwuav_mj.frames import rotation_from_quat
-from fwuav_mj.model import ModelOptions, build_model
+from fwuav_mj.vehicle.aero_model import flap_kinematics
+from fwuav_mj.sim.frames import rotation_from_quat
+from fwuav_mj.sim.model import ModelOptions, build_model
 
 
 def composite_inertia(model, data, root_body: int) -> tuple[np.ndarray, np.ndarray]:
@@ -39,7 +39,7 @@ def inertia_over_cycle(vehicle, freq_hz: float, samples: int = 121) -> dict:
     the instantaneous CG and the CG's height against phi_w over one cycle."""
     model = build_model(vehicle, ModelOptions())
     data = mujoco.MjData(model)
-    kin = FlapKinematics.from_vehicle(vehicle, freq_hz)
+    kin = flap_kinematics(vehicle, freq_hz)
     fus = model.body("fuselage").id
     qadr = [model.joint(n).qposadr[0] for n in ("flap_left", "flap_right")]
     tail = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "tail_pitch")
@@ -68,7 +68,7 @@ def inertia_over_cycle(vehicle, freq_hz: float, samples: int = 121) -> dict:
 
 def fly_both(vehicle, case: str, duration_s=None) -> dict:
     """The case flown multibody and rigid: {mode: FlightResult}."""
-    from fwuav_mj.simulation import FlightConfig, Simulation
+    from fwuav_mj.sim.simulation import FlightConfig, Simulation
     out = {}
     for mode in ("multibody", "rigid"):
         cfg = FlightConfig.from_case(vehicle, case, duration_s=duration_s, inertia=mode)

@@ -1,8 +1,8 @@
 """The MuJoCo rigid model against the independent numpy reference.
 
 Both fly the same case with RK4 at the same dt from the thesis' initial
-conditions; the MuJoCo run uses its rigid model (fwuav_mj.model, inertia
-"rigid"), the reference aero.rigid_body. Deviations are over the whole run.
+conditions; the MuJoCo run uses its rigid model (fwuav_mj.sim.model, inertia
+"rigid"), the reference fwuav_mj.reference.rigid_body. Deviations are over the whole run.
 """
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ import time
 
 import numpy as np
 
-from aero.rigid_body import RigidBodyReference
-from fwuav_mj.simulation import FlightConfig, Simulation
+from fwuav_mj.reference.rigid_body import RigidBodyReference
+from fwuav_mj.sim.simulation import FlightConfig, Simulation
 
 
 def verify_rigid(vehicle, case: str = "trim-3hz", duration_s: float = 2.0, dt_s: float = 1e-3) -> dict:

@@ -19,14 +19,14 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from aero.errors import InputError, check_range
+from fwuav_mj.errors import InputError, check_range
 from aero.kinematics import flap_state
-from aero.wing import WingPair
-from fwuav_mj.callback import AeroCallback
-from fwuav_mj.frames import pitch_from_quat, quat_from_euler
-from fwuav_mj.model import ModelOptions, build_spec
-from fwuav_mj.recorder import Recorder
-from fwuav_mj.summary import FlightResult
+from fwuav_mj.vehicle.aero_model import wing_pair
+from fwuav_mj.sim.callback import AeroCallback
+from fwuav_mj.sim.frames import pitch_from_quat, quat_from_euler
+from fwuav_mj.sim.model import ModelOptions, build_spec
+from fwuav_mj.sim.recorder import Recorder
+from fwuav_mj.sim.result import FlightResult
 
 MAX_DT_S = 0.01
 # implicitfast: the servos' damping implicit, one aero evaluation a step (default).
@@ -69,7 +69,7 @@ class FlightConfig:
     inertia: str = "multibody"          # or "rigid": the thesis' one-body model
     pitch_damping_eq517: bool = False   # rigid only: eq 5.17's -q_dot I_yy
     pitch_rate_damping_nms: float = 0.0  # section 5.1.3's damping, as -c q (N m s/rad)
-    hold_altitude_m: float | None = None  # altitude hold through the tail (fwuav_mj.control)
+    hold_altitude_m: float | None = None  # altitude hold through the tail (fwuav_mj.sim.control)
 
     def __post_init__(self):
         check_range("freq", self.freq_hz, 0.0, 50.0, "Hz", low_open=True)
@@ -138,7 +138,7 @@ class Simulation:
         if not config.gravity:
             self.model.opt.gravity[:] = 0.0
         self.data = mujoco.MjData(self.model)
-        self.wing = WingPair(vehicle, config.freq_hz, config.strips)
+        self.wing = wing_pair(vehicle, config.freq_hz, config.strips)
         self.kin = self.wing.kinematics
         self.callback = AeroCallback(
             self.model, self.data, self.wing, vehicle, apply=config.aero, rigid=self.rigid,
@@ -187,7 +187,7 @@ class Simulation:
         d.qvel[self._free_qvel:self._free_qvel + 3] += c.speed_mps * np.array([math.cos(gamma), 0.0,
                                                                               math.sin(gamma)])
         if c.hold_altitude_m is not None:
-            from fwuav_mj.control import AltitudeHold
+            from fwuav_mj.sim.control import AltitudeHold
             self.controller = AltitudeHold(c.hold_altitude_m, theta, self.tail_setting_rad, 1.0 / c.freq_hz)
         self._set_controls(0.0)
         mujoco.mj_forward(m, d)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aero.errors import InputError
+from fwuav_mj.errors import InputError
 
 
 @dataclass(frozen=True)

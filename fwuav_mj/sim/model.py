@@ -7,15 +7,15 @@ variants (no tail, rigid body) are built here too, never by editing XML text.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
-
 import mujoco
 import numpy as np
 
 from aero.geometry import ChordLaw
-from aero.mass_properties import rot_y, vehicle_inertia, vehicle_parts
+from fwuav_mj.vehicle import Vehicle, model_dir
+from fwuav_mj.vehicle.aero_model import chord_law
+from fwuav_mj.vehicle.mass import rot_y, vehicle_inertia, vehicle_parts
 
-MODEL_DIR = Path(__file__).resolve().parent.parent / "models" / "cleo11"
+MODEL_DIR = model_dir("cleo11")
 VEHICLE_XML = MODEL_DIR / "cleo11.xml"
 SCENE_XML = MODEL_DIR / "scene.xml"
 
@@ -71,7 +71,7 @@ class ModelOptions:
     pitch_damping_eq517: bool = False
 
 
-def build_spec(vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjSpec:
+def build_spec(vehicle: Vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjSpec:
     """MjSpec of the vehicle with every number set from ``vehicle``."""
     spec = mujoco.MjSpec.from_file(str(SCENE_XML if options.scene else VEHICLE_XML))
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
@@ -79,8 +79,8 @@ def build_spec(vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjSpec
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.gravity = [0.0, 0.0, -vehicle.environment.gravity_mps2]
 
-    chord_law = ChordLaw.from_vehicle(vehicle)
-    strips = chord_law.strips(vehicle.wing.strips_per_wing)
+    law = chord_law(vehicle)
+    strips = law.strips(vehicle.wing.strips_per_wing)
     parts = vehicle_parts(vehicle, strips.mean_chord_m, with_tail=options.with_tail)
     w = vehicle.wing
 
@@ -107,7 +107,7 @@ def build_spec(vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjSpec
             _set_inertial(body, m0, part.com_m - np.asarray(body.pos), part.inertia_kgm2 * m0 / part.mass_kg)
         else:
             _set_inertial(body, part.mass_kg, part.com_m - np.asarray(body.pos), part.inertia_kgm2)
-        spec.add_mesh(name=name, uservert=wing_planform_vertices(chord_law, side, w.thickness_m).ravel().tolist())
+        spec.add_mesh(name=name, uservert=wing_planform_vertices(law, side, w.thickness_m).ravel().tolist())
 
     a = vehicle.actuators
     for side in ("left", "right"):
@@ -147,6 +147,6 @@ def build_spec(vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjSpec
     return spec
 
 
-def build_model(vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjModel:
+def build_model(vehicle: Vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjModel:
     """Compiled MjModel of the vehicle (see build_spec)."""
     return build_spec(vehicle, options).compile()

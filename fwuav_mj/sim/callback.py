@@ -6,14 +6,14 @@ after the model is compiled, removed when the run ends (also on error), and a
 second one is refused while one is installed. Forces are added to
 ``d.qfrc_passive`` (never written over), one wrench per wing, one for the
 tail and one for the fuselage, as J^T [f; tau] inside the kernel (see
-fwuav_mj.aero_kernel for why not mj_applyFT).
+fwuav_mj.sim.kernel for why not mj_applyFT).
 """
 from __future__ import annotations
 
 import mujoco
 import numpy as np
 
-from fwuav_mj import aero_kernel as K
+from fwuav_mj.sim import kernel as K
 
 
 class CallbackBusyError(RuntimeError):

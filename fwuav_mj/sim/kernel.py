@@ -22,7 +22,7 @@ the number of arguments (~0.1 us each): ``static`` holds, in order, prm
 (N_PRM), stat (N_STAT, 2N), the mirror blocks of G and W (2, 2, N, N), the
 twist grids (2, nphi) and tables (2, nphi, 2N); ``ints`` holds the body ids
 (5) and the wrench rows' dof chains (4, nv); ``out`` holds wrench (4, 9),
-st (N_ST, 2N) and sc (N_SC). fwuav_mj.callback builds them.
+st (N_ST, 2N) and sc (N_SC). fwuav_mj.sim.callback builds them.
 """
 from __future__ import annotations
 
@@ -321,7 +321,7 @@ def vehicle_loads(t, xpos, xmat, cvel, subtree_com, cdof, qfrc, ints, static, ou
         for i in range(3):
             wrench[W_FUS, 3 + i] -= prm[P_PITCH_DAMPING] * q * Rf[3 * i + 1]
     if prm[P_EQ517_IYY] != 0.0:
-        # Eq 5.17's -q_dot I_yy is the rigid body's I_yy doubled (fwuav_mj.model),
+        # Eq 5.17's -q_dot I_yy is the rigid body's I_yy doubled (fwuav_mj.sim.model),
         # which also adds I_yy q (omega x y_b) to the gyroscopic terms of the
         # roll and yaw equations; this moment takes it out again.
         w0, w1, w2 = cvel[bf, 0], cvel[bf, 1], cvel[bf, 2]

@@ -2,7 +2,7 @@
 
 The recorder holds raw MuJoCo quantities; everything reported (airspeed, AoA,
 pitch, flight path, climb rate) is derived here, vectorised, through
-fwuav_mj.frames. Means are over the last ``window_cycles`` flap cycles.
+fwuav_mj.sim.frames. Means are over the last ``window_cycles`` flap cycles.
 """
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from fwuav_mj import aero_kernel as K
-from fwuav_mj.frames import air_data_batch, eulers_from_rotations, rotations_from_quats
-from fwuav_mj.recorder import SLICES
+from fwuav_mj.sim import kernel as K
+from fwuav_mj.sim.frames import air_data_batch, eulers_from_rotations, rotations_from_quats
+from fwuav_mj.sim.recorder import SLICES
 
 
 def derive(raw: np.ndarray) -> dict:
@@ -47,7 +47,7 @@ class FlightResult:
     climb_rate_mps; altitude_m; omega_b_radps (n, 3) (p, q, r in MuJoCo body
     axes: x nose, y left, z up; thesis q = -omega_y); tail_angle_rad (aero
     tail angle from the local flow); flap_angle_rad (n, 2); raw: the recorder
-    array with columns of fwuav_mj.recorder.CHANNELS.
+    array with columns of fwuav_mj.sim.recorder.CHANNELS.
     """
     t_s: np.ndarray
     com_w_m: np.ndarray

@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from fwuav_mj.frames import quat_from_euler
-from fwuav_mj.simulation import FlightConfig, Simulation
+from fwuav_mj.sim.frames import quat_from_euler
+from fwuav_mj.sim.simulation import FlightConfig, Simulation
 
 
 @dataclass(frozen=True)

@@ -95,7 +95,7 @@ def model_from_run(run):
             return mujoco.MjModel.from_binary_path(fh.name)
     xml = run.attachments.get("cleo11_compiled.xml")
     if xml is None:
-        from aero.errors import InputError
+        from fwuav_mj.errors import InputError
         raise InputError(f"log {run.path.name}: has no compiled model attachment")
     return mujoco.MjModel.from_xml_string(xml.decode())
 

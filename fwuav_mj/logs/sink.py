@@ -1,8 +1,8 @@
 """The MCAP writing end of a log, in-process or in a child process.
 
-The simulation records rows into shared memory (fwuav_mj.run_buffers) and
+The simulation records rows into shared memory (fwuav_mj.logs.buffers) and
 tells a sink which rows are new; the sink derives, encodes
-(fwuav_mj.log_encode) and writes the messages. ``McapSink`` owns the MCAP
+(fwuav_mj.logs.encode) and writes the messages. ``McapSink`` owns the MCAP
 writer. ``ProcessSink`` runs a McapSink in a child process on the other core,
 so that encoding and writing (about 25 % of a run's time) overlap with the
 simulation. Commands travel over the child's stdin as length-prefixed
@@ -39,7 +39,7 @@ class McapSink:
 
     def __init__(self, path: str, library: str, schemas: list, flush_s: float = FLUSH_S, context=None):
         """schemas: [(topic, schema_name, schema_data)], one channel per topic;
-        context: a fwuav_mj.log_encode.LogContext for batch()."""
+        context: a fwuav_mj.logs.encode.LogContext for batch()."""
         import foxglove
         from foxglove.mcap import MCAPCompression, MCAPWriteOptions
 
@@ -62,14 +62,14 @@ class McapSink:
         self.buffers = None
 
     def attach_buffers(self, buffers) -> None:
-        """The run's fwuav_mj.run_buffers.RunBuffers, which batch() reads."""
+        """The run's fwuav_mj.logs.buffers.RunBuffers, which batch() reads."""
         self.buffers = buffers
 
     def batch(self, num_rows: tuple, tf_rows: tuple, strip_samples: tuple) -> None:
         """Encode and write new rows of the buffers: num_rows and tf_rows are
         (start, stop, step) of recorder rows at the number and /tf rates,
-        strip_samples (start, stop) of strip samples (fwuav_mj.log_encode)."""
-        from fwuav_mj.log_encode import encode_batch, layouts_for
+        strip_samples (start, stop) of strip samples (fwuav_mj.logs.encode)."""
+        from fwuav_mj.logs.encode import encode_batch, layouts_for
         if self._layouts is None:
             self._layouts = layouts_for(self.context, ("State", "Wings", "WingStrips", "Tail", "Control"))
         b, s = self.buffers, slice(*strip_samples)
@@ -146,9 +146,9 @@ def serve(stream, ack, fd_socket) -> None:
     # Import now what the first file needs, while the parent builds its model.
     import foxglove  # noqa: F401
 
-    import fwuav_mj.foxglove  # noqa: F401
-    import fwuav_mj.log_encode  # noqa: F401
-    from fwuav_mj.run_buffers import RunBuffers
+    import fwuav_mj.logs.foxglove  # noqa: F401
+    import fwuav_mj.logs.encode  # noqa: F401
+    from fwuav_mj.logs.buffers import RunBuffers
     sink = None
     try:
         while True:
@@ -187,7 +187,7 @@ class LogWriteError(RuntimeError):
 
 
 class WriterProcess:
-    """One child process (``python -m fwuav_mj.log_sink``) that writes this
+    """One child process (``python -m fwuav_mj.logs.sink``) that writes this
     process's logs, one file at a time. Started once and kept (``shared()``),
     so that a run does not wait for a new interpreter to start. Commands go
     down its stdin; the shared memory's descriptors down a Unix socket.
@@ -198,7 +198,7 @@ class WriterProcess:
     def __init__(self):
         self._fd_socket, child_end = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
         try:
-            self._proc = subprocess.Popen([sys.executable, "-m", "fwuav_mj.log_sink", str(child_end.fileno())],
+            self._proc = subprocess.Popen([sys.executable, "-m", "fwuav_mj.logs.sink", str(child_end.fileno())],
                                           stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                           pass_fds=(child_end.fileno(),))
         finally:

@@ -1,0 +1,115 @@
+"""Load and validate a vehicle file (schema in :mod:`fwuav_mj.vehicle.schema`).
+
+Any unknown or missing key, a wrong type, a wrong unit, a value outside its
+physical range, or an estimate outside its calibration bounds is an
+:class:`~fwuav_mj.errors.InputError` with a one-line message that names the key.
+"""
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from pathlib import Path
+
+from aero.errors import ParameterError
+from fwuav_mj.errors import InputError
+from fwuav_mj.vehicle.paths import default_vehicle_path
+from fwuav_mj.vehicle.schema import (CASE_OPTIONAL, SECTIONS, SOURCE_PREFIXES, Case, Param, Vehicle,
+                                     check_bounds, check_value)
+
+
+def _parse_param(name: str, raw, meta: dict) -> Param:
+    if not isinstance(raw, dict):
+        raise InputError(f"{name}: expected {{ value, unit, source }}, got {raw!r}")
+    extra = set(raw) - {"value", "unit", "source", "bounds", "estimate"}
+    if extra:
+        raise InputError(f"{name}: unknown field {sorted(extra)[0]!r} (allowed: value, unit, source, bounds, estimate)")
+    for req in ("value", "unit", "source"):
+        if req not in raw:
+            raise InputError(f"{name}: missing field {req!r}")
+    if raw["unit"] != meta["unit"]:
+        raise InputError(f"{name}: unit must be {meta['unit']!r}, got {raw['unit']!r}")
+    source = raw["source"]
+    if not isinstance(source, str) or not source.startswith(SOURCE_PREFIXES):
+        raise InputError(f"{name}: source must start with one of {', '.join(SOURCE_PREFIXES)}")
+    value = check_value(name, raw["value"], meta)
+    bounds = raw.get("bounds")
+    needs_bounds = source.startswith(("estimate:", "calibrated:")) and meta["kind"] is float \
+        and meta["length"] is None
+    if bounds is not None:
+        if (not isinstance(bounds, list) or len(bounds) != 2
+                or not all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in bounds)
+                or not bounds[0] <= bounds[1]):
+            raise InputError(f"{name}: bounds must be [low, high] numbers, got {bounds!r}")
+        bounds = (float(bounds[0]), float(bounds[1]))
+        check_bounds(name, value, bounds, meta["unit"])
+    elif needs_bounds and source.startswith("calibrated:"):
+        raise InputError(f"{name}: a calibrated value needs its bounds")
+    estimate = raw.get("estimate")
+    if estimate is not None:
+        estimate = check_value(f"{name}.estimate", estimate, meta)
+        check_bounds(f"{name}.estimate", estimate, bounds, meta["unit"])
+    return Param(value, raw["unit"], source, bounds, estimate)
+
+
+def _parse_section(sec_name: str, raw, cls, params: dict, optional: set[str] = frozenset()):
+    if not isinstance(raw, dict):
+        raise InputError(f"{sec_name}: expected a table")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    for key in raw:
+        if key not in fields:
+            raise InputError(f"{sec_name}.{key}: unknown key (allowed: {', '.join(fields)})")
+    values = {}
+    for key, f in fields.items():
+        name = f"{sec_name}.{key}"
+        if key not in raw:
+            if key in optional:
+                values[key] = None
+                continue
+            raise InputError(f"{name}: missing key")
+        p = _parse_param(name, raw[key], f.metadata)
+        params[name] = p
+        values[key] = p.value
+    return cls(**values)
+
+
+def load_vehicle(path: str | Path | None = None) -> Vehicle:
+    """Load and validate a vehicle file (default: the shipped Cleo 1.1)."""
+    path = Path(path) if path is not None else default_vehicle_path()
+    if not path.is_file():
+        raise InputError(f"vehicle file: no such file {str(path)!r}")
+    try:
+        with path.open("rb") as fh:
+            raw = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"vehicle file {path.name}: not valid TOML ({exc})") from None
+    except OSError as exc:
+        raise InputError(f"vehicle file {path.name}: cannot read ({exc.strerror})") from None
+    try:
+        return _build(path, raw)
+    except ParameterError as exc:
+        raise InputError(f"{path.name}: {exc}") from None
+
+
+def _build(path: Path, raw: dict) -> Vehicle:
+    allowed = set(SECTIONS) | {"cases"}
+    for key in raw:
+        if key not in allowed:
+            raise InputError(f"{key}: unknown section (allowed: {', '.join(sorted(allowed))})")
+    params: dict[str, Param] = {}
+    sections = {}
+    for name, cls in SECTIONS.items():
+        if name not in raw:
+            raise InputError(f"{name}: missing section")
+        sections[name] = _parse_section(name, raw[name], cls, params)
+    cases = {}
+    raw_cases = raw.get("cases", {})
+    if not isinstance(raw_cases, dict):
+        raise InputError("cases: expected a table of [cases.<name>] tables")
+    for case_name, case_raw in raw_cases.items():
+        cases[case_name] = _parse_section(f"cases.{case_name}", case_raw, Case, params, CASE_OPTIONAL)
+    tw = sections["twist"]
+    if tw.source not in ("prescribed", "table"):
+        raise InputError(f"twist.source: must be 'prescribed' or 'table', got {tw.source!r}")
+    if tw.source == "table" and not tw.table_csv:
+        raise InputError("twist.table_csv: required when twist.source = 'table'")
+    return Vehicle(path=path, cases=cases, params=params, **sections)
