@@ -110,7 +110,7 @@ class LiftingLine:
 
     @classmethod
     def from_chord(cls, semi_span_m: float, chord_of_y, strips_per_wing: int = 50,
-                   lift_slope_per_rad: float = TWO_PI) -> "LiftingLine":
+                   lift_slope_per_rad: float = TWO_PI) -> LiftingLine:
         """Lifting line with uniform Glauert spacing and chord from ``chord_of_y``.
 
         chord_of_y maps distance from the root (m, numpy array) to chord (m).
@@ -124,7 +124,7 @@ class LiftingLine:
         return cls(semi_span_m, edges, chord, lift_slope_per_rad)
 
     @classmethod
-    def from_strips(cls, strips, lift_slope_per_rad: float = TWO_PI) -> "LiftingLine":
+    def from_strips(cls, strips, lift_slope_per_rad: float = TWO_PI) -> LiftingLine:
         """Lifting line on the strips of :class:`aero.geometry.StripGeometry`."""
         return cls(strips.semi_span_m, strips.edges_m, strips.chord_m, lift_slope_per_rad)
 

@@ -8,12 +8,20 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import (
+    THESIS_A,
+    THESIS_B,
+    THESIS_CHORD_POLY,
+    THESIS_SPAN_FIT,
+    thesis_chord_of_section,
+    thesis_phi,
+    thesis_phi_ddot,
+    thesis_phi_dot,
+)
 
 from aero.geometry import ChordLaw
 from aero.kinematics import FlapKinematics
 from fwuav_mj.vehicle.aero_model import flap_kinematics
-from conftest import (THESIS_A, THESIS_B, THESIS_CHORD_POLY, THESIS_SPAN_FIT, thesis_chord_of_section,
-                      thesis_phi, thesis_phi_ddot, thesis_phi_dot)
 
 F = 2.8  # Hz, thesis section 3.4.1 validation case
 

@@ -9,10 +9,10 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import thesis_phi, thesis_phi_ddot, thesis_phi_dot
 
 from aero.held_fixed import held_fixed_forces
 from fwuav_mj.vehicle.aero_model import wing_pair
-from conftest import thesis_phi, thesis_phi_ddot, thesis_phi_dot
 
 F_318 = 2.85
 CYCLES = 5

@@ -7,10 +7,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import THESIS_SPAN_FIT, thesis_chord_of_section, thesis_chord_of_y
 
 from aero import loads
 from aero.flow import body_air_velocity_b, held_fixed_strip_air_velocity
-from conftest import thesis_chord_of_section, thesis_chord_of_y, THESIS_SPAN_FIT
 
 V_INF = 7.0
 ALPHA_S = np.radians(4.0)

@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import edit_field, thesis_phi, thesis_phi_dot
 
 from aero.errors import ParameterError
 from aero.twist import DOWN, UP, StrokeTable, TwistTable, read_twist_csv, write_twist_csv
 from fwuav_mj.vehicle import load_vehicle
 from fwuav_mj.vehicle.aero_model import wing_pair
-from conftest import edit_field, thesis_phi, thesis_phi_dot
 
 V_D, ALPHA_D, F_D = 7.0, np.radians(4.0), 2.8      # thesis section 3.4.1 design point
 SEMI = 0.4544                                      # eq 3.3 A

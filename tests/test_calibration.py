@@ -3,10 +3,10 @@ from __future__ import annotations
 
 import shutil
 
-
-from fwuav_mj.vehicle import load_vehicle
+from fwuav_mj.sim.config import FlightConfig
+from fwuav_mj.sim.simulation import Simulation
 from fwuav_mj.studies.calibration import FREE, errors_and_met, thesis_targets, write_values
-from fwuav_mj.sim.simulation import FlightConfig, Simulation
+from fwuav_mj.vehicle import load_vehicle
 
 
 def test_calibrated_vehicle_meets_thesis_trim():
@@ -15,7 +15,7 @@ def test_calibrated_vehicle_meets_thesis_trim():
     deg, |climb rate| < 0.15 m/s, over the last 5 flap cycles of the 20 s
     `trim-3hz` flight of the shipped (calibrated) vehicle file."""
     vehicle = load_vehicle()
-    summary = Simulation(vehicle, FlightConfig.from_case(vehicle, "trim-3hz")).run(progress=False).summary()
+    summary = Simulation(vehicle, FlightConfig.from_case(vehicle, "trim-3hz")).run(progress=False).summary.to_dict()
     errors, met = errors_and_met(summary, thesis_targets(vehicle))
     assert summary["status"] == "ok"
     assert all(met.values()), errors

@@ -10,7 +10,6 @@ import sys
 
 import numpy as np
 import pytest
-
 from conftest import edit_field, thesis_phi_ddot
 
 PNGS = ("fig3_11_aero_forces.png", "fig3_12_inertia_total_forces.png", "fig3_13_power_torque.png",

@@ -23,8 +23,9 @@ import pytest
 
 from fwuav_mj.sim import kernel as K
 from fwuav_mj.sim.callback import CallbackBusyError
+from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.frames import quat_from_euler, rotation_from_quat
-from fwuav_mj.sim.simulation import FlightConfig, Simulation
+from fwuav_mj.sim.simulation import EveryStep, Simulation
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -106,7 +107,7 @@ def test_speed_zero_com_stays_put(vehicle, no_force_runs):
     is below what a first-order integrator reaches at this dt: the estimated
     error of the wings' reaction alone is ~7e-4 m (it needs dt ~ 1e-6 s)."""
     res = no_force_runs[1e-3]
-    s = res.summary()
+    s = res.summary.to_dict()
     bound = _flap_reaction_error_bounds(vehicle, 3.0, 1e-3)[0]
     moved = np.asarray(s["cg_end_m"]) - np.asarray(s["cg_start_m"])
     assert np.linalg.norm(res.com_vel_w_mps[0]) < 1e-9, f"CoM velocity at t = 0: {res.com_vel_w_mps[0]} m/s"
@@ -161,7 +162,7 @@ def test_speed_zero_vehicle_does_not_start_rotating(vehicle, no_force_runs):
 @pytest.fixture(scope="module")
 def trim_runs(vehicle):
     """trim-3hz over its full 20 s at dt = 1e-3 s and 5e-4 s (summaries)."""
-    return {dt: _fly(vehicle, "trim-3hz", dt_s=dt).summary() for dt in (1e-3, 5e-4)}
+    return {dt: _fly(vehicle, "trim-3hz", dt_s=dt).summary.to_dict() for dt in (1e-3, 5e-4)}
 
 
 def test_trim_means_converge_in_dt(trim_runs):
@@ -186,7 +187,7 @@ def test_tailless_pitches_down_and_falls(vehicle):
     pitch over the last 5 cycles below 4 deg, final pitch negative, altitude
     lost, and still sinking in the window (mean climb rate < 0)."""
     res = _fly(vehicle, "tailless")
-    s = res.summary()
+    s = res.summary.to_dict()
     assert s["status"] in ("ok", "ground"), s["message"]
     assert math.degrees(res.pitch_rad[0]) == pytest.approx(4.0, abs=1e-9)
     assert s["mean_pitch_deg"] < 4.0
@@ -197,7 +198,7 @@ def test_tailless_pitches_down_and_falls(vehicle):
 
 @pytest.fixture(scope="module")
 def climb_summary(vehicle):
-    return _fly(vehicle, "climb-3.5hz").summary()
+    return _fly(vehicle, "climb-3.5hz").summary.to_dict()
 
 
 def test_faster_flapping_climbs_with_more_pitch(trim_runs, climb_summary):
@@ -247,7 +248,7 @@ def test_tail_angle_matches_eqs_5_13_to_5_15(vehicle, tail_sim, q, w_b, pitch_de
     V = 7.36
     sim.reset()
     theta = math.radians(pitch_deg)
-    fq, fv = sim._free_qpos, sim._free_qvel
+    fq, fv = sim.index.free_qpos, sim.index.free_qvel
     d.qpos[fq + 3:fq + 7] = quat_from_euler(0.0, theta, 0.0)
     R = rotation_from_quat(d.qpos[fq + 3:fq + 7])
     d.qvel[fv:fv + 3] = R @ np.array([V, 0.0, -w_b])      # body (V, 0, -w_b) in world axes
@@ -270,7 +271,7 @@ def test_tail_angle_at_rest_attitude_is_setting(vehicle, tail_sim):
     sim = tail_sim
     for pitch_deg in (0.0, 8.0):
         sim.reset()
-        fq, fv = sim._free_qpos, sim._free_qvel
+        fq, fv = sim.index.free_qpos, sim.index.free_qvel
         d = sim.data
         d.qpos[fq + 3:fq + 7] = quat_from_euler(0.0, math.radians(pitch_deg), 0.0)
         d.qvel[fv:fv + 3] = rotation_from_quat(d.qpos[fq + 3:fq + 7]) @ np.array([7.36, 0.0, 0.0])
@@ -290,7 +291,7 @@ def test_callback_removed_after_a_run(vehicle):
     assert mujoco.get_mjcb_passive() is None
     sim = Simulation(vehicle, FlightConfig.from_case(vehicle, "trim-3hz", duration_s=0.02))
     seen = []
-    sim.run(progress=False, on_step=lambda s: seen.append(mujoco.get_mjcb_passive() is s.callback))
+    sim.run(progress=False, observer=EveryStep(lambda s: seen.append(mujoco.get_mjcb_passive() is s.callback)))
     assert seen and all(seen)
     assert mujoco.get_mjcb_passive() is None
 
@@ -309,7 +310,7 @@ def test_callback_removed_after_a_failed_run(vehicle):
             raise Boom("stop here")
 
     with pytest.raises(Boom, match="stop here"):
-        sim.run(progress=False, on_step=on_step)
+        sim.run(progress=False, observer=EveryStep(on_step))
     assert mujoco.get_mjcb_passive() is None
 
 

@@ -28,11 +28,12 @@ from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap.reader import make_reader
 
-from fwuav_mj.logs.schema import MESSAGES, message_class
-from fwuav_mj.logs.writer import FlightLogger
 from fwuav_mj.logs import load, transforms
 from fwuav_mj.logs.replay import model_from_run, repose
-from fwuav_mj.sim.simulation import FlightConfig, Simulation
+from fwuav_mj.logs.schema import MESSAGES, message_class
+from fwuav_mj.logs.writer import FlightLogger
+from fwuav_mj.sim.config import FlightConfig
+from fwuav_mj.sim.simulation import Simulation
 
 ROOT = Path(__file__).resolve().parent.parent
 OWN_TOPICS = {"/state": "State", "/wings": "Wings", "/wings/strips": "WingStrips", "/tail": "Tail"}
@@ -52,7 +53,7 @@ def _no_callback_left_behind():
 def _fly_in_memory(vehicle, path, background):
     sim = Simulation(vehicle, FlightConfig.from_case(vehicle, "trim-3hz", duration_s=2.0))
     lg = FlightLogger(sim, path, background=background)
-    res = sim.run(progress=False, on_step=lg.on_step)
+    res = sim.run(progress=False, observer=lg)
     lg.finish(res)
     return sim, res
 
@@ -62,7 +63,7 @@ def flown(vehicle, tmp_path_factory):
     """One 2 s trim-3hz run logged with the default (background) writer."""
     path = tmp_path_factory.mktemp("logs") / "trim.mcap"
     sim, res = _fly_in_memory(vehicle, path, background=True)
-    return dict(path=path, sim=sim, res=res, summary=res.summary(), run=load(path))
+    return dict(path=path, sim=sim, res=res, summary=res.summary.to_dict(), run=load(path))
 
 
 def _cli(*args, timeout=120):
@@ -94,7 +95,7 @@ def test_logged_state_equals_in_memory_results(vehicle, tmp_path, background):
     in-memory FlightResult to float precision at the logged times (500 Hz with
     dt = 1 ms: every 2nd step): airspeed, AoA, pitch, CG position, body rates
     on /state, flap angles on /wings, the tail angle on /tail; and the run_end
-    summary equals res.summary().
+    summary equals res.summary.to_dict().
     Holds for the writer process and for the in-process writer alike."""
     path = tmp_path / "run.mcap"
     _sim, res = _fly_in_memory(vehicle, path, background)
@@ -115,7 +116,7 @@ def test_logged_state_equals_in_memory_results(vehicle, tmp_path, background):
     np.testing.assert_array_equal(wings.t_s, st.t_s)
     _close(wings["flap_angle_rad"], res.flap_angle_rad[sel])
     _close(tail["angle_deg"], np.degrees(res.tail_angle_rad[sel]))
-    assert run.summary == res.summary()
+    assert run.summary == res.summary.to_dict()
 
 
 # ------------------------------------------------------- 2. topics, schemas
@@ -240,7 +241,7 @@ def test_run_start_metadata(flown):
     assert re.fullmatch(r"[0-9a-f]{40}(-dirty)?|None", start["git_commit"]), start["git_commit"]
     t0 = dt.datetime.fromisoformat(start["start_time_utc"])
     assert t0.tzinfo is not None
-    assert abs((dt.datetime.now(dt.timezone.utc) - t0).total_seconds()) < 3600
+    assert abs((dt.datetime.now(dt.UTC) - t0).total_seconds()) < 3600
     assert "IMPLICITFAST" in start["integrator"].upper()
     assert float(start["timestep_s"]) == DT
     assert start["case"] == "trim-3hz"

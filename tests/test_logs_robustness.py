@@ -325,7 +325,8 @@ def test_error_inside_run_ends_log_with_status_error(vehicle, tmp_path):
     import mujoco
 
     from fwuav_mj.logs.writer import FlightLogger
-    from fwuav_mj.sim.simulation import FlightConfig, Simulation
+    from fwuav_mj.sim.config import FlightConfig
+    from fwuav_mj.sim.simulation import Simulation
 
     class FailingLogger(FlightLogger):
         def on_step(self, sim):
@@ -338,7 +339,7 @@ def test_error_inside_run_ends_log_with_status_error(vehicle, tmp_path):
     lg = FailingLogger(sim, log, background=True)
     try:
         with pytest.raises(RuntimeError):
-            sim.run(progress=False, on_step=lg.on_step)
+            sim.run(progress=False, observer=lg)
         lg.abort("run failed: RuntimeError: boom in the middle of the run")
     finally:
         if mujoco.get_mjcb_passive() is not None:
@@ -370,13 +371,14 @@ def test_cut_at_a_record_boundary_is_a_missing_footer_not_a_broken_record(vehicl
     """fwuav_mj.logs.read_records names how a file stops: cut right after a
     whole record, it 'ends before its footer'; cut inside one, it 'stops
     inside a record'. Both read every record before the cut."""
-    from fwuav_mj.logs.writer import FlightLogger
     from fwuav_mj.logs import read_records
-    from fwuav_mj.sim.simulation import FlightConfig, Simulation
+    from fwuav_mj.logs.writer import FlightLogger
+    from fwuav_mj.sim.config import FlightConfig
+    from fwuav_mj.sim.simulation import Simulation
 
     sim = Simulation(vehicle, FlightConfig.from_case(vehicle, "trim-3hz", duration_s=0.3))
     lg = FlightLogger(sim, tmp_path / "whole.mcap")
-    lg.finish(sim.run(progress=False, on_step=lg.on_step))
+    lg.finish(sim.run(progress=False, observer=lg))
     data = (tmp_path / "whole.mcap").read_bytes()
     ends = _top_level_record_ends(data)
     cut_at = ends[len(ends) // 2]

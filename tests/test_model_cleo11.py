@@ -20,8 +20,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from fwuav_mj.vehicle.mass import vehicle_inertia
 from fwuav_mj.sim.model import MODEL_DIR, ModelOptions, build_model
+from fwuav_mj.vehicle.mass import vehicle_inertia
 
 VEHICLE_BODIES = ("fuselage", "wing_left", "wing_right", "tail")
 

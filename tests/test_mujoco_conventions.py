@@ -30,9 +30,10 @@ import numpy as np
 import pytest
 
 from fwuav_mj.sim import kernel as K
-from fwuav_mj.sim.callback import dof_chain
+from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.frames import euler_from_quat, pitch_from_quat, quat_from_euler, rotation_from_quat
-from fwuav_mj.sim.simulation import FlightConfig, Simulation
+from fwuav_mj.sim.index import dof_chain
+from fwuav_mj.sim.simulation import Simulation
 
 BODIES = ("fuselage", "wing_left", "wing_right", "tail")
 
@@ -48,15 +49,15 @@ def _set_random_state(sim):
     m, d = sim.model, sim.data
     sim.reset()
     d.time = 0.0123
-    fq, fv = sim._free_qpos, sim._free_qvel
+    fq, fv = sim.index.free_qpos, sim.index.free_qvel
     d.qpos[fq:fq + 3] = (1.3, -0.4, 57.0)
     d.qpos[fq + 3:fq + 7] = quat_from_euler(0.31, 0.17, -0.52)
     d.qvel[fv:fv + 3] = (6.7, 0.9, -1.1)          # world linear
     d.qvel[fv + 3:fv + 6] = (0.8, -1.3, 0.6)      # body angular
-    d.qpos[sim._flap_qpos] = (0.35, -0.22)
-    d.qvel[sim._flap_qvel] = (4.1, -2.7)
-    d.qpos[sim._tail_qpos] = math.radians(-12.0)
-    d.qvel[sim._tail_qvel] = 0.9
+    d.qpos[sim.index.flap_qpos] = (0.35, -0.22)
+    d.qvel[sim.index.flap_qvel] = (4.1, -2.7)
+    d.qpos[sim.index.tail_qpos] = math.radians(-12.0)
+    d.qvel[sim.index.tail_qvel] = 0.9
     mujoco.mj_forward(m, d)
 
 
@@ -158,7 +159,7 @@ def test_free_joint_velocity_is_world_linear_and_body_angular(sim):
     _set_random_state(sim)
     m, d = sim.model, sim.data
     b = sim.fuselage_id
-    fv = sim._free_qvel
+    fv = sim.index.free_qvel
     R = d.xmat[b].reshape(3, 3)
     w_body = d.qvel[fv + 3:fv + 6]
     assert np.linalg.norm(R @ w_body - w_body) > 0.1
@@ -186,7 +187,7 @@ def test_free_joint_qpos_quaternion_sets_xquat_and_xmat(sim):
     sim.reset()
     q = np.array([0.9, 0.1, -0.3, 0.2])
     q /= np.linalg.norm(q)
-    fq = sim._free_qpos
+    fq = sim.index.free_qpos
     d.qpos[fq + 3:fq + 7] = q
     mujoco.mj_kinematics(m, d)
     b = sim.fuselage_id
@@ -272,7 +273,7 @@ def test_installed_callback_adds_its_wrenches_to_qfrc_passive(sim):
     mj_applyFT on their bodies, to 1e-12 (round-off; forces ~ 1 N)."""
     assert mujoco.get_mjcb_passive() is None
     m, d, cb = sim.model, sim.data, sim.callback
-    flap_dofs = sim._flap_qvel
+    flap_dofs = sim.index.flap_qvel
     keep = m.dof_damping.copy()
     try:
         m.dof_damping[flap_dofs] = 0.05

@@ -20,10 +20,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from fwuav_mj.vehicle.mass import vehicle_inertia
 from fwuav_mj.sim import kernel as K
+from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.frames import quat_from_euler, rotation_from_quat
-from fwuav_mj.sim.simulation import FlightConfig, Simulation
+from fwuav_mj.sim.simulation import Simulation
+from fwuav_mj.vehicle.mass import vehicle_inertia
 
 
 @pytest.fixture(autouse=True)
@@ -144,7 +145,7 @@ def _hold(sim, t, pos, euler, vel_w, omega_b):
     m, d = sim.model, sim.data
     sim.reset()
     d.time = t
-    fq, fv = sim._free_qpos, sim._free_qvel
+    fq, fv = sim.index.free_qpos, sim.index.free_qvel
     d.qpos[fq:fq + 3] = pos
     d.qpos[fq + 3:fq + 7] = quat_from_euler(*euler)
     d.qvel[fv:fv + 3] = vel_w
@@ -291,7 +292,7 @@ def test_pitch_rate_damping_is_minus_c_q(vehicle, inertia):
     assert tau @ (R @ omega_b) < 0.0
 
     m, d = sim.model, sim.data
-    fv = sim._free_qvel
+    fv = sim.index.free_qvel
     with sim:
         mujoco.mj_forward(m, d)
         with_c = d.qfrc_passive.copy()
@@ -315,7 +316,7 @@ def _rigid_accel(vehicle, omega_b, M_b, eq517):
                                  gravity=False, speed_mps=0.0, pitch_damping_eq517=eq517)
     sim = Simulation(vehicle, cfg)
     m, d = sim.model, sim.data
-    fv = sim._free_qvel
+    fv = sim.index.free_qvel
     d.qvel[:] = 0.0
     d.qvel[fv + 3:fv + 6] = omega_b
     d.qfrc_applied[:] = 0.0

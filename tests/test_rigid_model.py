@@ -19,9 +19,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from fwuav_mj.vehicle.mass import vehicle_inertia
-from fwuav_mj.studies.inertia import composite_inertia
 from fwuav_mj.sim.model import ModelOptions, build_model
+from fwuav_mj.studies.inertia import composite_inertia
+from fwuav_mj.vehicle.mass import vehicle_inertia
 
 
 def _quat_mat(q):

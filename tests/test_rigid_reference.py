@@ -22,8 +22,8 @@ import numpy as np
 import pytest
 
 from fwuav_mj.reference.rigid_body import D, RigidBodyReference, r2_body_to_ned
-from fwuav_mj.vehicle.aero_model import wing_pair
 from fwuav_mj.sim.frames import quat_from_euler, rotation_from_quat
+from fwuav_mj.vehicle.aero_model import wing_pair
 
 ROOT = Path(__file__).resolve().parent.parent
 

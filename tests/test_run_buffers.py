@@ -24,12 +24,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fwuav_mj.logs import buffers as run_buffers, sink as log_sink
+from fwuav_mj.logs import buffers as run_buffers
+from fwuav_mj.logs import load
+from fwuav_mj.logs import sink as log_sink
+from fwuav_mj.logs.buffers import RunBuffers
 from fwuav_mj.logs.sink import LogWriteError
 from fwuav_mj.logs.writer import FlightLogger
-from fwuav_mj.logs import load
-from fwuav_mj.logs.buffers import RunBuffers
-from fwuav_mj.sim.simulation import FlightConfig, Simulation
+from fwuav_mj.sim.config import FlightConfig
+from fwuav_mj.sim.simulation import Simulation
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -111,7 +113,7 @@ def _fly(vehicle, path, duration_s, logger_cls=FlightLogger, **config):
     sim = Simulation(vehicle, FlightConfig.from_case(vehicle, "trim-3hz", duration_s=duration_s, **config))
     lg = logger_cls(sim, path)
     lg.send_s = 0.0      # a batch at every strip sample: rows go out while the run records
-    res = sim.run(progress=False, on_step=lg.on_step)
+    res = sim.run(progress=False, observer=lg)
     return lg, res
 
 
@@ -137,7 +139,7 @@ def test_a_logger_logs_one_run(vehicle, tmp_path):
     lg, res = _fly(vehicle, tmp_path / "one.mcap", 0.05)
     lg.finish(res)
     with pytest.raises(RuntimeError, match="one run"):
-        lg.sim.run(progress=False, on_step=lg.on_step)
+        lg.sim.run(progress=False, observer=lg)
 
 
 def test_run_without_on_step_is_an_error_in_the_log(vehicle, tmp_path):
@@ -200,7 +202,8 @@ _DIES_EARLY = textwrap.dedent("""
     import os, signal, sys
     from fwuav_mj.vehicle import load_vehicle
     from fwuav_mj.logs.writer import FlightLogger
-    from fwuav_mj.sim.simulation import FlightConfig, Simulation
+    from fwuav_mj.sim.config import FlightConfig
+    from fwuav_mj.sim.simulation import Simulation
 
     class DiesAt30(FlightLogger):
         def on_step(self, sim):
@@ -212,7 +215,7 @@ _DIES_EARLY = textwrap.dedent("""
     sim = Simulation(v, FlightConfig.from_case(v, "trim-3hz", duration_s=2.0))
     lg = DiesAt30(sim, sys.argv[1])   # no prestart: the writer is still starting when this dies
     lg.send_s = 0.0
-    sim.run(progress=False, on_step=lg.on_step)
+    sim.run(progress=False, observer=lg)
 """)
 
 

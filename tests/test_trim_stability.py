@@ -9,10 +9,11 @@ import sys
 import numpy as np
 import pytest
 
-from fwuav_mj.vehicle import load_vehicle
-from fwuav_mj.sim.simulation import FlightConfig, Simulation
+from fwuav_mj.sim.config import FlightConfig
+from fwuav_mj.sim.simulation import Simulation
 from fwuav_mj.studies.sweep import run_sweep, sweep_points
 from fwuav_mj.studies.trim import find_trim
+from fwuav_mj.vehicle import load_vehicle
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +40,7 @@ def test_trim_matches_long_flight_last_cycle(vehicle, trim3):
     their value). The phugoid decays with the trim's own time constant
     (~9 s), so after 60 s the thesis start's ~1 m/s error is ~1e-3 m/s."""
     cfg = FlightConfig.from_case(vehicle, "trim-3hz", duration_s=60.0, window_cycles=1)
-    s = Simulation(vehicle, cfg).run(progress=False).summary()
+    s = Simulation(vehicle, cfg).run(progress=False).summary.to_dict()
     m = trim3.means
     assert s["status"] == "ok"
     assert m["mean_airspeed_mps"] == pytest.approx(s["mean_airspeed_mps"], rel=0.01)

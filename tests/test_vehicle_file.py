@@ -10,11 +10,10 @@ from __future__ import annotations
 import math
 
 import pytest
+from conftest import THESIS_A, THESIS_B, THESIS_CHORD_POLY, THESIS_SPAN_FIT, edit_field, edit_line, insert_after_header
 
 from fwuav_mj.errors import InputError
 from fwuav_mj.vehicle import load_vehicle
-from conftest import (THESIS_A, THESIS_B, THESIS_CHORD_POLY, THESIS_SPAN_FIT, edit_field, edit_line,
-                      insert_after_header)
 
 
 def test_shipped_file_holds_the_thesis_numbers(vehicle):

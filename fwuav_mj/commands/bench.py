@@ -1,7 +1,7 @@
 """``fwuav bench``: speed of the aero callback and of a whole run."""
 from __future__ import annotations
 
-from fwuav_mj.commands.common import bounded, write_json
+from fwuav_mj.commands.common import bounded, config_option, write_json
 
 HELP = "benchmark: MuJoCo step time with and without aero, and the real-time factor"
 DESCRIPTION = """\
@@ -18,22 +18,22 @@ logger's start and the wait for the file's end included), the median of
 
 def add_arguments(p):
     p.add_argument("--vehicle", metavar="PATH", help="vehicle file (default models/cleo11/cleo11.toml)")
-    p.add_argument("--dt", type=bounded("dt", 0.0, 0.01, "s", low_open=True), default=1e-3, metavar="S",
-                   help="MuJoCo timestep, s (default 0.001)")
+    config_option(p, "dt_s", dest="dt", default=1e-3,
+                   help="MuJoCo timestep")
     p.add_argument("--steps", type=bounded("steps", 100, 10 ** 7, integer=True), default=2000, metavar="N",
                    help="steps per timing block (default 2000)")
-    p.add_argument("--inertia", choices=("multibody", "rigid"), default="multibody",
-                   help="model to time (default multibody)")
+    config_option(p, "inertia", default="multibody",
+                   help="model to time")
     p.add_argument("--log", action="store_true",
                    help="also time the trim-3hz run with its MCAP log: logging_overhead_fraction (target <= 0.15)")
     p.add_argument("--json", metavar="PATH", help="write the results as JSON")
 
 
 def run(args) -> int:
-    from fwuav_mj.vehicle import load_vehicle
-    from fwuav_mj.studies.bench import run_bench
-
     import tempfile
+
+    from fwuav_mj.studies.bench import run_bench
+    from fwuav_mj.vehicle import load_vehicle
     with tempfile.TemporaryDirectory(prefix="fwuav-bench-") as tmp:
         res = run_bench(load_vehicle(args.vehicle), dt_s=args.dt, steps=args.steps,
                         log_dir=tmp if args.log else None, inertia=args.inertia)

@@ -26,8 +26,8 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from fwuav_mj.vehicle import default_vehicle_path, load_vehicle
     from fwuav_mj.studies.calibration import TOLERANCES, calibrate, write_values
+    from fwuav_mj.vehicle import default_vehicle_path, load_vehicle
 
     path = args.vehicle or default_vehicle_path()
     vehicle = load_vehicle(path)

@@ -27,3 +27,58 @@ def write_json(path, data) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n")
+
+
+# -- options generated from FlightConfig (fwuav_mj.sim.config) ---------------
+
+def _range_text(meta: dict) -> str:
+    lo, hi = meta["low"], meta["high"]
+    lb = "(" if meta["low_open"] else "["
+    unit = f" {meta['unit']}" if meta["unit"] else ""
+    return f"{lb}{lo:g}, {hi:g}]{unit}"
+
+
+def config_option(p: argparse.ArgumentParser, name: str, *, required: bool = False, default=None,
+                  nargs: str | None = None, const=None, help_default: str | None = None,
+                  dest: str | None = None, option: str | None = None, help: str | None = None) -> None:
+    """Add the option of FlightConfig field ``name``: its unit, range and help
+    come from the field (``option``, ``help`` override the name and text).
+    The parsed value goes to ``args.<dest>`` (default: the field name); None
+    means 'not given' (the case's or the vehicle file's value)."""
+    from enum import Enum
+
+    from fwuav_mj.sim.config import FlightConfig, field_spec
+
+    m = field_spec(name)
+    option, text = option or m["option"], help or m["help"]
+    dest = dest or name
+    if isinstance(FlightConfig.__dataclass_fields__[name].default, Enum):
+        enum = type(FlightConfig.__dataclass_fields__[name].default)
+        p.add_argument(option, dest=dest, choices=[e.value for e in enum], default=default,
+                       help=f"{text} (default {FlightConfig.__dataclass_fields__[name].default.value})")
+        return
+    if m["low"] is None:   # a switch: --no-X sets a True default to False, --X sets a False one to True
+        on = FlightConfig.__dataclass_fields__[name].default is not True
+        p.add_argument(option, dest=dest, action="store_const", const=on, default=None, help=text)
+        return
+    fd = FlightConfig.__dataclass_fields__[name].default
+    shown = default if default is not None else fd
+    numeric = isinstance(shown, (int, float)) and not isinstance(shown, bool)
+    default_text = help_default or (f"default {shown:g}" if numeric else "")
+    rng = _range_text(m)
+    extra = dict(nargs=nargs, const=const) if nargs is not None else {}
+    p.add_argument(option, dest=dest, metavar=m["metavar"], required=required, default=default, **extra,
+                   type=bounded(option.lstrip("-"), m["low"], m["high"], m["unit"], low_open=m["low_open"],
+                                integer=m["integer"]),
+                   help=f"{text}, {rng}" + (f" ({default_text})" if default_text else ""))
+
+
+def field_default(name: str):
+    """The default value of a FlightConfig field."""
+    from fwuav_mj.sim.config import FlightConfig
+    return FlightConfig.__dataclass_fields__[name].default
+
+
+def config_overrides(args: argparse.Namespace, names) -> dict:
+    """FlightConfig overrides from parsed options (those not given are left out)."""
+    return {n: getattr(args, n) for n in names if getattr(args, n, None) is not None}

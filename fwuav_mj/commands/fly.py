@@ -1,8 +1,9 @@
 """``fwuav fly``: a headless free-flight run of a thesis case."""
 from __future__ import annotations
 
+from fwuav_mj.commands.common import bounded, config_option, config_overrides, field_default, write_json
 
-from fwuav_mj.commands.common import bounded, write_json
+_HOLD_START = -1.0   # --hold-altitude without a value: hold the start altitude
 
 HELP = "free flight of a thesis case in MuJoCo (headless), with a summary"
 DESCRIPTION = """\
@@ -18,73 +19,46 @@ Exit status: 0 ok or ground, 1 diverged or interrupted, 2 bad input, 4 the
 run flew (its summary is printed) but its log could not be finished (the
 line on stderr says why; `fwuav recover` rewrites what was flushed)."""
 
-CASES = ("tailless", "trim-3hz", "climb-3.5hz", "freeflight-4.7hz")
+# FlightConfig fields that `fwuav fly` (and commands that fly a case) expose, in --help order.
+FLIGHT_OPTIONS = ("freq_hz", "speed_mps", "aoa_deg", "pitch_deg", "tail_pitch_deg", "with_tail", "duration_s",
+                  "dt_s", "strips", "altitude_m", "integrator", "inertia", "pitch_damping_eq517",
+                  "pitch_rate_damping_nms", "hold_altitude_m", "aero", "gravity")
 
 
-def add_flight_arguments(p, duration_default_help="the case's"):
+def case_names() -> str:
+    """The shipped vehicle file's flight cases, for --help."""
+    try:
+        from fwuav_mj.sim.config import flight_cases
+        from fwuav_mj.vehicle import load_vehicle
+        return ", ".join(flight_cases(load_vehicle()))
+    except Exception:   # --help must work even with a broken install; fly then says what is wrong
+        return "see the vehicle file's [cases]"
+
+
+def add_flight_arguments(p, duration_default_help: str = "the case's") -> None:
     """Options shared by fly, bench and other commands that fly a case."""
     p.add_argument("--case", default="trim-3hz", metavar="NAME",
-                   help=f"flight case: {', '.join(CASES)} (default trim-3hz)")
+                   help=f"flight case of the vehicle file: {case_names()} (default trim-3hz)")
     p.add_argument("--vehicle", metavar="PATH", help="vehicle file (default models/cleo11/cleo11.toml)")
-    p.add_argument("--freq", type=bounded("freq", 0.0, 50.0, "Hz", low_open=True), metavar="HZ",
-                   help="flapping frequency, Hz (0 < f <= 50)")
-    p.add_argument("--speed", type=bounded("speed", 0.0, 100.0, "m/s"), metavar="MPS",
-                   help="initial airspeed V0, m/s (0 ... 100)")
-    p.add_argument("--aoa", type=bounded("aoa", -90.0, 90.0, "deg"), metavar="DEG",
-                   help="initial angle of attack alpha0, deg")
-    p.add_argument("--pitch", type=bounded("pitch", -90.0, 90.0, "deg"), metavar="DEG",
-                   help="initial pitch theta0, deg (default: equal to alpha0, as the thesis)")
-    p.add_argument("--tail-pitch", type=bounded("tail-pitch", -45.0, 45.0, "deg"), metavar="DEG",
-                   help="tail setting angle theta_ti, deg (default: the vehicle file's, -16)")
-    p.add_argument("--no-tail", action="store_true", help="fly without the tail")
-    p.add_argument("--duration", type=bounded("duration", 0.0, 3600.0, "s", low_open=True), metavar="S",
-                   help=f"simulated time, s (0 < T <= 3600; default {duration_default_help})")
-    p.add_argument("--dt", type=bounded("dt", 0.0, 0.01, "s", low_open=True), default=1e-3, metavar="S",
-                   help="MuJoCo timestep, s (0 < dt <= 0.01, default 0.001)")
-    p.add_argument("--strips", type=bounded("strips", 4, 2000, integer=True), metavar="N",
-                   help="strips per wing (default: the vehicle file's, 50)")
-    p.add_argument("--altitude", type=bounded("altitude", 0.0, 1e5, "m", low_open=True), default=100.0,
-                   metavar="M", help="initial altitude of the centre of mass, m (default 100)")
-    p.add_argument("--integrator", choices=("implicitfast", "rk4"), default="implicitfast",
-                   help="MuJoCo integrator (default implicitfast: one aero evaluation a step; rk4: four, "
-                        "fourth-order accurate, needs --dt <= 0.00025)")
-    p.add_argument("--inertia", choices=("multibody", "rigid"), default="multibody",
-                   help="multibody (default): massive wings on driven hinges; rigid: the thesis' one body of "
-                        "constant inertia, wings kinematic, eq 3.18 inertia force and eq 5.7 CG shift applied")
-    p.add_argument("--pitch-damping", action="store_true",
-                   help="rigid only: the -q_dot I_yy term of thesis eq 5.17 (off by default)")
-    p.add_argument("--pitch-rate-damping", type=bounded("pitch-rate-damping", 0.0, 10.0, "N m s/rad"),
-                   default=0.0, metavar="NMS",
-                   help="a pitch-rate damping moment -c q, N m s/rad, as the thesis added to its tail-less case "
-                        "(section 5.1.3; its form is not given there). Default 0")
-    p.add_argument("--hold-altitude", type=bounded("hold-altitude", 0.0, 1e5, "m", low_open=True), nargs="?",
-                   const=-1.0, default=None, metavar="M",
-                   help="hold this altitude, m, with the tail (PI on altitude and pitch; without M: the start "
-                        "altitude). Gains in fwuav_mj/control.py")
-    p.add_argument("--no-aero", action="store_true", help="no aerodynamic forces (inertia and gravity only)")
-    p.add_argument("--no-gravity", action="store_true", help="switch gravity off")
+    for name in FLIGHT_OPTIONS:
+        if name == "hold_altitude_m":
+            config_option(p, name, nargs="?", const=_HOLD_START)
+        elif name == "duration_s":
+            config_option(p, name, help_default=f"default {duration_default_help}")
+        else:
+            config_option(p, name)
 
 
-def config_from_args(vehicle, args, **extra):
-    from fwuav_mj.sim.simulation import FlightConfig
-    overrides = dict(freq_hz=args.freq, speed_mps=args.speed, aoa_deg=args.aoa, pitch_deg=args.pitch,
-                     tail_pitch_deg=args.tail_pitch, duration_s=args.duration, dt_s=args.dt,
-                     strips=args.strips, altitude_m=args.altitude, integrator=args.integrator,
-                     inertia=args.inertia, pitch_damping_eq517=args.pitch_damping,
-                     pitch_rate_damping_nms=args.pitch_rate_damping)
-    if getattr(args, "hold_altitude", None) is not None:
-        overrides["hold_altitude_m"] = args.altitude if args.hold_altitude == -1.0 else args.hold_altitude
-    if args.no_tail:
-        overrides["with_tail"] = False
-    if args.no_aero:
-        overrides["aero"] = False
-    if args.no_gravity:
-        overrides["gravity"] = False
-    overrides.update(extra)
-    return FlightConfig.from_case(vehicle, args.case, **overrides)
+def flight_overrides(args) -> dict:
+    """FlightConfig overrides of the flight options (``--hold-altitude``
+    without a value holds the start altitude)."""
+    overrides = config_overrides(args, FLIGHT_OPTIONS)
+    if getattr(args, "hold_altitude_m", None) == _HOLD_START:
+        overrides["hold_altitude_m"] = overrides.get("altitude_m", field_default("altitude_m"))
+    return overrides
 
 
-def add_arguments(p):
+def add_arguments(p) -> None:
     add_flight_arguments(p)
     p.add_argument("--summary-json", metavar="PATH", help="write the summary as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no printed summary")
@@ -93,22 +67,23 @@ def add_arguments(p):
     add_log_rate_arguments(p)
 
 
-def add_log_rate_arguments(p):
+def add_log_rate_arguments(p) -> None:
     p.add_argument("--log-rate", type=bounded("log-rate", 0.0, 10000.0, "Hz", low_open=True), default=500.0,
-                   metavar="HZ", help="rate of /state, /wings, /tail, Hz (default 500; at most one per step)")
+                   metavar="HZ", help="rate of /state, /wings, /tail and /control, Hz (default 500; at most one "
+                                      "per step)")
     p.add_argument("--strip-rate", type=bounded("strip-rate", 0.0, 10000.0, "Hz", low_open=True), default=100.0,
                    metavar="HZ", help="rate of /wings/strips (per-strip loads), Hz (default 100)")
     p.add_argument("--tf-rate", type=bounded("tf-rate", 0.0, 10000.0, "Hz", low_open=True), default=60.0,
                    metavar="HZ", help="rate of /tf (3D view), Hz (default 60)")
 
 
-def format_summary(s: dict) -> str:
-    """The summary as a few aligned lines a person can read."""
+def format_summary(s) -> str:
+    """The summary (a FlightSummary, or its dict) as a few aligned lines a person can read."""
     def f(key, unit, fmt="{:.3f}"):
         v = s.get(key)
         return "n/a" if v is None else fmt.format(v) + (f" {unit}" if unit else "")
     lines = [
-        f"status      {s['status']}: {s.get('message', '')}",
+        f"status      {s.get('status')}: {s.get('message', '')}",
         f"case        {s.get('case')}, {f('duration_s', 's', '{:.2f}')} simulated, "
         f"means over the last {f('window_s', 's', '{:.2f}')}",
         f"airspeed    {f('mean_airspeed_mps', 'm/s')}",
@@ -129,49 +104,26 @@ def _vec(v):
 def run(args) -> int:
     import sys
 
-    from fwuav_mj.vehicle import load_vehicle
-    from fwuav_mj.sim.simulation import STATUS_OK, Simulation
+    import fwuav_mj
+    from fwuav_mj.sim.result import STATUS_GROUND, STATUS_OK
 
+    log = None
     if not args.no_log:
-        from fwuav_mj.logs.sink import prestart
-        prestart()   # the writer process starts while the model is built
-    vehicle = load_vehicle(args.vehicle)
-    config = config_from_args(vehicle, args)
-    sim = Simulation(vehicle, config)
-    logger = None
-    if not args.no_log:
-        from fwuav_mj.logs.writer import FlightLogger, default_log_path
-        path = args.log or default_log_path(config.case)
-        overrides = {k: v for k, v in vars(args).items() if k not in ("_run", "command") and v not in (None, False)}
-        logger = FlightLogger(sim, path, rate_hz=args.log_rate, strip_rate_hz=args.strip_rate,
-                              rate_3d_hz=args.tf_rate, extra_config=dict(overrides=overrides))
-    from fwuav_mj.logs.sink import LogWriteError
-    try:
-        result = sim.run(progress=None if not args.quiet else False,
-                         on_step=logger.on_step if logger else None)
-    except BaseException as exc:
-        if logger:
-            try:
-                logger.abort(f"run failed: {type(exc).__name__}: {exc}")
-            except LogWriteError as log_exc:   # report it, but the run's own error is the one raised
-                print(f"fwuav fly: {log_exc}", file=sys.stderr)
-        raise
-    log_error = None
-    if logger:
-        try:
-            logger.finish(result)
-        except LogWriteError as exc:
-            log_error = exc
-    summary = result.summary()
+        given = {k: v for k, v in vars(args).items() if k not in ("_run", "command") and v not in (None, False)}
+        log = fwuav_mj.LogOptions(path=args.log, rate_hz=args.log_rate, strip_rate_hz=args.strip_rate,
+                                  tf_rate_hz=args.tf_rate, extra_config=dict(overrides=given))
+    result = fwuav_mj.fly(case=args.case, vehicle=args.vehicle, log=log,
+                          progress=None if not args.quiet else False, **flight_overrides(args))
+    summary = result.summary
     if args.summary_json:
-        write_json(args.summary_json, summary)
+        write_json(args.summary_json, summary.to_dict())
     if not args.quiet:
         print(format_summary(summary))
-        if logger:
-            print(f"log         {logger.path}" + ("  (INCOMPLETE, see below)" if log_error else ""))
-    elif summary["status"] != STATUS_OK:
-        print(f"fwuav fly: {summary['status']}: {summary['message']}", file=sys.stderr)
-    if log_error is not None:
-        print(f"fwuav fly: {log_error}", file=sys.stderr)
+        if result.log_path is not None:
+            print(f"log         {result.log_path}" + ("  (INCOMPLETE, see below)" if result.log_error else ""))
+    elif summary.status != STATUS_OK:
+        print(f"fwuav fly: {summary.status}: {summary.message}", file=sys.stderr)
+    if result.log_error is not None:
+        print(f"fwuav fly: {result.log_error}", file=sys.stderr)
         return 4
-    return 0 if summary["status"] in (STATUS_OK, "ground") else 1
+    return 0 if summary.status in (STATUS_OK, STATUS_GROUND) else 1

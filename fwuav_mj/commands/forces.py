@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fwuav_mj.commands.common import bounded, write_json
+from fwuav_mj.commands.common import bounded, config_option, write_json
 
 HELP = "wing forces over flap cycles at fixed airspeed, AoA and frequency (thesis 3.4)"
 DESCRIPTION = """\
@@ -19,16 +19,16 @@ Defaults are the thesis validation case (2.8 Hz, 7 m/s, 4 deg)."""
 
 def add_arguments(p):
     p.add_argument("--vehicle", metavar="PATH", help="vehicle file (default: models/cleo11/cleo11.toml)")
-    p.add_argument("--freq", type=bounded("freq", 0.0, 50.0, "Hz", low_open=True), metavar="HZ",
-                   help="flapping frequency, Hz (0 < f <= 50; default: the vehicle's 'forces' case)")
+    config_option(p, "freq_hz", dest="freq",
+                   help="flapping frequency", help_default="default: the vehicle's 'forces' case")
     p.add_argument("--speed", type=bounded("speed", 0.0, 100.0, "m/s", low_open=True), metavar="MPS",
                    help="airspeed V, m/s (0 < V <= 100)")
     p.add_argument("--aoa", type=bounded("aoa", -30.0, 30.0, "deg"), metavar="DEG",
                    help="body angle of attack, deg (-30 ... 30)")
     p.add_argument("--cycles", type=bounded("cycles", 1, 1000, integer=True), default=1, metavar="N",
                    help="flap cycles to evaluate (1 ... 1000, default 1)")
-    p.add_argument("--strips", type=bounded("strips", 4, 2000, integer=True), metavar="N",
-                   help="strips per wing (4 ... 2000, default: the vehicle file's)")
+    config_option(p, "strips", dest="strips",
+                   help="strips per wing", help_default="default: the vehicle file's")
     p.add_argument("--samples", type=bounded("samples", 20, 10000, integer=True), default=200, metavar="N",
                    help="time samples per cycle (default 200)")
     p.add_argument("--out", metavar="DIR", default="out/forces", help="directory for forces.csv and plots (default out/forces)")
@@ -39,11 +39,11 @@ def add_arguments(p):
 def run(args) -> int:
     from pathlib import Path
 
-    from fwuav_mj.errors import InputError
     from aero.held_fixed import held_fixed_forces
+    from fwuav_mj.errors import InputError
+    from fwuav_mj.studies.reports import forces_plots, write_forces_csv
     from fwuav_mj.vehicle import load_vehicle
     from fwuav_mj.vehicle.aero_model import wing_pair
-    from fwuav_mj.studies.reports import forces_plots, write_forces_csv
 
     vehicle = load_vehicle(args.vehicle)
     case = vehicle.cases.get("forces")

@@ -1,7 +1,7 @@
 """``fwuav inertia``: the rigid-body assumption against the multibody model."""
 from __future__ import annotations
 
-from fwuav_mj.commands.common import bounded, write_json
+from fwuav_mj.commands.common import config_option, write_json
 
 HELP = "multibody vs rigid-body inertia: inertia and CG over a flap cycle, and the case flown both ways"
 DESCRIPTION = """\
@@ -18,22 +18,22 @@ KEYS = ("mean_airspeed_mps", "mean_pitch_deg", "mean_aoa_deg", "mean_tail_angle_
 def add_arguments(p):
     p.add_argument("--case", default="trim-3hz", metavar="NAME", help="flight case (default trim-3hz)")
     p.add_argument("--vehicle", metavar="PATH", help="vehicle file")
-    p.add_argument("--duration", type=bounded("duration", 0.0, 3600.0, "s", low_open=True), metavar="S",
-                   help="flight duration, s (default: the case's)")
+    config_option(p, "duration_s", dest="duration",
+                   help="flight duration", help_default="default: the case's")
     p.add_argument("--out", metavar="DIR", default="out/inertia", help="plot directory (default out/inertia)")
     p.add_argument("--json", metavar="PATH", help="write the results as JSON")
 
 
 def run(args) -> int:
-    from fwuav_mj.vehicle import load_vehicle
+    from fwuav_mj.sim.config import FlightConfig
     from fwuav_mj.studies.inertia import fly_both, inertia_over_cycle, plots
-    from fwuav_mj.sim.simulation import FlightConfig
+    from fwuav_mj.vehicle import load_vehicle
 
     vehicle = load_vehicle(args.vehicle)
     cfg = FlightConfig.from_case(vehicle, args.case)
     cycle = inertia_over_cycle(vehicle, cfg.freq_hz)
     flights = fly_both(vehicle, args.case, args.duration)
-    summaries = {mode: res.summary() for mode, res in flights.items()}
+    summaries = {mode: res.summary.to_dict() for mode, res in flights.items()}
     v = cycle["inertia_variation_percent"]
     fit = cycle["cg_shift_fit"]
     print(f"inertia over a flap cycle at {cfg.freq_hz:g} Hz: (max - min) / mean = "

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import os
 
-from fwuav_mj.commands.common import bounded
+from fwuav_mj.commands.common import bounded, config_option
 
 HELP = "trim sweep over flap frequency (tail setting, initial speed): CSV table and trim-map PNG"
 DESCRIPTION = """\
@@ -17,14 +17,12 @@ the largest Floquet multiplier against frequency)."""
 
 
 def add_arguments(p):
-    p.add_argument("--freqs", type=bounded("freqs", 0.0, 50.0, "Hz", low_open=True), nargs="+", metavar="HZ",
-                   default=[2.5, 3.0, 3.5, 4.0, 4.5, 5.0], help="flap frequencies, Hz (default 2.5 ... 5)")
-    p.add_argument("--tail-pitch", type=bounded("tail-pitch", -45.0, 45.0, "deg"), nargs="+", metavar="DEG",
-                   help="tail settings, deg (default the vehicle file's)")
-    p.add_argument("--speed", type=bounded("speed", 0.0, 100.0, "m/s", low_open=True), nargs="+", metavar="MPS",
-                   help="initial guesses of V, m/s (default the thesis' 6)")
+    config_option(p, "freq_hz", dest="freqs", option="--freqs", nargs="+", default=[2.5, 3.0, 3.5, 4.0, 4.5, 5.0],
+                  help="flap frequencies", help_default="default 2.5 ... 5")
+    config_option(p, "tail_pitch_deg", dest="tail_pitch", nargs="+", help="tail settings (default the vehicle file's)")
+    config_option(p, "speed_mps", dest="speed", nargs="+", help="initial guesses of V (default the thesis' 6 m/s)")
     p.add_argument("--vehicle", metavar="PATH", help="vehicle file")
-    p.add_argument("--inertia", choices=("multibody", "rigid"), default="multibody")
+    config_option(p, "inertia", default="multibody")
     p.add_argument("--workers", type=bounded("workers", 1, 256, integer=True), default=os.cpu_count() or 1,
                    metavar="N", help="parallel processes (default the core count)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address, e.g. tcp://host:8786")

@@ -1,7 +1,7 @@
 """``fwuav trim``: periodic trim and Floquet stability at a flap frequency."""
 from __future__ import annotations
 
-from fwuav_mj.commands.common import bounded, write_json
+from fwuav_mj.commands.common import config_option, write_json
 
 HELP = "periodic trim (shooting over one flap cycle) and Floquet multipliers"
 DESCRIPTION = """\
@@ -21,14 +21,11 @@ short period (pitch and AoA), damped within a cycle or two."""
 
 
 def add_arguments(p):
-    p.add_argument("--freq", type=bounded("freq", 0.0, 50.0, "Hz", low_open=True), required=True, metavar="HZ",
-                   help="flapping frequency, Hz")
+    config_option(p, "freq_hz", dest="freq", required=True)
     p.add_argument("--vehicle", metavar="PATH", help="vehicle file")
-    p.add_argument("--tail-pitch", type=bounded("tail-pitch", -45.0, 45.0, "deg"), metavar="DEG",
-                   help="tail setting, deg (default the vehicle file's)")
-    p.add_argument("--speed", type=bounded("speed", 0.0, 100.0, "m/s", low_open=True), metavar="MPS",
-                   help="initial guess of V, m/s (default the thesis' 6)")
-    p.add_argument("--inertia", choices=("multibody", "rigid"), default="multibody", help="model (default multibody)")
+    config_option(p, "tail_pitch_deg", dest="tail_pitch")
+    config_option(p, "speed_mps", dest="speed", help="initial guess of V (default the thesis' 6 m/s)")
+    config_option(p, "inertia", default="multibody")
     p.add_argument("--json", metavar="PATH", help="write the result as JSON")
 
 
@@ -37,8 +34,8 @@ def run(args) -> int:
 
     import numpy as np
 
-    from fwuav_mj.vehicle import load_vehicle
     from fwuav_mj.studies.trim import find_trim
+    from fwuav_mj.vehicle import load_vehicle
 
     vehicle = load_vehicle(args.vehicle)
     x0 = None

@@ -1,7 +1,7 @@
 """``fwuav verify-rigid``: the MuJoCo rigid model against an independent reference."""
 from __future__ import annotations
 
-from fwuav_mj.commands.common import bounded, write_json
+from fwuav_mj.commands.common import bounded, config_option, write_json
 
 HELP = "check the MuJoCo rigid model against an independent numpy RK4 of thesis eqs 4.1, 4.2, 4.8, 4.12"
 DESCRIPTION = """\
@@ -18,14 +18,14 @@ def add_arguments(p):
     p.add_argument("--vehicle", metavar="PATH", help="vehicle file")
     p.add_argument("--duration", type=bounded("duration", 0.0, 600.0, "s", low_open=True), default=2.0,
                    metavar="S", help="simulated time, s (default 2)")
-    p.add_argument("--dt", type=bounded("dt", 0.0, 0.01, "s", low_open=True), default=1e-3, metavar="S",
-                   help="timestep of both integrations, s (default 0.001)")
+    config_option(p, "dt_s", dest="dt", default=1e-3,
+                   help="timestep of both integrations")
     p.add_argument("--json", metavar="PATH", help="write the results as JSON")
 
 
 def run(args) -> int:
-    from fwuav_mj.vehicle import load_vehicle
     from fwuav_mj.studies.verify_rigid import verify_rigid
+    from fwuav_mj.vehicle import load_vehicle
 
     res = verify_rigid(load_vehicle(args.vehicle), args.case, args.duration, args.dt)
     print(f"{args.case}, {args.duration:g} s at dt {args.dt:g} s, both RK4")

@@ -13,54 +13,37 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fwuav_mj.sim import kernel as K
-from fwuav_mj.sim.frames import axis_angle_quats, quat_mul_batch, world_to_body_batch
 from fwuav_mj.logs.schema import MessageLayout
+from fwuav_mj.sim import layout as L
+from fwuav_mj.sim.derived import (MassModel, attitude_and_air_data, mass_model, column, flap_drive_torque, flap_power,
+                                  flap_rates, moments_about_com, net_force_w, wrenches)
+from fwuav_mj.sim.frames import axis_angle_quats, quat_mul_batch, world_to_body_batch
 from fwuav_mj.sim.recorder import SLICES
-from fwuav_mj.sim.result import derive
-
-CHILD_BODIES = ("wing_left", "wing_right", "tail")
-
 
 @dataclass(frozen=True)
 class LogContext:
-    """What encoding needs of a run's model and vehicle.
+    """What encoding needs of a run's model and vehicle (picklable).
 
-    child_frames: [(body name, body_pos (3,), body_quat (4,), joint axis (3,)
-    or None when welded, joint qpos address or None)] for /tf.
+    child_frames: fwuav_mj.sim.index.ChildFrame of each body under the
+    fuselage, for /tf. mass: the derived physics' MassModel.
     """
     nq: int
     n_stations: int
     free_qpos: int
     flap_qpos: tuple
     tail_qpos: int | None
-    mass_kg: float
-    gravity_mps2: tuple
-    rigid: bool
-    wing_hinge_inertia_kgm2: float
+    mass: MassModel
     has_tail: bool
     has_controller: bool
     child_frames: tuple
 
     @classmethod
-    def from_sim(cls, sim) -> "LogContext":
-        import mujoco
-        m = sim.model
-        frames = []
-        for name in CHILD_BODIES:
-            b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
-            if b < 0:
-                continue
-            j = m.body_jntadr[b]
-            frames.append((name, tuple(m.body_pos[b]), tuple(m.body_quat[b]),
-                           tuple(m.jnt_axis[j]) if j >= 0 else None, int(m.jnt_qposadr[j]) if j >= 0 else None))
-        w = sim.vehicle.wing
-        return cls(nq=m.nq, n_stations=sim.wing.n_stations, free_qpos=int(sim._free_qpos),
-                   flap_qpos=tuple(int(q) for q in sim._flap_qpos),
-                   tail_qpos=None if sim._tail_qpos is None else int(sim._tail_qpos),
-                   mass_kg=sim.vehicle.total_mass_kg, gravity_mps2=tuple(m.opt.gravity), rigid=sim.rigid,
-                   wing_hinge_inertia_kgm2=w.mass_kg * w.radius_of_gyration_m ** 2, has_tail=sim.has_tail,
-                   has_controller=sim.controller is not None, child_frames=tuple(frames))
+    def from_sim(cls, sim) -> LogContext:
+        ix = sim.index
+        return cls(nq=sim.model.nq, n_stations=sim.wing.n_stations, free_qpos=ix.free_qpos,
+                   flap_qpos=tuple(int(q) for q in ix.flap_qpos), tail_qpos=ix.tail_qpos, mass=mass_model(sim),
+                   has_tail=sim.has_tail, has_controller=sim.controller is not None,
+                   child_frames=ix.child_frames)
 
 
 def _ns(t_s) -> np.ndarray:
@@ -85,12 +68,12 @@ def tf_frames(raw: np.ndarray, ctx: LogContext) -> list:
     qpos = qpos_from_rows(raw, ctx)
     frames = [("world", "fuselage", np.ascontiguousarray(raw[:, SLICES["fus_pos_w_m"]]),
                np.ascontiguousarray(raw[:, SLICES["quat_wxyz"]]))]
-    for name, pos, quat, axis, adr in ctx.child_frames:
-        if axis is None:   # welded (the rigid model's tail)
-            rot = np.broadcast_to(np.asarray(quat), (n, 4))
+    for cf in ctx.child_frames:
+        if cf.axis is None:   # welded (the rigid model's tail)
+            rot = np.broadcast_to(np.asarray(cf.quat), (n, 4))
         else:
-            rot = quat_mul_batch(np.asarray(quat), axis_angle_quats(np.asarray(axis), qpos[:, adr]))
-        frames.append(("fuselage", name, np.broadcast_to(np.asarray(pos), (n, 3)), np.ascontiguousarray(rot)))
+            rot = quat_mul_batch(np.asarray(cf.quat), axis_angle_quats(np.asarray(cf.axis), qpos[:, cf.qpos_adr]))
+        frames.append(("fuselage", cf.name, np.broadcast_to(np.asarray(cf.pos), (n, 3)), np.ascontiguousarray(rot)))
     return frames
 
 
@@ -126,53 +109,42 @@ def layouts_for(ctx: LogContext, names) -> dict:
     return {name: MessageLayout.build(name, nq=ctx.nq, strips=ctx.n_stations) for name in names}
 
 
-def numbers_from_rows(raw: np.ndarray, ctx: "LogContext") -> dict:
-    """Columns of the State, Wings, Tail and Control messages for recorder rows (n, WIDTH)."""
-    n = raw.shape[0]
-    col = lambda name: raw[:, SLICES[name]]
-    dv = derive(raw)
+def numbers_from_rows(raw: np.ndarray, ctx: LogContext) -> dict:
+    """Columns of the State, Wings, Tail and Control messages for recorder
+    rows (n, WIDTH); the physics comes from fwuav_mj.sim.derived."""
+    col = lambda name: column(raw, name)
+    dv = attitude_and_air_data(raw)
     R = dv["R_b_to_w"]
     to_b = lambda v_w: world_to_body_batch(R, v_w)
     com = col("com_w_m")
-    wr = col("wrench_w").reshape(n, 4, 9)
-    f = wr[:, :, 0:3]
-    moment_about_com = wr[:, :, 3:6] + np.cross(wr[:, :, 6:9] - com[:, None, :], f)
-    weight = ctx.mass_kg * np.asarray(ctx.gravity_mps2)
-    total_f_w = f.sum(axis=1) + weight[None, :]
+    f = wrenches(raw)[:, :, 0:3]
+    moment_about_com = moments_about_com(raw)
     deg = np.degrees
     sc = col("aero_scalars")
-    qpos = qpos_from_rows(raw, ctx)
-    act = col("actuator_force")
     state = dict(
         t_s=raw[:, 0], position_w_m=com, quat_wxyz=col("quat_wxyz"),
         euler_deg=deg(np.stack([dv["roll_rad"], dv["pitch_rad"], dv["yaw_rad"]], axis=1)),
         vel_w_mps=col("com_vel_w_mps"), vel_b_mps=dv["vel_b_mps"], omega_b_radps=col("omega_b_radps"),
         airspeed_mps=dv["airspeed_mps"], aoa_deg=deg(dv["aoa_rad"]), sideslip_deg=deg(dv["sideslip_rad"]),
         flight_path_deg=deg(dv["flight_path_rad"]), altitude_m=com[:, 2], climb_rate_mps=col("com_vel_w_mps")[:, 2],
-        force_b_N=to_b(total_f_w), moment_b_Nm=to_b(moment_about_com.sum(axis=1)),
-        fuselage_position_w_m=col("fus_pos_w_m"), qpos=qpos)
-    if ctx.rigid:
-        # No servos in the thesis model: the drive torque the flap law needs,
-        # I_hinge phi_ddot - M_aero (as aero.held_fixed estimates it).
-        i_hinge = ctx.wing_hinge_inertia_kgm2
-        torque = i_hinge * sc[:, K.C_PHI_DDOT][:, None] - sc[:, [K.C_HINGE_L, K.C_HINGE_R]]
-    else:
-        torque = np.stack([act[:, 0] + act[:, 1], act[:, 2] + act[:, 3]], axis=1)
-    rate = col("flap_rate_radps") if not ctx.rigid else np.repeat(sc[:, K.C_PHI_DOT][:, None], 2, axis=1)
+        force_b_N=to_b(net_force_w(raw, ctx.mass)), moment_b_Nm=to_b(moment_about_com.sum(axis=1)),
+        fuselage_position_w_m=col("fus_pos_w_m"), qpos=qpos_from_rows(raw, ctx))
+    torque = flap_drive_torque(raw, ctx.mass)
+    power = flap_power(raw, ctx.mass)
     wings = dict(
-        t_s=raw[:, 0], phi_rad=sc[:, K.C_PHI], phi_dot_radps=sc[:, K.C_PHI_DOT],
-        phi_ddot_radps2=sc[:, K.C_PHI_DDOT], downstroke_weight=sc[:, K.C_W_DOWN],
-        flap_angle_rad=col("flap_angle_rad"), flap_rate_radps=rate,
-        force_left_b_N=to_b(f[:, K.W_WING_L]), moment_left_b_Nm=to_b(moment_about_com[:, K.W_WING_L]),
-        force_right_b_N=to_b(f[:, K.W_WING_R]), moment_right_b_Nm=to_b(moment_about_com[:, K.W_WING_R]),
-        actuator_torque_Nm=torque, actuator_power_W=torque * rate, power_W=(torque * rate).sum(axis=1))
+        t_s=raw[:, 0], phi_rad=sc[:, L.C_PHI], phi_dot_radps=sc[:, L.C_PHI_DOT],
+        phi_ddot_radps2=sc[:, L.C_PHI_DDOT], downstroke_weight=sc[:, L.C_W_DOWN],
+        flap_angle_rad=col("flap_angle_rad"), flap_rate_radps=flap_rates(raw, ctx.mass),
+        force_left_b_N=to_b(f[:, L.W_WING_L]), moment_left_b_Nm=to_b(moment_about_com[:, L.W_WING_L]),
+        force_right_b_N=to_b(f[:, L.W_WING_R]), moment_right_b_Nm=to_b(moment_about_com[:, L.W_WING_R]),
+        actuator_torque_Nm=torque, actuator_power_W=power, power_W=power.sum(axis=1))
     ctl = col("control")
     tail = dict(
-        t_s=raw[:, 0], angle_deg=deg(sc[:, K.C_TAIL_ANGLE]), joint_angle_deg=deg(col("tail_joint_rad")),
-        lift_N=sc[:, K.C_TAIL_LIFT], moment_Nm=-to_b(moment_about_com[:, K.W_TAIL])[:, 1],
-        speed_mps=sc[:, K.C_TAIL_SPEED], force_b_N=to_b(f[:, K.W_TAIL]),
+        t_s=raw[:, 0], angle_deg=deg(sc[:, L.C_TAIL_ANGLE]), joint_angle_deg=deg(col("tail_joint_rad")),
+        lift_N=sc[:, L.C_TAIL_LIFT], moment_Nm=-to_b(moment_about_com[:, L.W_TAIL])[:, 1],
+        speed_mps=sc[:, L.C_TAIL_SPEED], force_b_N=to_b(f[:, L.W_TAIL]),
         command_deg=deg(ctl[:, 3]) if ctx.has_controller else deg(col("tail_joint_rad")),
-        actuator_torque_Nm=act[:, 4])
+        actuator_torque_Nm=col("actuator_force")[:, 4])
     control = dict(t_s=raw[:, 0], altitude_ref_m=ctl[:, 0], altitude_error_m=ctl[:, 1],
                    pitch_cmd_deg=deg(ctl[:, 2]), tail_cmd_deg=deg(ctl[:, 3]), altitude_integral_m_s=ctl[:, 4])
     return dict(State=state, Wings=wings, Tail=tail, Control=control)

@@ -80,8 +80,8 @@ def default_log_path(case: str | None, logs_dir: str | Path = "logs") -> Path:
 
 
 class FlightLogger:
-    """Logs one Simulation run. Use ``sim.run(on_step=logger.on_step)`` then
-    ``logger.finish(result)``; or ``with FlightLogger(...) as log:`` (an
+    """Logs one Simulation run; a StepObserver. Use ``sim.run(observer=logger)``
+    then ``logger.finish(result)``; or ``with FlightLogger(...) as log:`` (an
     exception in the block ends the file with status 'error').
 
     rate_hz: numbers (/state, /wings, /tail); strip_rate_hz: /wings/strips;
@@ -171,8 +171,8 @@ class FlightLogger:
 
     # -- per step -------------------------------------------------------------
     @property
-    def step_stride(self) -> int:
-        """Simulation.run calls on_step every this many steps."""
+    def stride(self) -> int:
+        """Simulation.run calls on_step every this many steps (a strip sample)."""
         return self.strip_every
 
     def recorder_rows(self, n_rows: int) -> np.ndarray:
@@ -186,11 +186,11 @@ class FlightLogger:
         return self.buffers.rows
 
     def on_step(self, sim) -> None:
-        """Called on every strip sample (step_stride): keep the strips, and
+        """Called on every strip sample (stride): keep the strips, and
         send the batch every send_s of wall time."""
         b, k = self.buffers, self._n_strips
         if b is None:
-            raise RuntimeError("FlightLogger.on_step outside Simulation.run(on_step=logger.on_step)")
+            raise RuntimeError("FlightLogger.on_step outside Simulation.run(observer=logger)")
         if k < b.strip_t_s.shape[0]:
             _capture_strips(b.strips[k], sim.callback.stations, self._rho)
             b.strip_t_s[k] = sim.data.time
@@ -231,7 +231,7 @@ class FlightLogger:
 
         Raises fwuav_mj.logs.sink.LogWriteError if the writer process died or
         stopped answering (the file is then incomplete), and RuntimeError if
-        ``result`` has rows but the run was not given ``on_step`` (after
+        ``result`` has rows but the run was not given ``observer=logger`` (after
         ending the file with status 'error')."""
         if self.finished:
             return
@@ -240,10 +240,10 @@ class FlightLogger:
         not_logged = self.buffers is None and result is not None and len(result.t_s) > 0
         try:
             self._write_pending()
-            summary = result.summary() if result is not None else {}
+            summary = result.summary.to_dict() if result is not None else {}
             status = status or summary.get("status") or "unknown"
             if not_logged:
-                status, message = "error", "the run was not given on_step=logger.on_step: no samples were logged"
+                status, message = "error", "the run was not given observer=logger: no samples were logged"
             self.sink.metadata("run_end", dict(
                 end_time_utc=_dt.datetime.now(_dt.timezone.utc).isoformat(), status=str(status),
                 message=str(message or summary.get("message", "")), summary=json.dumps(summary)))

@@ -108,7 +108,7 @@ class RigidBodyReference:
         loads = self.wing.evaluate(u_x, u_z, self.wing.twist_rad(t), phi_ddot)
         f_wing = loads["f_aero"] + loads["f_am"]        # (2N, 2): (x, z) in each wing frame
         dz = self.cg_shift_m_per_rad * phi
-        for (R, r, hinge, side), mask in zip(frames, self.station_masks):
+        for (R, r, _hinge, _side), mask in zip(frames, self.station_masks):
             f_local = np.zeros((mask.sum(), 3))
             f_local[:, 0] = f_wing[mask, 0]
             f_local[:, 2] = f_wing[mask, 1]

@@ -1,6 +1,6 @@
 """The passive-force callback: MuJoCo kinematics in, per-strip aero out.
 
-``mujoco.set_mjcb_passive`` is process-global (DESIGN.md section 10): one
+``mujoco.set_mjcb_passive`` is process-global (docs/mujoco_conventions.md): one
 callback serves every model in the process. :class:`AeroCallback` is installed
 after the model is compiled, removed when the run ends (also on error), and a
 second one is refused while one is installed. Forces are added to
@@ -13,115 +13,53 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from aero.wing import WingPair
 from fwuav_mj.sim import kernel as K
+from fwuav_mj.sim import layout as L
+from fwuav_mj.sim.index import VehicleIndex, dof_chain
+from fwuav_mj.vehicle import Vehicle
 
 
 class CallbackBusyError(RuntimeError):
     """Another simulation already owns MuJoCo's process-global passive callback."""
 
 
-def dof_chain(model: mujoco.MjModel, body_id: int) -> np.ndarray:
-    """The dofs that move ``body_id``, from its own up to the root (nv,), -1 padded."""
-    chain = np.full(model.nv, -1, dtype=np.int64)
-    if body_id < 0:
-        return chain
-    b = body_id
-    while b > 0 and model.body_dofnum[b] == 0:
-        b = model.body_parentid[b]
-    j = model.body_dofadr[b] + model.body_dofnum[b] - 1 if b > 0 else -1
-    i = 0
-    while j >= 0:
-        chain[i] = j
-        i += 1
-        j = model.dof_parentid[j]
-    return chain
-
-
 class AeroCallback:
     """Aerodynamic loads of one vehicle model, ready to install.
 
-    wing: aero.wing.WingPair; model/data: the compiled vehicle; vehicle: the
-    vehicle file; apply: the aero loads act on the model (False evaluates them
-    for logging only); rigid: the thesis' rigid model (aero_kernel P_RIGID). Per-step outputs are kept in ``wrench`` (4, 9),
-    ``stations`` (N_ST, 2N) and ``scalars`` (N_SC,) (see aero_kernel).
+    wing: the wing pair; model/data: the compiled vehicle; index: its ids;
+    vehicle: the vehicle file; apply: the aero loads act on the model (False
+    evaluates them for logging only); rigid: the thesis' rigid model. Per-step
+    outputs are kept in ``wrench`` (4, 9), ``stations`` (N_ST, 2N) and
+    ``scalars`` (N_SC,) (rows in fwuav_mj.sim.layout).
     """
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, wing, vehicle,
-                 wind_w=(0.0, 0.0, 0.0), apply=True, rigid=False, pitch_rate_damping_nms=0.0,
-                 eq517_extra_iyy_kgm2=0.0):
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, index: VehicleIndex, wing: WingPair,
+                 vehicle: Vehicle, wind_w=(0.0, 0.0, 0.0), apply: bool = True, rigid: bool = False,
+                 pitch_rate_damping_nms: float = 0.0, eq517_extra_iyy_kgm2: float = 0.0):
         self.model, self.data, self.wing = model, data, wing
-        name2id = lambda n: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n)
-        fus = name2id("fuselage")
-        tail = name2id("tail")
-        wl, wr = name2id("wing_left"), name2id("wing_right")
-        self.body_ids = np.array([model.body_rootid[fus], wl, wr, tail, fus], dtype=np.int64)
+        ix = index
+        body_ids = (ix.root, ix.wing_left, ix.wing_right, ix.tail, ix.fuselage)
         # Rigid model: the wings' loads act on the one rigid body (fuselage dofs).
-        wing_targets = (fus, fus) if rigid else (wl, wr)
-        chains = np.stack([dof_chain(model, b) for b in (*wing_targets, tail, fus)])
-        self.ints = np.concatenate([self.body_ids, chains.ravel()])
-        self.has_tail = tail >= 0
-        n = wing.n_stations
-        n_phi = max(wing.phi_down.size, wing.phi_up.size)
+        wing_targets = (ix.fuselage, ix.fuselage) if rigid else (ix.wing_left, ix.wing_right)
+        chains = np.stack([dof_chain(model, b) for b in (*wing_targets, ix.tail, ix.fuselage)])
         kin = wing.kinematics
-        if len(kin.fourier_b_rad) > K.MAX_HARMONICS:
-            raise ValueError(f"kinematics: at most {K.MAX_HARMONICS} harmonics")
-        self.static = np.zeros(K.static_size(n, n_phi))
-        views, o = [], 0
-        for shape in ((K.N_PRM,), (K.N_STAT, n), wing.G_halves.shape, wing.W_halves.shape,
-                      (2, n_phi), (2, n_phi, n)):
-            size = int(np.prod(shape))
-            views.append(self.static[o:o + size].reshape(shape))
-            o += size
-        prm, stat, g_halves, w_halves, tw_grid, tw_tab = views
-        stat[K.T_RY] = wing.side * wing.span_y_m    # strip point (0, +-y, 0) in its wing frame
-        stat[K.T_WING] = np.where(wing.side > 0, 0.0, 1.0)
-        stat[K.T_SPAN_Y] = wing.span_y_m
-        stat[K.T_CHORD] = wing.chord_m
-        stat[K.T_WIDTH] = wing.width_m
-        g_halves[:] = wing.G_halves
-        w_halves[:] = wing.W_halves
+        self.layout = L.KernelLayout(wing.n_stations, wing.phi_down.size, wing.phi_up.size,
+                                     len(kin.fourier_b_rad), model.nv)
+        self.ints = self.layout.new_ints(body_ids, chains)
+        self.static, sv = self.layout.new_static()
+        _fill_stations(sv["stat"], wing)
+        sv["g_halves"][:] = wing.G_halves
+        sv["w_halves"][:] = wing.W_halves
         for s, (grid, tab) in enumerate(((wing.phi_down, wing.table_down), (wing.phi_up, wing.table_up))):
-            tw_grid[s, :grid.size] = grid
-            tw_tab[s, :grid.size] = tab
-        tw = wing.twist_table
-        t = vehicle.tail
-        prm[K.P_RHO] = vehicle.environment.air_density_kgpm3
-        prm[K.P_CD0] = vehicle.wing.profile_drag_coeff
-        prm[K.P_OMEGA] = kin.omega_radps
-        prm[K.P_TOP], prm[K.P_BOT], prm[K.P_BLEND] = tw.top_phase, tw.bottom_phase, tw.blend_fraction
-        prm[K.P_TAIL_AC_X] = -t.ac_from_hinge_m
-        prm[K.P_TAIL_AREA], prm[K.P_TAIL_CL0] = t.area_m2, t.lift_coeff_zero
-        prm[K.P_TAIL_CLA], prm[K.P_TAIL_AV] = t.lift_slope_per_rad, t.wake_factor
-        prm[K.P_FUS_CDA] = vehicle.fuselage.drag_area_m2
-        prm[K.P_WIND_X:K.P_WIND_Z + 1] = wind_w
-        # apply = the aero loads act. The rigid model's eq 3.18 wing inertia
-        # force is not aerodynamic: it acts with aero off too.
-        prm[K.P_AERO] = 1.0 if apply else 0.0
-        prm[K.P_APPLY] = 1.0 if (apply or rigid or pitch_rate_damping_nms) else 0.0
-        prm[K.P_EQ517_IYY] = eq517_extra_iyy_kgm2
-        prm[K.P_RIGID] = 1.0 if rigid else 0.0
-        prm[K.P_WING_MASS] = vehicle.wing.mass_kg
-        prm[K.P_WING_CG_R] = vehicle.wing.cg_from_hinge_m
-        # eq 5.7: cm per deg -> m per rad
-        prm[K.P_CG_SHIFT_M_PER_RAD] = vehicle.rigid.cg_shift_slope_cm_per_deg * 0.01 * 180.0 / np.pi
-        prm[K.P_PITCH_DAMPING] = pitch_rate_damping_nms
-        for w, b in enumerate((wl, wr)):
-            j = model.body_jntadr[b]
-            prm[K.P_HINGE + 3 * w:K.P_HINGE + 3 * w + 3] = model.body_pos[b]
-            axis = np.empty(3)
-            mujoco.mju_rotVecQuat(axis, model.jnt_axis[j], model.body_quat[b])  # in the fuselage frame
-            prm[K.P_AXIS + 3 * w:K.P_AXIS + 3 * w + 3] = axis
-        prm[K.P_N_PHI_DOWN], prm[K.P_N_PHI_UP] = wing.phi_down.size, wing.phi_up.size
-        prm[K.P_N_STATIONS], prm[K.P_N_PHI_MAX] = n, n_phi
-        nh = len(kin.fourier_b_rad)
-        prm[K.P_N_HARM] = nh
-        prm[K.P_FOURIER:K.P_FOURIER + nh + 1] = kin.a_array
-        prm[K.P_FOURIER + nh + 1:K.P_FOURIER + 2 * nh + 1] = kin.b_array
-        self.prm = prm
-        self.out = np.zeros(K.out_size(n))
-        self.wrench = self.out[:36].reshape(4, 9)
-        self.stations = self.out[36:36 + K.N_ST * n].reshape(K.N_ST, n)
-        self.scalars = self.out[36 + K.N_ST * n:]
+            sv["twist_grid"][s, :grid.size] = grid
+            sv["twist_table"][s, :grid.size] = tab
+        self.prm, self.stat = sv["prm"], sv["stat"]
+        _fill_parameters(self.prm, vehicle, wing, wind_w, apply, rigid, pitch_rate_damping_nms,
+                         eq517_extra_iyy_kgm2)
+        _fill_hinges(self.prm, model, (ix.wing_left, ix.wing_right))
+        self.out, ov = self.layout.new_out()
+        self.wrench, self.stations, self.scalars = ov["wrench"], ov["stations"], ov["scalars"]
         # Views into MjData stay valid for the data's lifetime: take them once.
         self._args = (data.xpos, data.xmat, data.cvel, data.subtree_com, data.cdof, data.qfrc_passive,
                       self.ints, self.static, self.out)
@@ -169,3 +107,51 @@ class AeroCallback:
     def __exit__(self, *exc):
         self.remove()
         return False
+
+
+def _fill_stations(stat: np.ndarray, wing: WingPair) -> None:
+    """Static station rows: strip point (0, +-y, 0) in its wing frame, wing, y, chord, width."""
+    stat[L.T_RY] = wing.side * wing.span_y_m
+    stat[L.T_WING] = np.where(wing.side > 0, 0.0, 1.0)
+    stat[L.T_SPAN_Y] = wing.span_y_m
+    stat[L.T_CHORD] = wing.chord_m
+    stat[L.T_WIDTH] = wing.width_m
+
+
+def _fill_parameters(prm: np.ndarray, vehicle: Vehicle, wing: WingPair, wind_w, apply: bool, rigid: bool,
+                     pitch_rate_damping_nms: float, eq517_extra_iyy_kgm2: float) -> None:
+    """The float parameters of the kernel from the vehicle file and the run."""
+    kin, tw, t = wing.kinematics, wing.twist_table, vehicle.tail
+    prm[L.P_RHO] = vehicle.environment.air_density_kgpm3
+    prm[L.P_CD0] = vehicle.wing.profile_drag_coeff
+    prm[L.P_OMEGA] = kin.omega_radps
+    prm[L.P_TOP], prm[L.P_BOT], prm[L.P_BLEND] = tw.top_phase, tw.bottom_phase, tw.blend_fraction
+    prm[L.P_TAIL_AC_X] = -t.ac_from_hinge_m
+    prm[L.P_TAIL_AREA], prm[L.P_TAIL_CL0] = t.area_m2, t.lift_coeff_zero
+    prm[L.P_TAIL_CLA], prm[L.P_TAIL_AV] = t.lift_slope_per_rad, t.wake_factor
+    prm[L.P_FUS_CDA] = vehicle.fuselage.drag_area_m2
+    prm[L.P_WIND_X:L.P_WIND_Z + 1] = wind_w
+    # apply = the aero loads act. The rigid model's eq 3.18 wing inertia
+    # force is not aerodynamic: it acts with aero off too.
+    prm[L.P_AERO] = 1.0 if apply else 0.0
+    prm[L.P_APPLY] = 1.0 if (apply or rigid or pitch_rate_damping_nms) else 0.0
+    prm[L.P_EQ517_IYY] = eq517_extra_iyy_kgm2
+    prm[L.P_RIGID] = 1.0 if rigid else 0.0
+    prm[L.P_WING_MASS] = vehicle.wing.mass_kg
+    prm[L.P_WING_CG_R] = vehicle.wing.cg_from_hinge_m
+    # eq 5.7: cm per deg -> m per rad
+    prm[L.P_CG_SHIFT_M_PER_RAD] = vehicle.rigid.cg_shift_slope_cm_per_deg * 0.01 * 180.0 / np.pi
+    prm[L.P_PITCH_DAMPING] = pitch_rate_damping_nms
+    nh = len(kin.fourier_b_rad)
+    prm[L.P_FOURIER:L.P_FOURIER + nh + 1] = kin.a_array
+    prm[L.P_FOURIER + nh + 1:L.P_FOURIER + 2 * nh + 1] = kin.b_array
+
+
+def _fill_hinges(prm: np.ndarray, model: mujoco.MjModel, wing_bodies) -> None:
+    """Hinge positions and axes in the fuselage frame (the rigid model poses the wings with them)."""
+    for w, b in enumerate(wing_bodies):
+        j = model.body_jntadr[b]
+        prm[L.P_HINGE + 3 * w:L.P_HINGE + 3 * w + 3] = model.body_pos[b]
+        axis = np.empty(3)
+        mujoco.mju_rotVecQuat(axis, model.jnt_axis[j], model.body_quat[b])  # in the fuselage frame
+        prm[L.P_AXIS + 3 * w:L.P_AXIS + 3 * w + 3] = axis

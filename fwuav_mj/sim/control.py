@@ -30,6 +30,9 @@ GAINS = dict(
 MAX_PITCH_CMD_RAD = math.radians(15.0)
 MAX_DEFLECTION_RAD = math.radians(15.0)
 __doc__ += "\n".join(f"  {k} = {v}" for k, v in GAINS.items())
+# What the controller reports each step (the recorder's "control" channel and
+# the logs' /control topic, in this order).
+TERMS = ("altitude_ref_m", "altitude_error_m", "pitch_cmd_rad", "tail_cmd_rad", "altitude_integral_m_s")
 
 
 @dataclass

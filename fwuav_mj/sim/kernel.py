@@ -5,7 +5,7 @@ strip's air velocity, runs the shared strip-load code of ``aero.loads``, sums
 one wrench per wing (about its hinge), one for the tail and one for the
 fuselage drag, and adds each to ``qfrc_passive`` as J^T [f; tau].
 
-MuJoCo facts relied on (tests/test_mujoco_conventions.py proves them):
+MuJoCo facts relied on (docs/mujoco_conventions.md; tests/sim prove them):
 - xpos[b], xmat[b]: body frame origin and body-to-world rotation (row-major).
 - cvel[b] = [omega; v] in world axes, v being the velocity of the point of b
   at subtree_com[body_rootid[b]]: a point p of b moves with
@@ -17,12 +17,9 @@ MuJoCo facts relied on (tests/test_mujoco_conventions.py proves them):
   here saves four Python-to-C calls, ~6 us a step, and a test shows the
   result equals mj_applyFT).
 
-Inputs are packed into few arrays because numba's per-call cost grows with
-the number of arguments (~0.1 us each): ``static`` holds, in order, prm
-(N_PRM), stat (N_STAT, 2N), the mirror blocks of G and W (2, 2, N, N), the
-twist grids (2, nphi) and tables (2, nphi, 2N); ``ints`` holds the body ids
-(5) and the wrench rows' dof chains (4, nv); ``out`` holds wrench (4, 9),
-st (N_ST, 2N) and sc (N_SC). fwuav_mj.sim.callback builds them.
+The buffers ``ints``, ``static`` and ``out`` are laid out by
+fwuav_mj.sim.layout (offsets in the ``ints`` header); fwuav_mj.sim.callback
+fills them.
 """
 from __future__ import annotations
 
@@ -38,21 +35,106 @@ import aero.twist
 from aero.kinematics import flap_state
 from aero.loads import fuselage_drag, strip_loads, tail_lift, twist_at_stations
 from aero.twist import downstroke_weight
+from fwuav_mj.sim import layout
+from fwuav_mj.sim.layout import (
+    C_HINGE_L,
+    C_HINGE_R,
+    C_PHI,
+    C_PHI_DDOT,
+    C_PHI_DOT,
+    C_TAIL_ANGLE,
+    C_TAIL_LIFT,
+    C_TAIL_SPEED,
+    C_W_DOWN,
+    H_G,
+    H_GRID,
+    H_N_HARM,
+    H_N_PHI_DOWN,
+    H_N_PHI_MAX,
+    H_N_PHI_UP,
+    H_N_STATIONS,
+    H_NV,
+    H_OUT_END,
+    H_SC,
+    H_ST,
+    H_STAT,
+    H_STATIC_END,
+    H_TABLE,
+    H_W,
+    I_FUS,
+    I_ROOT,
+    I_TAIL,
+    I_WING_L,
+    I_WING_R,
+    N_HEADER,
+    N_IDS,
+    N_PRM,
+    N_ST,
+    N_STAT,
+    N_WRENCH,
+    P_AERO,
+    P_APPLY,
+    P_AXIS,
+    P_BLEND,
+    P_BOT,
+    P_CD0,
+    P_CG_SHIFT_M_PER_RAD,
+    P_EQ517_IYY,
+    P_FOURIER,
+    P_FUS_CDA,
+    P_HINGE,
+    P_OMEGA,
+    P_PITCH_DAMPING,
+    P_RHO,
+    P_RIGID,
+    P_TAIL_AC_X,
+    P_TAIL_AREA,
+    P_TAIL_AV,
+    P_TAIL_CL0,
+    P_TAIL_CLA,
+    P_TOP,
+    P_WIND_X,
+    P_WIND_Z,
+    P_WING_CG_R,
+    P_WING_MASS,
+    S_AE,
+    S_AI,
+    S_AMZ,
+    S_FX,
+    S_FZ,
+    S_GAMMA,
+    S_HDDOT,
+    S_TWIST,
+    S_UX,
+    S_UZ,
+    S_V,
+    T_CHORD,
+    T_RY,
+    T_SPAN_Y,
+    T_WIDTH,
+    T_WING,
+    W_FUS,
+    W_TAIL,
+    W_WING_L,
+    W_WING_R,
+    WRENCH_SIZE,
+    WRENCH_WIDTH,
+)
 
 
 def _drop_stale_cache() -> None:
     """numba's cache of this module is keyed on this file only: a change in
-    the aero kernels it calls (aero.loads, .kinematics, .twist) would load
-    stale machine code. Keep a hash of those sources beside the cache and
+    the aero kernels it calls (aero.loads, .kinematics, .twist) or in the buffer
+    layout (fwuav_mj.sim.layout) would load stale machine code. Keep a hash of those sources beside the cache and
     drop the cache when it changes."""
-    sources = [Path(m.__file__) for m in (aero.loads, aero.kinematics, aero.twist)] + [Path(__file__)]
+    sources = [Path(m.__file__) for m in (aero.loads, aero.kinematics, aero.twist, layout)] + [Path(__file__)]
     digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
     cache = Path(__file__).parent / "__pycache__"
-    stamp = cache / "aero_kernel.deps-sha256"
+    stamp = cache / "kernel.deps-sha256"
     try:
         if stamp.is_file() and stamp.read_text() == digest:
             return
-        for f in cache.glob("aero_kernel.*.nb[ic]"):
+        for f in cache.glob("kernel.*.nb[ic]"):
             f.unlink(missing_ok=True)
         cache.mkdir(exist_ok=True)
         stamp.write_text(digest)
@@ -62,36 +144,6 @@ def _drop_stale_cache() -> None:
 
 _drop_stale_cache()
 
-# Float parameter vector ``prm``.
-P_RHO, P_CD0, P_OMEGA, P_TOP, P_BOT, P_BLEND = 0, 1, 2, 3, 4, 5
-P_TAIL_AC_X, P_TAIL_AREA, P_TAIL_CL0, P_TAIL_CLA, P_TAIL_AV = 6, 7, 8, 9, 10
-P_FUS_CDA, P_WIND_X, P_WIND_Y, P_WIND_Z = 11, 12, 13, 14
-P_APPLY, P_N_PHI_DOWN, P_N_PHI_UP, P_N_HARM = 15, 16, 17, 18
-P_N_STATIONS, P_N_PHI_MAX = 19, 20
-# Rigid-body (thesis) mode: wings posed from phi_w(t) on the fuselage, their
-# loads applied to it, with eq 3.18 and the eq 5.7 CG shift.
-P_RIGID, P_WING_MASS, P_WING_CG_R, P_CG_SHIFT_M_PER_RAD, P_PITCH_DAMPING = 21, 22, 23, 24, 25
-P_HINGE = 26              # hinge positions in the fuselage frame (left 3, right 3)
-P_AXIS = 32               # hinge axes in the fuselage frame (left 3, right 3)
-P_AERO = 38               # 0: no aerodynamic loads (strips, added mass, tail, fuselage)
-P_EQ517_IYY = 39          # eq 5.17 on: the I_yy added to the rigid body (else 0)
-P_FOURIER = 40            # a0, a1..an, b1..bn follow
-MAX_HARMONICS = 8
-N_PRM = P_FOURIER + 1 + 2 * MAX_HARMONICS
-# Integer ids ``ids``.
-I_ROOT, I_WING_L, I_WING_R, I_TAIL, I_FUS = 0, 1, 2, 3, 4  # I_TAIL < 0: no tail
-# Static station rows ``stat`` (N_STAT, 2N).
-T_RY, T_WING, T_SPAN_Y, T_CHORD, T_WIDTH = range(5)
-N_STAT = 5
-# Wrench rows (force 0:3, torque 3:6, point 6:9; world), and their dof chains.
-W_WING_L, W_WING_R, W_TAIL, W_FUS = 0, 1, 2, 3
-# Per-station output rows ``st`` (N_ST, 2N).
-S_UX, S_UZ, S_TWIST, S_FX, S_FZ, S_AMZ, S_GAMMA, S_AI, S_AE, S_V, S_HDDOT = range(11)
-N_ST = 11
-# Scalar outputs ``sc``.
-C_PHI, C_PHI_DOT, C_PHI_DDOT, C_W_DOWN, C_TAIL_ANGLE, C_TAIL_LIFT, C_TAIL_SPEED = range(7)
-C_HINGE_L, C_HINGE_R = 7, 8   # aero + added-mass moment about each flap axis, wing up +, N m
-N_SC = 9
 
 
 @njit(cache=True)
@@ -184,73 +236,16 @@ def strip_air_velocity(pose, stat, wind, u_x, u_z):
         u_z[k] = R[2] * a0 + R[5] * a1 + R[8] * a2
 
 
-def static_size(n_stations: int, n_phi: int) -> int:
-    """Length of the ``static`` buffer."""
-    half = n_stations // 2
-    return N_PRM + N_STAT * n_stations + 4 * half * half + 2 * n_phi + 2 * n_phi * n_stations
-
-
-def out_size(n_stations: int) -> int:
-    """Length of the ``out`` buffer."""
-    return 36 + N_ST * n_stations + N_SC
-
-
 @njit(cache=True)
-def vehicle_loads(t, xpos, xmat, cvel, subtree_com, cdof, qfrc, ints, static, out):
-    """All aerodynamic wrenches of the vehicle at time t (module docstring).
+def wing_wrenches(xmat, xpos, ids, prm, stat, st, pose, phi, phi_ddot, wrench, sc):
+    """One wrench per wing about its hinge (the wing body's origin), world axes.
 
-    MuJoCo arrays: xpos, xmat, cvel, subtree_com, cdof, qfrc (qfrc_passive,
-    receives the wrenches when prm[P_APPLY] != 0). ints, static, out: the
-    packed buffers of the module docstring.
+    Sums the strips in the wing frame (strip at (0, r_y, 0), force
+    (f_x, 0, f_z)) and rotates to world once; the rigid mode adds its
+    thesis terms (_rigid_wing_terms). Also the hinge moments sc[C_HINGE_*].
     """
-    prm = static[:N_PRM]
-    n = int(prm[P_N_STATIONS])
-    half = n // 2
-    n_phi = int(prm[P_N_PHI_MAX])
-    o = N_PRM
-    stat = static[o:o + N_STAT * n].reshape((N_STAT, n))
-    o += N_STAT * n
-    G_halves = static[o:o + 2 * half * half].reshape((2, half, half))
-    o += 2 * half * half
-    W_halves = static[o:o + 2 * half * half].reshape((2, half, half))
-    o += 2 * half * half
-    tw_grid = static[o:o + 2 * n_phi].reshape((2, n_phi))
-    o += 2 * n_phi
-    tw_tab = static[o:o + 2 * n_phi * n].reshape((2, n_phi, n))
-    ids = ints[:5]
-    nv = (ints.shape[0] - 5) // 4
-    chains = ints[5:].reshape((4, nv))
-    wrench = out[:36].reshape((4, 9))
-    st = out[36:36 + N_ST * n].reshape((N_ST, n))
-    sc = out[36 + N_ST * n:]
-
-    nh = int(prm[P_N_HARM])
-    fa = prm[P_FOURIER:P_FOURIER + nh + 1]
-    fb = prm[P_FOURIER + nh + 1:P_FOURIER + 2 * nh + 1]
-    phi, phi_dot, phi_ddot = flap_state(t, fa, fb, prm[P_OMEGA])
-    phase = (t * prm[P_OMEGA] / (2.0 * np.pi)) % 1.0
-    w_down = downstroke_weight(phase, prm[P_TOP], prm[P_BOT], prm[P_BLEND])
-    sc[C_PHI], sc[C_PHI_DOT], sc[C_PHI_DDOT], sc[C_W_DOWN] = phi, phi_dot, phi_ddot, w_down
-
-    wind = prm[P_WIND_X:P_WIND_Z + 1]
-    com = subtree_com[ids[I_ROOT]]
-    pose = np.empty((2, 18))
-    wing_poses(xpos, xmat, cvel, com, ids, prm, phi, phi_dot, pose)
-    strip_air_velocity(pose, stat, wind, st[S_UX], st[S_UZ])
-    n_dn, n_up = int(prm[P_N_PHI_DOWN]), int(prm[P_N_PHI_UP])
-    twist_at_stations(phi, w_down, tw_grid[0, :n_dn], tw_tab[0, :n_dn], tw_grid[1, :n_up],
-                      tw_tab[1, :n_up], st[S_TWIST])
-    hddot = st[S_HDDOT]
-    span_y = stat[T_SPAN_Y]
-    for k in range(n):
-        hddot[k] = span_y[k] * phi_ddot
-    strip_loads(st[S_UX], st[S_UZ], st[S_TWIST], G_halves, W_halves, stat[T_CHORD], stat[T_WIDTH],
-                prm[P_RHO], prm[P_CD0], hddot, st[S_FX], st[S_FZ], st[S_AMZ], st[S_GAMMA],
-                st[S_AI], st[S_AE], st[S_V])
     aero = prm[P_AERO]   # 0 or 1: the loads are still evaluated (logs), not applied
-
-    # One wrench per wing about its hinge (body origin): sum in the wing frame
-    # (strip at (0, r_y, 0), force (f_x, 0, f_z)), rotate to world once.
+    n = stat.shape[1]
     for wing in range(2):
         fx = fz = tx = tz = 0.0
         for k in range(n):
@@ -274,50 +269,71 @@ def vehicle_loads(t, xpos, xmat, cvel, subtree_com, cdof, qfrc, ints, static, ou
         if prm[P_RIGID] != 0.0:
             _rigid_wing_terms(xmat[ids[I_FUS]], xpos[ids[I_FUS]], R, prm, phi, phi_ddot, wrench[row])
 
-    p = np.empty(3)
-    v = np.empty(3)
+
+@njit(cache=True)
+def tail_wrench(xpos, xmat, cvel, com, ids, prm, wind, wrench, sc):
+    """The tail's lift at its aerodynamic centre from its own local air
+    velocity (thesis eqs 5.11-5.15, docs/model.md), and its angle, signed lift
+    and speed in sc; zeros without a tail."""
+    aero = prm[P_AERO]
     for i in range(9):
         wrench[W_TAIL, i] = 0.0
     sc[C_TAIL_ANGLE] = 0.0
     sc[C_TAIL_LIFT] = 0.0
     sc[C_TAIL_SPEED] = 0.0
     bt = ids[I_TAIL]
-    if bt >= 0:
-        R = xmat[bt]
-        for i in range(3):
-            p[i] = xpos[bt, i] + R[3 * i] * prm[P_TAIL_AC_X]
-        _point_velocity(cvel, bt, com, p, v)
-        a0, a1, a2 = wind[0] - v[0], wind[1] - v[1], wind[2] - v[2]
-        ux = R[0] * a0 + R[3] * a1 + R[6] * a2
-        uz = R[2] * a0 + R[5] * a1 + R[8] * a2
-        f = np.empty(2)
-        sc[C_TAIL_ANGLE] = tail_lift(ux, uz, prm[P_RHO], prm[P_TAIL_AREA], prm[P_TAIL_CL0],
-                                     prm[P_TAIL_CLA], prm[P_TAIL_AV], f)
-        vt = np.sqrt(ux * ux + uz * uz)
-        sc[C_TAIL_SPEED] = vt
-        # signed lift along e_L = (u_z, -u_x) / V (up for air from ahead)
-        sc[C_TAIL_LIFT] = (f[0] * uz - f[1] * ux) / vt if vt > 0.0 else 0.0
-        for i in range(3):
-            wrench[W_TAIL, i] = aero * (R[3 * i] * f[0] + R[3 * i + 2] * f[1])
-            wrench[W_TAIL, 6 + i] = p[i]
-
-    bf = ids[I_FUS]
+    if bt < 0:
+        return
+    p = np.empty(3)
+    v = np.empty(3)
+    R = xmat[bt]
     for i in range(3):
-        p[i] = xpos[bf, i]  # fuselage drag at the body origin
-    _point_velocity(cvel, bf, com, p, v)
+        p[i] = xpos[bt, i] + R[3 * i] * prm[P_TAIL_AC_X]
+    _point_velocity(cvel, bt, com, p, v)
+    a0, a1, a2 = wind[0] - v[0], wind[1] - v[1], wind[2] - v[2]
+    ux = R[0] * a0 + R[3] * a1 + R[6] * a2
+    uz = R[2] * a0 + R[5] * a1 + R[8] * a2
+    f = np.empty(2)
+    sc[C_TAIL_ANGLE] = tail_lift(ux, uz, prm[P_RHO], prm[P_TAIL_AREA], prm[P_TAIL_CL0],
+                                 prm[P_TAIL_CLA], prm[P_TAIL_AV], f)
+    vt = np.sqrt(ux * ux + uz * uz)
+    sc[C_TAIL_SPEED] = vt
+    # signed lift along e_L = (u_z, -u_x) / V (up for air from ahead)
+    sc[C_TAIL_LIFT] = (f[0] * uz - f[1] * ux) / vt if vt > 0.0 else 0.0
+    for i in range(3):
+        wrench[W_TAIL, i] = aero * (R[3 * i] * f[0] + R[3 * i + 2] * f[1])
+        wrench[W_TAIL, 6 + i] = p[i]
+
+
+@njit(cache=True)
+def fuselage_wrench(xpos, cvel, com, ids, prm, wind, wrench):
+    """Fuselage drag (thesis eq 5.1) at the fuselage body's origin."""
+    bf = ids[I_FUS]
+    p = np.empty(3)
+    v = np.empty(3)
     u = np.empty(3)
+    for i in range(3):
+        p[i] = xpos[bf, i]
+    _point_velocity(cvel, bf, com, p, v)
     for i in range(3):
         u[i] = wind[i] - v[i]
     fuselage_drag(u, prm[P_RHO], prm[P_FUS_CDA], v)
+    aero = prm[P_AERO]
     for i in range(3):
         wrench[W_FUS, i] = aero * v[i]
         wrench[W_FUS, 3 + i] = 0.0
         wrench[W_FUS, 6 + i] = p[i]
 
+
+@njit(cache=True)
+def extra_moments(xmat, cvel, ids, prm, wrench):
+    """The named damping options, as moments on the fuselage row: the pitch
+    rate damping -c q (thesis §5.1.3) and the gyroscopic correction of
+    eq 5.17's doubled I_yy (rigid model)."""
+    bf = ids[I_FUS]
     Rf = xmat[bf]
     q = cvel[bf, 0] * Rf[1] + cvel[bf, 1] * Rf[4] + cvel[bf, 2] * Rf[7]   # omega . y_b
     if prm[P_PITCH_DAMPING] != 0.0:
-        # Named option: a pitch-rate damping moment -c q about body y.
         for i in range(3):
             wrench[W_FUS, 3 + i] -= prm[P_PITCH_DAMPING] * q * Rf[3 * i + 1]
     if prm[P_EQ517_IYY] != 0.0:
@@ -331,8 +347,68 @@ def vehicle_loads(t, xpos, xmat, cvel, subtree_com, cdof, qfrc, ints, static, ou
         wrench[W_FUS, 4] += c * (w2 * y0 - w0 * y2)
         wrench[W_FUS, 5] += c * (w0 * y1 - w1 * y0)
 
+
+@njit(cache=True)
+def strip_state(t, xpos, xmat, cvel, com, ints, static, st, sc, pose):
+    """Flap state, wing poses, every strip's air velocity and twist, and the
+    strip loads, into st and sc (rows of fwuav_mj.sim.layout)."""
+    n = ints[H_N_STATIONS]
+    prm = static[:N_PRM]
+    stat = static[ints[H_STAT]:ints[H_G]].reshape((N_STAT, n))
+    half = n // 2
+    g_halves = static[ints[H_G]:ints[H_W]].reshape((2, half, half))
+    w_halves = static[ints[H_W]:ints[H_GRID]].reshape((2, half, half))
+    n_phi = ints[H_N_PHI_MAX]
+    tw_grid = static[ints[H_GRID]:ints[H_TABLE]].reshape((2, n_phi))
+    tw_tab = static[ints[H_TABLE]:ints[H_STATIC_END]].reshape((2, n_phi, n))
+    ids = ints[N_HEADER:N_HEADER + N_IDS]
+    nh = ints[H_N_HARM]
+    phi, phi_dot, phi_ddot = flap_state(t, prm[P_FOURIER:P_FOURIER + nh + 1],
+                                        prm[P_FOURIER + nh + 1:P_FOURIER + 2 * nh + 1], prm[P_OMEGA])
+    phase = (t * prm[P_OMEGA] / (2.0 * np.pi)) % 1.0
+    w_down = downstroke_weight(phase, prm[P_TOP], prm[P_BOT], prm[P_BLEND])
+    sc[C_PHI], sc[C_PHI_DOT], sc[C_PHI_DDOT], sc[C_W_DOWN] = phi, phi_dot, phi_ddot, w_down
+    wing_poses(xpos, xmat, cvel, com, ids, prm, phi, phi_dot, pose)
+    strip_air_velocity(pose, stat, prm[P_WIND_X:P_WIND_Z + 1], st[S_UX], st[S_UZ])
+    n_dn, n_up = ints[H_N_PHI_DOWN], ints[H_N_PHI_UP]
+    twist_at_stations(phi, w_down, tw_grid[0, :n_dn], tw_tab[0, :n_dn], tw_grid[1, :n_up],
+                      tw_tab[1, :n_up], st[S_TWIST])
+    hddot = st[S_HDDOT]
+    span_y = stat[T_SPAN_Y]
+    for k in range(n):
+        hddot[k] = span_y[k] * phi_ddot
+    strip_loads(st[S_UX], st[S_UZ], st[S_TWIST], g_halves, w_halves, stat[T_CHORD], stat[T_WIDTH],
+                prm[P_RHO], prm[P_CD0], hddot, st[S_FX], st[S_FZ], st[S_AMZ], st[S_GAMMA],
+                st[S_AI], st[S_AE], st[S_V])
+    return stat
+
+
+@njit(cache=True)
+def vehicle_loads(t, xpos, xmat, cvel, subtree_com, cdof, qfrc, ints, static, out):
+    """All aerodynamic wrenches of the vehicle at time t (module docstring).
+
+    MuJoCo arrays: xpos, xmat, cvel, subtree_com, cdof, qfrc (qfrc_passive,
+    receives the wrenches when prm[P_APPLY] != 0). ints, static, out: the
+    buffers of fwuav_mj.sim.layout.
+    """
+    n = ints[H_N_STATIONS]
+    prm = static[:N_PRM]
+    ids = ints[N_HEADER:N_HEADER + N_IDS]
+    nv = ints[H_NV]
+    chains = ints[N_HEADER + N_IDS:].reshape((N_WRENCH, nv))
+    wrench = out[:WRENCH_SIZE].reshape((N_WRENCH, WRENCH_WIDTH))
+    st = out[ints[H_ST]:ints[H_SC]].reshape((N_ST, n))
+    sc = out[ints[H_SC]:ints[H_OUT_END]]
+    com = subtree_com[ids[I_ROOT]]
+    wind = prm[P_WIND_X:P_WIND_Z + 1]
+    pose = np.empty((2, 18))
+    stat = strip_state(t, xpos, xmat, cvel, com, ints, static, st, sc, pose)
+    wing_wrenches(xmat, xpos, ids, prm, stat, st, pose, sc[C_PHI], sc[C_PHI_DDOT], wrench, sc)
+    tail_wrench(xpos, xmat, cvel, com, ids, prm, wind, wrench, sc)
+    fuselage_wrench(xpos, cvel, com, ids, prm, wind, wrench)
+    extra_moments(xmat, cvel, ids, prm, wrench)
     if prm[P_APPLY] != 0.0:
-        for row in range(4):
+        for row in range(N_WRENCH):
             apply_wrench(cdof, com, chains[row], wrench[row], qfrc)
 
 

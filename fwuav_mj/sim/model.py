@@ -7,6 +7,7 @@ variants (no tail, rigid body) are built here too, never by editing XML text.
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import mujoco
 import numpy as np
 

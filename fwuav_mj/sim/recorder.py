@@ -8,6 +8,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from fwuav_mj.sim import layout as L
+from fwuav_mj.sim.control import TERMS as CONTROL_TERMS
+from fwuav_mj.sim.index import ACTUATOR_ORDER
+
 # name -> width. Order is the column order.
 CHANNELS = {
     "t_s": 1,
@@ -19,11 +23,10 @@ CHANNELS = {
     "flap_angle_rad": 2,     # hinge angles, left and right (phi_w up +)
     "flap_rate_radps": 2,
     "tail_joint_rad": 1,     # tail hinge angle (0 without a tail)
-    "aero_scalars": 9,       # aero_kernel sc: phi, phi_dot, phi_ddot, w_down, tail angle, tail lift, tail speed,
-                             # hinge moments left, right
-    "wrench_w": 36,          # aero_kernel wrench (4 x 9): wings, tail, fuselage (force, torque, point)
-    "actuator_force": 5,     # flap_left, flap_left_rate, flap_right, flap_right_rate, tail (N m)
-    "control": 5,            # altitude hold: ref (m), error (m), pitch cmd (rad), tail cmd (rad), integral (m s)
+    "aero_scalars": L.N_SC,  # the kernel's scalars, columns C_* of fwuav_mj.sim.layout
+    "wrench_w": L.WRENCH_SIZE,  # the kernel's wrench rows W_* (force, torque, point; world)
+    "actuator_force": len(ACTUATOR_ORDER),  # N m, fwuav_mj.sim.index.ACTUATOR_ORDER (0 if absent)
+    "control": len(CONTROL_TERMS),     # the altitude hold's terms, fwuav_mj.sim.control.TERMS
 }
 
 
@@ -40,7 +43,7 @@ SLICES, WIDTH = _slices()
 
 @njit(cache=True)
 def _write_row(row, t, com, com_vel, fus_pos, quat, omega, flap, flap_rate, tail_q,
-               scalars, wrench, act_force, control):
+               scalars, wrench, act_force, act_ids, control):
     row[0] = t
     j = 1
     for src in (com, com_vel, fus_pos, quat, omega, flap, flap_rate):
@@ -56,10 +59,10 @@ def _write_row(row, t, com, com_vel, fus_pos, quat, omega, flap, flap_rate, tail
         for b in range(wrench.shape[1]):
             row[j] = wrench[a, b]
             j += 1
-    for k in range(5):
-        row[j] = act_force[k] if k < act_force.shape[0] else 0.0
+    for k in range(act_ids.shape[0]):
+        row[j] = act_force[act_ids[k]] if act_ids[k] >= 0 else 0.0
         j += 1
-    for k in range(5):
+    for k in range(control.shape[0]):
         row[j] = control[k]
         j += 1
 
@@ -79,8 +82,3 @@ class Recorder:
     def write(self, *values) -> None:
         _write_row(self.data[self.count], *values)
         self.count += 1
-
-    def channel(self, name: str) -> np.ndarray:
-        """(count, width) view of one channel (1-wide channels squeezed)."""
-        a = self.data[: self.count, SLICES[name]]
-        return a[:, 0] if a.shape[1] == 1 else a

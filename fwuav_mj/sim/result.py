@@ -1,31 +1,23 @@
-"""Results of a free-flight run: derived time series and the summary.
+"""Results of a free-flight run: its time series and its typed summary.
 
-The recorder holds raw MuJoCo quantities; everything reported (airspeed, AoA,
-pitch, flight path, climb rate) is derived here, vectorised, through
-fwuav_mj.sim.frames. Means are over the last ``window_cycles`` flap cycles.
+The recorder holds raw MuJoCo quantities; the reported ones (airspeed, AoA,
+pitch, flight path, climb rate) come from fwuav_mj.sim.derived. Means in the
+summary are over the last ``window_cycles`` flap cycles.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from functools import cached_property
+from pathlib import Path
 
 import numpy as np
 
-from fwuav_mj.sim import kernel as K
-from fwuav_mj.sim.frames import air_data_batch, eulers_from_rotations, rotations_from_quats
+from fwuav_mj.sim import layout as L
+from fwuav_mj.sim.derived import attitude_and_air_data, nose_up_pitch_rate
 from fwuav_mj.sim.recorder import SLICES
 
-
-def derive(raw: np.ndarray) -> dict:
-    """Reported quantities of recorder rows (n, WIDTH), vectorised.
-
-    Returns arrays (n,) unless noted: R_b_to_w (n, 3, 3), roll/pitch/yaw_rad,
-    airspeed_mps, aoa_rad, sideslip_rad, flight_path_rad, vel_b_mps (n, 3).
-    """
-    R = rotations_from_quats(raw[:, SLICES["quat_wxyz"]])
-    roll, pitch, yaw = eulers_from_rotations(R)
-    air = air_data_batch(raw[:, SLICES["com_vel_w_mps"]], R)
-    return dict(R_b_to_w=R, roll_rad=roll, pitch_rad=pitch, yaw_rad=yaw, **air)
+STATUS_OK, STATUS_DIVERGED, STATUS_GROUND, STATUS_INTERRUPTED = "ok", "diverged", "ground", "interrupted"
 
 
 def _finite_or_none(x):
@@ -36,6 +28,52 @@ def _finite_or_none(x):
         return [_finite_or_none(v) for v in x]
     x = float(x)
     return x if math.isfinite(x) else None
+
+
+@dataclass(frozen=True)
+class FlightSummary:
+    """The readable summary of a run (JSON-safe: None where undefined).
+
+    Means (``mean_*``) are over the last window_s of the run. Units in the
+    names; angles in degrees, pitch rate nose up +. to_dict() gives the keys
+    of ``fwuav fly --summary-json`` and of a log's run_end metadata.
+    """
+    status: str
+    message: str
+    case: str | None = None
+    duration_s: float | None = 0.0
+    window_s: float | None = None
+    mean_airspeed_mps: float | None = None
+    mean_pitch_deg: float | None = None
+    mean_aoa_deg: float | None = None
+    mean_flight_path_deg: float | None = None
+    mean_tail_angle_deg: float | None = None
+    mean_climb_rate_mps: float | None = None
+    mean_pitch_rate_degps: float | None = None
+    altitude_change_m: float | None = None
+    cg_start_m: list | None = None
+    cg_end_m: list | None = None
+    final_airspeed_mps: float | None = None
+    final_pitch_deg: float | None = None
+    wall_time_s: float | None = None
+    realtime_factor: float | None = None
+
+    def to_dict(self) -> dict:
+        """The summary as a dict (a run with no samples has only status,
+        message and duration_s, as its logs always had)."""
+        if self.window_s is None and self.mean_airspeed_mps is None:
+            return dict(status=self.status, message=self.message, duration_s=self.duration_s)
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> FlightSummary:
+        """A summary read back (a log's run_end); unknown keys are ignored."""
+        names = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in d.items() if k in names})
+
+    def get(self, key: str, default=None):
+        """Dict-style access by field name (for tables that list keys)."""
+        return getattr(self, key, default)
 
 
 @dataclass
@@ -69,27 +107,30 @@ class FlightResult:
     window_cycles: int
     wall_time_s: float
     config: dict = field(default_factory=dict)
+    log_path: Path | None = None        # the run's MCAP log, if it was logged
+    log_error: str | None = None        # why the log could not be finished, if so
 
     @property
-    def climb_rate_mps(self):
+    def climb_rate_mps(self) -> np.ndarray:
         return self.com_vel_w_mps[:, 2]
 
     @property
-    def altitude_m(self):
+    def altitude_m(self) -> np.ndarray:
         return self.com_w_m[:, 2]
 
     @classmethod
-    def from_recorder(cls, rec, sim, wall_time_s: float = 0.0) -> "FlightResult":
+    def from_recorder(cls, rec, sim, wall_time_s: float = 0.0) -> FlightResult:
+        """The result of ``sim``'s run from its recorder ``rec``."""
         raw = rec.data[: rec.count].copy()
         # Keep only the finite prefix: a diverged run's last rows may be NaN.
         finite = np.all(np.isfinite(raw), axis=1)
         if not finite.all():
             raw = raw[: int(np.argmin(finite))]
         col = lambda name: raw[:, SLICES[name]]
-        dv = derive(raw)
+        dv = attitude_and_air_data(raw)
         tail = None
         if sim.has_tail and sim.config.aero:
-            tail = col("aero_scalars")[:, K.C_TAIL_ANGLE].copy()
+            tail = col("aero_scalars")[:, L.C_TAIL_ANGLE].copy()
         return cls(t_s=col("t_s")[:, 0].copy(), com_w_m=col("com_w_m").copy(),
                    com_vel_w_mps=col("com_vel_w_mps").copy(),
                    roll_rad=dv["roll_rad"], pitch_rad=dv["pitch_rad"], yaw_rad=dv["yaw_rad"],
@@ -107,18 +148,17 @@ class FlightResult:
         start = self.t_s[-1] - self.window_cycles / self.freq_hz
         return self.t_s >= start - 1e-12
 
-    def summary(self) -> dict:
-        """The run's readable summary (JSON-safe: no NaN, None where undefined)."""
+    @cached_property
+    def summary(self) -> FlightSummary:
+        """The run's readable summary (FlightSummary)."""
         if self.t_s.size == 0:
-            return dict(status=self.status, message=self.message, duration_s=0.0)
+            return FlightSummary(status=self.status, message=self.message, duration_s=0.0)
         w = self.window()
         mean = lambda a: float(np.mean(a[w]))
         deg = math.degrees
         simulated = float(self.t_s[-1] - self.t_s[0])
-        out = dict(
-            status=self.status,
-            message=self.message,
-            case=self.config.get("case"),
+        clean = lambda v: v if isinstance(v, str) or v is None else _finite_or_none(v)
+        values = dict(
             duration_s=simulated,
             window_s=float(self.t_s[w][-1] - self.t_s[w][0]) if w.sum() > 1 else 0.0,
             mean_airspeed_mps=mean(self.airspeed_mps),
@@ -127,7 +167,7 @@ class FlightResult:
             mean_flight_path_deg=deg(mean(self.flight_path_rad)),
             mean_tail_angle_deg=deg(mean(self.tail_angle_rad)) if self.tail_angle_rad is not None else None,
             mean_climb_rate_mps=mean(self.climb_rate_mps),
-            mean_pitch_rate_degps=deg(mean(-self.omega_b_radps[:, 1])),
+            mean_pitch_rate_degps=deg(mean(nose_up_pitch_rate(self.raw))),
             altitude_change_m=float(self.altitude_m[-1] - self.altitude_m[0]),
             cg_start_m=self.com_w_m[0].tolist(),
             cg_end_m=self.com_w_m[-1].tolist(),
@@ -136,5 +176,5 @@ class FlightResult:
             wall_time_s=self.wall_time_s,
             realtime_factor=simulated / self.wall_time_s if self.wall_time_s > 0 else None,
         )
-        return {k: _finite_or_none(v) if isinstance(v, (float, int, list, np.ndarray)) and not isinstance(v, bool)
-                else v for k, v in out.items()}
+        return FlightSummary(status=self.status, message=self.message, case=self.config.get("case"),
+                             **{k: clean(v) for k, v in values.items()})

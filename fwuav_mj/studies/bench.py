@@ -12,7 +12,8 @@ import time
 
 import mujoco
 
-from fwuav_mj.sim.simulation import FlightConfig, Simulation
+from fwuav_mj.sim.config import FlightConfig
+from fwuav_mj.sim.simulation import Simulation
 
 
 def _block_us(sim: Simulation, steps: int, with_aero: bool) -> float:
@@ -24,7 +25,7 @@ def _block_us(sim: Simulation, steps: int, with_aero: bool) -> float:
     try:
         t0 = time.perf_counter()
         for _ in range(steps):
-            sim._set_controls(d.time)   # flap servos (multibody) or posed wings (rigid)
+            sim.set_controls(d.time)   # flap servos (multibody) or posed wings (rigid)
             mujoco.mj_step(m, d)
         return (time.perf_counter() - t0) / steps * 1e6
     finally:
@@ -68,7 +69,7 @@ def logging_overhead(sim: Simulation, log_dir, pairs: int = 9) -> dict:
         sim.reset()
         t0 = time.perf_counter()
         logger = FlightLogger(sim, Path(log_dir) / f"bench-{k}.mcap")
-        res = sim.run(progress=False, on_step=logger.on_step)
+        res = sim.run(progress=False, observer=logger)
         logger.finish(res)
         logged.append(time.perf_counter() - t0)
     return dict(run_wall_s=median(plain), logged_run_wall_s=median(logged),

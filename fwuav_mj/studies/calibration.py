@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fwuav_mj.vehicle.aero_model import chord_law
 from fwuav_mj.studies.held_loads import mean_loads
+from fwuav_mj.vehicle.aero_model import chord_law
 
 CASE = "trim-3hz"
 FREE = (
@@ -99,9 +99,10 @@ def steady_balance(vehicle, start: dict, state: tuple[float, float, float], freq
 
 
 def free_flight(vehicle, duration_s=None):
-    from fwuav_mj.sim.simulation import FlightConfig, Simulation
+    from fwuav_mj.sim.config import FlightConfig
+    from fwuav_mj.sim.simulation import Simulation
     cfg = FlightConfig.from_case(vehicle, CASE, duration_s=duration_s)
-    return Simulation(vehicle, cfg).run(progress=False).summary()
+    return Simulation(vehicle, cfg).run(progress=False).summary.to_dict()
 
 
 def errors_and_met(summary: dict, targets: dict):

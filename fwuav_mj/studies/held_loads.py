@@ -15,11 +15,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
-from fwuav_mj.sim.frames import quat_from_euler
-from fwuav_mj.sim.simulation import FlightConfig, Simulation
+from fwuav_mj.sim.config import FlightConfig
+from fwuav_mj.sim.simulation import Simulation
 
 
 @dataclass(frozen=True)
@@ -41,28 +40,18 @@ def mean_loads(vehicle, freq_hz: float, speed_mps: float, aoa_deg: float, gamma_
         cfg = FlightConfig(case=None, freq_hz=freq_hz, speed_mps=speed_mps, aoa_deg=aoa_deg,
                            pitch_deg=aoa_deg + gamma_deg, duration_s=1.0, with_tail=with_tail)
         sim = Simulation(vehicle, cfg)
-    m, d, cb = sim.model, sim.data, sim.callback
+    d, cb = sim.data, sim.callback
     alpha, gamma = math.radians(aoa_deg), math.radians(gamma_deg)
     theta = alpha + gamma
     vel_w = speed_mps * np.array([math.cos(gamma), 0.0, math.sin(gamma)])
     path = vel_w / speed_mps
     normal = np.array([-math.sin(gamma), 0.0, math.cos(gamma)])
-    kin = sim.kin
     total_f = np.zeros(3)
     total_m = np.zeros(3)
     fid = sim.fuselage_id
     for j in range(samples):
         t = j / (samples * freq_hz)
-        sim.reset()
-        d.time = t
-        d.qpos[sim._free_qpos + 3:sim._free_qpos + 7] = quat_from_euler(0.0, theta, 0.0)
-        d.qvel[sim._free_qvel:sim._free_qvel + 3] = vel_w
-        d.qvel[sim._free_qvel + 3:sim._free_qvel + 6] = 0.0
-        phi, phi_dot, _ = kin.state(t)
-        d.qpos[sim._flap_qpos] = phi
-        d.qvel[sim._flap_qvel] = phi_dot
-        mujoco.mj_fwdPosition(m, d)
-        mujoco.mj_fwdVelocity(m, d)
+        sim.pose_held(t, theta, vel_w)
         cb.compute()
         com = d.subtree_com[fid]
         w = cb.wrench

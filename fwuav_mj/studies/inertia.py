@@ -13,9 +13,9 @@ import math
 import mujoco
 import numpy as np
 
-from fwuav_mj.vehicle.aero_model import flap_kinematics
 from fwuav_mj.sim.frames import rotation_from_quat
 from fwuav_mj.sim.model import ModelOptions, build_model
+from fwuav_mj.vehicle.aero_model import flap_kinematics
 
 
 def composite_inertia(model, data, root_body: int) -> tuple[np.ndarray, np.ndarray]:
@@ -68,7 +68,8 @@ def inertia_over_cycle(vehicle, freq_hz: float, samples: int = 121) -> dict:
 
 def fly_both(vehicle, case: str, duration_s=None) -> dict:
     """The case flown multibody and rigid: {mode: FlightResult}."""
-    from fwuav_mj.sim.simulation import FlightConfig, Simulation
+    from fwuav_mj.sim.config import FlightConfig
+    from fwuav_mj.sim.simulation import Simulation
     out = {}
     for mode in ("multibody", "rigid"):
         cfg = FlightConfig.from_case(vehicle, case, duration_s=duration_s, inertia=mode)
@@ -79,8 +80,9 @@ def fly_both(vehicle, case: str, duration_s=None) -> dict:
 def plots(cycle: dict, flights: dict, vehicle, out_dir) -> list:
     import matplotlib
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from pathlib import Path
+
+    import matplotlib.pyplot as plt
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

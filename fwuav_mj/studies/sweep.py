@@ -27,8 +27,8 @@ def trim_point(point: dict, vehicle_path: str | None = None, inertia: str = "mul
     """One sweep point (runs in a worker process): a row of COLUMNS."""
     import numpy as np
 
-    from fwuav_mj.vehicle import load_vehicle
     from fwuav_mj.studies.trim import find_trim
+    from fwuav_mj.vehicle import load_vehicle
 
     vehicle = load_vehicle(vehicle_path)
     x0 = None
@@ -99,7 +99,8 @@ def run_sweep(points, vehicle_path=None, inertia="multibody", workers: int = 1, 
             tick()
         return rows
     import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed as done_futures
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures import as_completed as done_futures
     rows = [None] * n
     with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
         futs = {pool.submit(trim_point, p, vehicle_path, inertia): i for i, p in enumerate(points)}

@@ -24,8 +24,10 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from fwuav_mj.sim.frames import air_data, euler_from_rotation, quat_from_euler, rotation_from_quat
-from fwuav_mj.sim.simulation import FlightConfig, Simulation
+from fwuav_mj.sim.config import FlightConfig
+from fwuav_mj.sim.derived import flap_power, mass_model
+from fwuav_mj.sim.frames import air_data, euler_from_rotation, rotation_from_quat
+from fwuav_mj.sim.simulation import Simulation
 
 STATE_NAMES = ("airspeed_mps", "aoa_rad", "q_radps", "pitch_rad")
 # Newton tolerance and finite-difference steps per state (m/s, rad, rad/s, rad).
@@ -71,27 +73,17 @@ class CycleMap:
     def set_state(self, x) -> None:
         """Start of a cycle at t = 0 with state x (see module docstring)."""
         V, alpha, q, theta = (float(v) for v in x)
-        sim = self.sim
-        m, d = sim.model, sim.data
-        sim.reset()
-        gamma = theta - alpha
-        d.qpos[sim._free_qpos + 3:sim._free_qpos + 7] = quat_from_euler(0.0, theta, 0.0)
-        d.qvel[sim._free_qvel + 3:sim._free_qvel + 6] = (0.0, -q, 0.0)   # body y is left
-        mujoco.mj_forward(m, d)
-        mujoco.mj_subtreeVel(m, d)
-        target = V * np.array([math.cos(gamma), 0.0, math.sin(gamma)])
-        d.qvel[sim._free_qvel:sim._free_qvel + 3] += target - d.subtree_linvel[sim.fuselage_id]
-        mujoco.mj_forward(m, d)
+        self.sim.set_state(airspeed_mps=V, aoa_rad=alpha, pitch_rad=theta, pitch_rate_radps=q)
 
     def measure(self) -> np.ndarray:
         sim = self.sim
         m, d = sim.model, sim.data
         mujoco.mj_forward(m, d)
         mujoco.mj_subtreeVel(m, d)
-        R = rotation_from_quat(d.xquat[sim.fuselage_id])
-        a = air_data(d.subtree_linvel[sim.fuselage_id], R)
+        R = rotation_from_quat(d.xquat[sim.index.fuselage])
+        a = air_data(d.subtree_linvel[sim.index.fuselage], R)
         pitch = euler_from_rotation(R)[1]
-        q = -d.qvel[sim._free_qvel + 4]
+        q = -d.qvel[sim.index.angular_velocity()][1]
         return np.array([a["airspeed_mps"], a["aoa_rad"], q, pitch])
 
     def __call__(self, x) -> np.ndarray:
@@ -112,13 +104,11 @@ class CycleMap:
 
     def cycle_means(self, x) -> dict:
         """Means over one cycle from x: V, alpha, theta, gamma, climb rate, tail angle, power."""
-        from fwuav_mj.logs.encode import LogContext, numbers_from_rows
-
         sim = self.sim
         self.set_state(x)
-        res = sim._run(progress=False, on_step=None, duration_s=self.steps * sim.config.dt_s)
+        res = sim.run(progress=False, duration_s=self.steps * sim.config.dt_s)
         rows = res.raw[:-1]                      # one full cycle: steps samples
-        wings = numbers_from_rows(rows, LogContext.from_sim(sim))["Wings"]
+        power_W = flap_power(rows, mass_model(sim)).sum(axis=1)
         n = rows.shape[0]
         deg = math.degrees
         return dict(
@@ -129,7 +119,7 @@ class CycleMap:
             mean_climb_rate_mps=float(res.climb_rate_mps[:n].mean()),
             mean_tail_angle_deg=(deg(float(res.tail_angle_rad[:n].mean())) if res.tail_angle_rad is not None
                                  else None),
-            mean_power_W=float(wings["power_W"].mean()))
+            mean_power_W=float(power_W.mean()))
 
 
 def exact_dt(freq_hz: float, dt_s: float) -> float:

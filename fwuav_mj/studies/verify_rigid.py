@@ -12,7 +12,8 @@ import time
 import numpy as np
 
 from fwuav_mj.reference.rigid_body import RigidBodyReference
-from fwuav_mj.sim.simulation import FlightConfig, Simulation
+from fwuav_mj.sim.config import FlightConfig
+from fwuav_mj.sim.simulation import Simulation
 
 
 def verify_rigid(vehicle, case: str = "trim-3hz", duration_s: float = 2.0, dt_s: float = 1e-3) -> dict:

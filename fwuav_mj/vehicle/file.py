@@ -13,8 +13,16 @@ from pathlib import Path
 from aero.errors import ParameterError
 from fwuav_mj.errors import InputError
 from fwuav_mj.vehicle.paths import default_vehicle_path
-from fwuav_mj.vehicle.schema import (CASE_OPTIONAL, SECTIONS, SOURCE_PREFIXES, Case, Param, Vehicle,
-                                     check_bounds, check_value)
+from fwuav_mj.vehicle.schema import (
+    CASE_OPTIONAL,
+    SECTIONS,
+    SOURCE_PREFIXES,
+    Case,
+    Param,
+    Vehicle,
+    check_bounds,
+    check_value,
+)
 
 
 def _parse_param(name: str, raw, meta: dict) -> Param:

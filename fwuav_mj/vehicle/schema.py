@@ -187,7 +187,7 @@ class Vehicle:
         """Fuselage (tail included) plus both wings."""
         return self.fuselage.mass_kg + 2.0 * self.wing.mass_kg
 
-    def replace(self, **overrides: float) -> "Vehicle":
+    def replace(self, **overrides: float) -> Vehicle:
         """A copy with ``{"section.key": value}`` overrides, validated again.
 
         Used by calibration and sweeps; bounds are enforced as on load.

@@ -1,0 +1,105 @@
+"""The library call for a free flight: fly a case, optionally log it.
+
+``fwuav_mj.fly(case="trim-3hz", duration_s=2)`` does what ``fwuav fly``
+does: build the model from the vehicle file, fly it headless, and write the
+MCAP log (docs/logs.md) if asked, ending the file with the run's status also
+when the run fails or is interrupted. The command line is a thin layer over
+this module.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from fwuav_mj.errors import InputError
+from fwuav_mj.sim.config import FlightConfig
+from fwuav_mj.sim.result import FlightResult
+from fwuav_mj.sim.simulation import Simulation
+from fwuav_mj.vehicle import Vehicle, load_vehicle
+
+DEFAULT_CASE = "trim-3hz"
+
+
+@dataclass(frozen=True)
+class LogOptions:
+    """Where and how densely a flight is logged.
+
+    path: the MCAP file (None: ``logs/<case>-<UTC time>.mcap`` under the
+    working directory). rate_hz: /state, /wings, /tail and /control, Hz;
+    strip_rate_hz: /wings/strips, Hz; tf_rate_hz: /tf (3D view), Hz (each
+    rounded to a whole number of steps). extra_config: stored in the log's
+    run_start metadata (the command line puts its options there).
+    """
+    path: str | Path | None = None
+    rate_hz: float = 500.0
+    strip_rate_hz: float = 100.0
+    tf_rate_hz: float = 60.0
+    extra_config: dict = field(default_factory=dict)
+
+
+def _log_options(log) -> LogOptions | None:
+    if log is None or log is False:
+        return None
+    if log is True:
+        return LogOptions()
+    if isinstance(log, LogOptions):
+        return log
+    if isinstance(log, (str, Path)):
+        return LogOptions(path=log)
+    raise InputError(f"log: expected None, True, a path or LogOptions, got {type(log).__name__}")
+
+
+def fly(case: str = DEFAULT_CASE, vehicle: str | Path | Vehicle | None = None,
+        log: bool | str | Path | LogOptions | None = None, progress: bool | None = False,
+        **overrides) -> FlightResult:
+    """Fly a case of the vehicle file headless and return its FlightResult.
+
+    case: a flight case of the vehicle file (``tailless``, ``trim-3hz``,
+    ``climb-3.5hz``, ``freeflight-4.7hz`` for Cleo 1.1). vehicle: a vehicle
+    file path or a loaded Vehicle (default: the shipped Cleo 1.1). log: None
+    (no log), True (the default path), a path, or LogOptions. progress: a
+    progress bar on stderr (None: when stderr is a terminal). overrides:
+    FlightConfig fields, SI units and degrees as named (``freq_hz``,
+    ``speed_mps``, ``aoa_deg``, ``duration_s``, ``dt_s``, ``inertia``,
+    ``integrator``, ...); bad values raise InputError naming the field.
+
+    The result's ``summary`` is a FlightSummary; ``log_path`` is the log's
+    file and ``log_error`` says why the log could not be finished (None if
+    it was, or if there was no log).
+    """
+    options = _log_options(log)
+    if options is not None:
+        from fwuav_mj.logs.sink import prestart
+        prestart()   # the writer process starts while the model is built
+    if not isinstance(vehicle, Vehicle):
+        vehicle = load_vehicle(vehicle)
+    config = FlightConfig.from_case(vehicle, case, **overrides)
+    return fly_simulation(Simulation(vehicle, config), options, progress)
+
+
+def fly_simulation(sim: Simulation, log: LogOptions | None = None, progress: bool | None = False) -> FlightResult:
+    """Fly a built Simulation from its current state, logging it if ``log``
+    is given (see fly). A run that raises still ends its log, with status
+    'error' and the exception's message, before the exception propagates."""
+    if log is None:
+        return sim.run(progress=progress)
+    from fwuav_mj.logs.sink import LogWriteError
+    from fwuav_mj.logs.writer import FlightLogger, default_log_path
+
+    path = Path(log.path) if log.path is not None else default_log_path(sim.config.case)
+    logger = FlightLogger(sim, path, rate_hz=log.rate_hz, strip_rate_hz=log.strip_rate_hz,
+                          rate_3d_hz=log.tf_rate_hz, extra_config=log.extra_config)
+    try:
+        result = sim.run(progress=progress, observer=logger)
+    except BaseException as exc:
+        try:
+            logger.abort(f"run failed: {type(exc).__name__}: {exc}")
+        except LogWriteError as log_exc:   # the run's own error is the one raised
+            exc.add_note(str(log_exc))
+        raise
+    result.log_path = logger.path
+    try:
+        logger.finish(result)
+    except LogWriteError as exc:
+        result.log_error = str(exc)
+    return result

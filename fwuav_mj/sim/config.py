@@ -1,0 +1,170 @@
+"""The inputs of a free-flight run, defined once.
+
+Every field of :class:`FlightConfig` carries its unit, its allowed range and
+its command-line option (:func:`field_spec`). The range check in
+``__post_init__``, the ``fwuav`` options (fwuav_mj.commands.options) and the
+library call ``fwuav_mj.fly(**overrides)`` all read the same metadata; the
+case tables of the vehicle file give the defaults of a case.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from enum import Enum, StrEnum
+
+from aero.errors import check_range
+from fwuav_mj.errors import InputError
+from fwuav_mj.vehicle import Vehicle
+
+
+class Inertia(StrEnum):
+    """multibody: massive wings on driven hinges (MuJoCo integrates them);
+    rigid: the thesis' one body of constant inertia, wings kinematic, eq 3.18
+    inertia force and eq 5.7 CG shift applied (docs/model.md)."""
+    MULTIBODY = "multibody"
+    RIGID = "rigid"
+
+
+class Integrator(StrEnum):
+    """implicitfast: the servos' damping implicit, one aero evaluation a step;
+    rk4: fourth order, four aero evaluations a step, for accuracy checks."""
+    IMPLICITFAST = "implicitfast"
+    RK4 = "rk4"
+
+
+# RK4 treats the servos' damping explicitly: the fuselage rolling against
+# both flap servos (roll inertia ~3e-4 kg m^2, 2 x 1.2 N m s/rad) decays at
+# ~7600 /s, stable for dt < 2.8 / 7600 s.
+RK4_MAX_DT_S = 2.5e-4
+
+
+def _spec(unit: str = "", low: float | None = None, high: float | None = None, *, option: str | None = None,
+          help: str = "", low_open: bool = False, integer: bool = False, metavar: str | None = None,
+          default=dataclasses.MISSING):
+    """A FlightConfig field with its unit, range [low, high] (or (low, high]),
+    command-line option and help text."""
+    meta = dict(unit=unit, low=low, high=high, option=option, help=help, low_open=low_open, integer=integer,
+                metavar=metavar)
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True)
+class FlightConfig:
+    """Everything that defines a free-flight run. Units: SI, angles in deg.
+
+    pitch_deg None: theta0 = alpha0 (thesis). tail_pitch_deg None: the
+    vehicle file's tail setting. strips None: the vehicle file's count.
+    hold_altitude_m: altitude held through the tail (fwuav_mj.sim.control).
+    """
+    case: str | None = _spec(help="the vehicle file's case this run starts from")
+    freq_hz: float = _spec("Hz", 0.0, 50.0, low_open=True, option="--freq", metavar="HZ",
+                           help="flapping frequency")
+    speed_mps: float = _spec("m/s", 0.0, 100.0, option="--speed", metavar="MPS", help="initial airspeed V0")
+    aoa_deg: float = _spec("deg", -90.0, 90.0, option="--aoa", metavar="DEG",
+                           help="initial angle of attack alpha0")
+    duration_s: float = _spec("s", 0.0, 3600.0, low_open=True, option="--duration", metavar="S",
+                              help="simulated time")
+    with_tail: bool = _spec(option="--no-tail", help="fly without the tail", default=True)
+    pitch_deg: float | None = _spec("deg", -90.0, 90.0, option="--pitch", metavar="DEG", default=None,
+                                    help="initial pitch theta0 (default: equal to alpha0, as the thesis)")
+    tail_pitch_deg: float | None = _spec("deg", -45.0, 45.0, option="--tail-pitch", metavar="DEG", default=None,
+                                         help="tail setting angle theta_ti (default: the vehicle file's)")
+    dt_s: float = _spec("s", 0.0, 0.01, low_open=True, option="--dt", metavar="S", default=1e-3,
+                        help="MuJoCo timestep")
+    strips: int | None = _spec("", 4, 2000, integer=True, option="--strips", metavar="N", default=None,
+                               help="strips per wing (default: the vehicle file's)")
+    aero: bool = _spec(option="--no-aero", help="no aerodynamic forces (inertia and gravity only)", default=True)
+    gravity: bool = _spec(option="--no-gravity", help="switch gravity off", default=True)
+    altitude_m: float = _spec("m", 0.0, 1e5, low_open=True, option="--altitude", metavar="M", default=100.0,
+                              help="initial altitude of the centre of mass")
+    window_cycles: int = _spec("", 1, 1000, integer=True, default=5,
+                               help="flap cycles at the end of the run that the summary's means cover")
+    integrator: Integrator = _spec(option="--integrator", default=Integrator.IMPLICITFAST,
+                                   help="MuJoCo integrator: implicitfast (one aero evaluation a step) or rk4 "
+                                        f"(four, fourth-order accurate, needs dt <= {RK4_MAX_DT_S:g} s)")
+    inertia: Inertia = _spec(option="--inertia", default=Inertia.MULTIBODY,
+                             help="multibody: massive wings on driven hinges; rigid: the thesis' one body of "
+                                  "constant inertia, wings kinematic, eq 3.18 inertia force and eq 5.7 CG shift")
+    pitch_damping_eq517: bool = _spec(option="--pitch-damping", default=False,
+                                      help="rigid only: the -q_dot I_yy term of thesis eq 5.17")
+    pitch_rate_damping_nms: float = _spec("N m s/rad", 0.0, 10.0, option="--pitch-rate-damping", metavar="NMS",
+                                          default=0.0,
+                                          help="a pitch-rate damping moment -c q, as the thesis added to its "
+                                               "tail-less case (section 5.1.3; its form is not given there)")
+    hold_altitude_m: float | None = _spec("m", 0.0, 1e5, low_open=True, option="--hold-altitude", metavar="M",
+                                          default=None,
+                                          help="hold this altitude with the tail (PI on altitude and pitch; "
+                                               "without M: the start altitude)")
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            _check_field(f, getattr(self, f.name))
+        object.__setattr__(self, "integrator", _enum(Integrator, "integrator", self.integrator))
+        object.__setattr__(self, "inertia", _enum(Inertia, "inertia", self.inertia))
+        if self.hold_altitude_m is not None and (not self.with_tail or self.rigid):
+            raise InputError("hold-altitude: needs the tail servo (a tailed multibody case)")
+        if self.pitch_damping_eq517 and not self.rigid:
+            raise InputError("pitch-damping: eq 5.17 belongs to the rigid model (--inertia rigid)")
+        if self.integrator is Integrator.RK4 and not self.rigid and self.dt_s > RK4_MAX_DT_S:
+            raise InputError(f"dt: must be <= {RK4_MAX_DT_S:g} s with --integrator rk4 (the fuselage's small "
+                             f"roll inertia against the flap servos' damping is a stiff mode), got {self.dt_s:g}")
+
+    @property
+    def rigid(self) -> bool:
+        """The thesis' rigid-body model."""
+        return self.inertia is Inertia.RIGID
+
+    @property
+    def initial_pitch_deg(self) -> float:
+        return self.aoa_deg if self.pitch_deg is None else self.pitch_deg
+
+    @classmethod
+    def from_case(cls, vehicle: Vehicle, case: str, **overrides) -> FlightConfig:
+        """The vehicle file's flight case with overrides (None values are ignored)."""
+        cases = flight_cases(vehicle)
+        if case not in cases:
+            raise InputError(f"case: unknown case {case!r} (choose from {', '.join(cases)})")
+        c = cases[case]
+        base = dict(case=case, freq_hz=c.freq_hz, speed_mps=c.speed_mps, aoa_deg=c.aoa_deg,
+                    duration_s=c.duration_s, with_tail=c.tail, pitch_deg=c.pitch_deg)
+        unknown = set(overrides) - {f.name for f in dataclasses.fields(cls)}
+        if unknown:
+            raise InputError(f"{sorted(unknown)[0]}: not an input of a flight (FlightConfig fields: "
+                             f"{', '.join(f.name for f in dataclasses.fields(cls))})")
+        base.update({k: v for k, v in overrides.items() if v is not None})
+        return cls(**base)
+
+    def to_dict(self) -> dict:
+        """Plain values (enums as their strings), JSON-safe."""
+        return {k: (v.value if isinstance(v, Enum) else v) for k, v in dataclasses.asdict(self).items()}
+
+
+def flight_cases(vehicle: Vehicle) -> dict:
+    """The vehicle file's free-flight cases by name (the held-fixed 'forces' case excluded)."""
+    return {k: c for k, c in vehicle.cases.items() if k != "forces"}
+
+
+def field_spec(name: str) -> dict:
+    """The metadata of a FlightConfig field: unit, low, high, option, help, ..."""
+    return dict(_FIELDS[name].metadata)
+
+
+def _check_field(f: dataclasses.Field, value) -> None:
+    m = f.metadata
+    if value is None or m.get("low") is None:
+        return
+    label = (m["option"] or f.name).lstrip("-")
+    x = check_range(label, value, m["low"], m["high"], m["unit"], low_open=m["low_open"])
+    if m["integer"] and x != math.floor(x):
+        raise InputError(f"{label}: must be an integer, got {value!r}")
+
+
+def _enum(cls: type[Enum], name: str, value) -> Enum:
+    try:
+        return cls(value)
+    except ValueError:
+        raise InputError(f"{name}: must be one of {', '.join(e.value for e in cls)}, got {value!r}") from None
+
+
+_FIELDS = {f.name: f for f in dataclasses.fields(FlightConfig)}

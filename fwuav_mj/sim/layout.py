@@ -1,0 +1,138 @@
+"""The aero kernel's buffer layout, defined once.
+
+The passive-force kernel (fwuav_mj.sim.kernel) takes few arguments because
+numba's per-call cost grows with their number (about 0.1 us each), so its
+inputs and outputs are packed into three flat buffers:
+
+- ``ints`` (int64): a header of sizes and block offsets (``H_*``), the body
+  ids (``I_*``), then the dof chain of each wrench row (4, nv);
+- ``static`` (float64): the blocks of :data:`STATIC_BLOCKS` in order;
+- ``out`` (float64): the blocks of :data:`OUT_BLOCKS` in order.
+
+:class:`KernelLayout` computes every shape and offset from the sizes and
+gives named views; the kernel reads the offsets from the ``ints`` header, so
+the layout is written nowhere else. The row and column names below (``P_*``
+parameters, ``T_*`` static station rows, ``S_*`` station outputs, ``C_*``
+scalar outputs, ``W_*`` wrench rows) are the buffers' vocabulary.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+# -- the float parameter vector ``prm`` (static block "prm") -------------------
+P_RHO, P_CD0, P_OMEGA, P_TOP, P_BOT, P_BLEND = 0, 1, 2, 3, 4, 5
+P_TAIL_AC_X, P_TAIL_AREA, P_TAIL_CL0, P_TAIL_CLA, P_TAIL_AV = 6, 7, 8, 9, 10
+P_FUS_CDA, P_WIND_X, P_WIND_Y, P_WIND_Z = 11, 12, 13, 14
+P_APPLY = 15              # 0: evaluate only, add nothing to qfrc_passive
+# Rigid-body (thesis) mode: wings posed from phi_w(t) on the fuselage, their
+# loads applied to it, with eq 3.18 and the eq 5.7 CG shift.
+P_RIGID, P_WING_MASS, P_WING_CG_R, P_CG_SHIFT_M_PER_RAD, P_PITCH_DAMPING = 16, 17, 18, 19, 20
+P_HINGE = 21              # hinge positions in the fuselage frame (left 3, right 3)
+P_AXIS = 27               # hinge axes in the fuselage frame (left 3, right 3)
+P_AERO = 33               # 0: no aerodynamic loads (strips, added mass, tail, fuselage)
+P_EQ517_IYY = 34          # eq 5.17 on: the I_yy added to the rigid body (else 0)
+P_FOURIER = 35            # a0, a1..an, b1..bn follow
+MAX_HARMONICS = 8
+N_PRM = P_FOURIER + 1 + 2 * MAX_HARMONICS
+
+# -- static station rows ``stat`` (N_STAT, 2N) -------------------------------
+T_RY, T_WING, T_SPAN_Y, T_CHORD, T_WIDTH = range(5)
+N_STAT = 5
+
+# -- per-station outputs ``st`` (N_ST, 2N) -----------------------------------
+S_UX, S_UZ, S_TWIST, S_FX, S_FZ, S_AMZ, S_GAMMA, S_AI, S_AE, S_V, S_HDDOT = range(11)
+N_ST = 11
+
+# -- scalar outputs ``sc`` (N_SC,) --------------------------------------------
+C_PHI, C_PHI_DOT, C_PHI_DDOT, C_W_DOWN, C_TAIL_ANGLE, C_TAIL_LIFT, C_TAIL_SPEED = range(7)
+C_HINGE_L, C_HINGE_R = 7, 8   # aero + added-mass moment about each flap axis, wing up +, N m
+N_SC = 9
+
+# -- wrench rows (4, 9): force 0:3, torque 3:6, point 6:9, world axes ---------
+W_WING_L, W_WING_R, W_TAIL, W_FUS = 0, 1, 2, 3
+N_WRENCH, WRENCH_WIDTH = 4, 9
+WRENCH_SIZE = N_WRENCH * WRENCH_WIDTH
+
+# -- the ``ints`` header, then body ids, then dof chains ---------------------
+(H_N_STATIONS, H_N_PHI_MAX, H_N_PHI_DOWN, H_N_PHI_UP, H_N_HARM, H_NV,
+ H_STAT, H_G, H_W, H_GRID, H_TABLE, H_STATIC_END, H_ST, H_SC, H_OUT_END) = range(15)
+N_HEADER = 15
+I_ROOT, I_WING_L, I_WING_R, I_TAIL, I_FUS = range(5)   # I_TAIL < 0: no tail
+N_IDS = 5
+
+STATIC_BLOCKS = ("prm", "stat", "g_halves", "w_halves", "twist_grid", "twist_table")
+OUT_BLOCKS = ("wrench", "stations", "scalars")
+
+
+def _offsets(shapes: dict) -> dict:
+    """Start and end of each block, in the order given."""
+    out, o = {}, 0
+    for name, shape in shapes.items():
+        size = int(np.prod(shape))
+        out[name] = (o, o + size)
+        o += size
+    return out
+
+
+@dataclass(frozen=True)
+class KernelLayout:
+    """Shapes and offsets of the kernel's buffers for one wing pair and model.
+
+    n_stations: the lifting line's 2N stations; n_phi: the longer twist
+    grid (per stroke); n_phi_down, n_phi_up: each stroke's grid; n_harmonics:
+    of the flap law; nv: the model's dofs.
+    """
+    n_stations: int
+    n_phi_down: int
+    n_phi_up: int
+    n_harmonics: int
+    nv: int
+
+    def __post_init__(self):
+        if self.n_harmonics > MAX_HARMONICS:
+            raise ValueError(f"kinematics: at most {MAX_HARMONICS} harmonics, got {self.n_harmonics}")
+
+    @property
+    def n_phi(self) -> int:
+        return max(self.n_phi_down, self.n_phi_up)
+
+    def static_shapes(self) -> dict:
+        n, half = self.n_stations, self.n_stations // 2
+        return dict(prm=(N_PRM,), stat=(N_STAT, n), g_halves=(2, half, half), w_halves=(2, half, half),
+                    twist_grid=(2, self.n_phi), twist_table=(2, self.n_phi, n))
+
+    def out_shapes(self) -> dict:
+        return dict(wrench=(N_WRENCH, WRENCH_WIDTH), stations=(N_ST, self.n_stations), scalars=(N_SC,))
+
+    def _views(self, buf: np.ndarray, shapes: dict) -> dict:
+        return {name: buf[a:b].reshape(shapes[name]) for name, (a, b) in _offsets(shapes).items()}
+
+    def new_static(self) -> tuple[np.ndarray, dict]:
+        """A zeroed ``static`` buffer and its named views."""
+        shapes = self.static_shapes()
+        buf = np.zeros(sum(b - a for a, b in _offsets(shapes).values()))
+        return buf, self._views(buf, shapes)
+
+    def new_out(self) -> tuple[np.ndarray, dict]:
+        """A zeroed ``out`` buffer and its named views."""
+        shapes = self.out_shapes()
+        buf = np.zeros(sum(b - a for a, b in _offsets(shapes).values()))
+        return buf, self._views(buf, shapes)
+
+    def new_ints(self, body_ids, chains: np.ndarray) -> np.ndarray:
+        """The ``ints`` buffer: header, body ids (N_IDS,), dof chains (4, nv)."""
+        st, ot = _offsets(self.static_shapes()), _offsets(self.out_shapes())
+        header = np.zeros(N_HEADER, dtype=np.int64)
+        header[H_N_STATIONS], header[H_N_PHI_MAX] = self.n_stations, self.n_phi
+        header[H_N_PHI_DOWN], header[H_N_PHI_UP] = self.n_phi_down, self.n_phi_up
+        header[H_N_HARM], header[H_NV] = self.n_harmonics, self.nv
+        header[H_STAT], header[H_G], header[H_W] = st["stat"][0], st["g_halves"][0], st["w_halves"][0]
+        header[H_GRID], header[H_TABLE], header[H_STATIC_END] = (st["twist_grid"][0], st["twist_table"][0],
+                                                                  st["twist_table"][1])
+        header[H_ST], header[H_SC], header[H_OUT_END] = ot["stations"][0], ot["scalars"][0], ot["scalars"][1]
+        chains = np.asarray(chains, dtype=np.int64)
+        if chains.shape != (N_WRENCH, self.nv):
+            raise ValueError(f"dof chains must be ({N_WRENCH}, {self.nv}), got {chains.shape}")
+        return np.concatenate([header, np.asarray(body_ids, dtype=np.int64), chains.ravel()])
