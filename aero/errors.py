@@ -10,7 +10,7 @@ class ParameterError(ValueError):
     """A parameter or table outside what the aerodynamic model can use."""
 
 
-def check_range(name: str, value, low: float, high: float, unit: str = "",
+def check_range(name: str, value: object, low: float, high: float, unit: str = "",
                 low_open: bool = False, high_open: bool = False) -> float:
     """Return ``value`` as a float if it is finite and inside [low, high].
 

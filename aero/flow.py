@@ -1,6 +1,6 @@
 """Air velocity at wing strips in held-fixed flight (thesis section 3.4).
 
-Frames (DESIGN.md section 2): body x nose, y left, z up. Each wing frame has
+Frames (docs/frames.md): body x nose, y left, z up. Each wing frame has
 its origin at the hinge, x along the body x axis (chordwise, forward), y
 outboard along the span, z the wing normal (up at phi_w = 0). With phi_w up
 positive for both wings, a strip at distance y from the root moves with
@@ -20,7 +20,9 @@ def body_air_velocity_b(speed_mps: float, aoa_rad: float) -> np.ndarray:
     return speed_mps * np.array([-np.cos(aoa_rad), 0.0, np.sin(aoa_rad)])
 
 
-def held_fixed_strip_air_velocity(speed_mps, aoa_rad, phi_rad, phi_dot_radps, y_m):
+def held_fixed_strip_air_velocity(speed_mps: float, aoa_rad: float, phi_rad: float | np.ndarray,
+                                  phi_dot_radps: float | np.ndarray,
+                                  y_m: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Chordwise and normal air velocity (u_x, u_z) at strips, wing frame, m/s.
 
     The body is held at constant speed and AoA; the wing flaps at phi_w with
@@ -36,6 +38,6 @@ def held_fixed_strip_air_velocity(speed_mps, aoa_rad, phi_rad, phi_dot_radps, y_
     return u_x, u_z
 
 
-def inflow_angle_rad(u_x, u_z):
+def inflow_angle_rad(u_x: float | np.ndarray, u_z: float | np.ndarray) -> float | np.ndarray:
     """Angle of the air flow from the chord plane, rad: positive from below."""
     return np.arctan2(u_z, -np.asarray(u_x))

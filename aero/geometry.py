@@ -10,6 +10,7 @@ Lengths in m; y is the distance from the wing root (hinge) along the span.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -52,7 +53,7 @@ class ChordLaw:
     """Eqs 3.3 and 3.4 of one wing: section <-> y, and chord as a function of y."""
 
     def __init__(self, span_fit_A_m: float, span_fit_B: float, span_fit_C: float,
-                 chord_poly_m, fit_strip_count: int):
+                 chord_poly_m: Sequence[float] | np.ndarray, fit_strip_count: int):
         self.A = float(span_fit_A_m)
         self.B = float(span_fit_B)
         self.C = float(span_fit_C)
@@ -63,24 +64,24 @@ class ChordLaw:
     def semi_span_m(self) -> float:
         return self.A
 
-    def y_of_section(self, s):
+    def y_of_section(self, s: float | np.ndarray) -> float | np.ndarray:
         """Eq 3.3: distance from the root of section s, m."""
         return self.A * np.sin(self.B * np.asarray(s, dtype=float) + self.C)
 
-    def section_of_y(self, y_m):
+    def section_of_y(self, y_m: float | np.ndarray) -> float | np.ndarray:
         """Inverse of eq 3.3 on [0, A]."""
         ratio = np.clip(np.asarray(y_m, dtype=float) / self.A, 0.0, 1.0)
         return (np.arcsin(ratio) - self.C) / self.B
 
-    def chord_of_section(self, s):
+    def chord_of_section(self, s: float | np.ndarray) -> float | np.ndarray:
         """Eq 3.4: chord of section s, m."""
         return np.polyval(self.poly, np.asarray(s, dtype=float))
 
-    def chord_of_y(self, y_m):
+    def chord_of_y(self, y_m: float | np.ndarray) -> float | np.ndarray:
         """Chord at distance y_m from the root, m (eqs 3.3 and 3.4 combined)."""
         return self.chord_of_section(self.section_of_y(y_m))
 
-    def section_edges(self, strips: int):
+    def section_edges(self, strips: int) -> np.ndarray:
         """Normalised section coordinates of the N+1 strip edges."""
         strips = int(check_range("strips", strips, 4, 100000))
         return 1.0 + self.fit_strip_count * np.arange(strips + 1) / strips

@@ -10,12 +10,16 @@ wing's inertia about its hinge, and the flapping power is P = 2 tau phi_dot.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from aero.errors import check_range
 from aero.flow import held_fixed_strip_air_velocity
 from aero.loads import wing_inertia_force_n
+
+if TYPE_CHECKING:
+    from aero.wing import WingPair
 
 
 @dataclass
@@ -54,11 +58,11 @@ class HeldFixedResult:
     samples_per_cycle: int
 
     @property
-    def fz_total_N(self):
+    def fz_total_N(self) -> np.ndarray:
         return self.fz_aero_N + self.fz_am_N + self.fz_inertia_N
 
     @property
-    def fx_total_N(self):
+    def fx_total_N(self) -> np.ndarray:
         return self.fx_aero_N + self.fx_am_N + self.fx_inertia_N
 
     def cycle_means(self) -> list[dict]:
@@ -76,7 +80,7 @@ class HeldFixedResult:
         return out
 
 
-def held_fixed_forces(wing, speed_mps: float, aoa_rad: float, cycles: int = 1,
+def held_fixed_forces(wing: WingPair, speed_mps: float, aoa_rad: float, cycles: int = 1,
                       samples_per_cycle: int = 200) -> HeldFixedResult:
     """Evaluate ``wing`` (an aero.wing.WingPair) held fixed at V and alpha.
 

@@ -16,7 +16,8 @@ from aero.errors import check_range
 
 
 @njit(cache=True)
-def flap_state(t_s, fourier_a, fourier_b, omega_radps):
+def flap_state(t_s: float, fourier_a: np.ndarray, fourier_b: np.ndarray,
+               omega_radps: float) -> tuple[float, float, float]:
     """(phi_w, phi_w_dot, phi_w_ddot) of eq 3.1 at one time, rad, rad/s, rad/s^2.
 
     fourier_a: (a0, a1, ..., an); fourier_b: (b1, ..., bn); float arrays.
@@ -39,7 +40,8 @@ def flap_state(t_s, fourier_a, fourier_b, omega_radps):
 
 
 @njit(cache=True)
-def _flap_state_array(t_s, fourier_a, fourier_b, omega_radps, out):
+def _flap_state_array(t_s: np.ndarray, fourier_a: np.ndarray, fourier_b: np.ndarray, omega_radps: float,
+                      out: np.ndarray) -> None:
     for i in range(t_s.shape[0]):
         out[0, i], out[1, i], out[2, i] = flap_state(t_s[i], fourier_a, fourier_b, omega_radps)
 
@@ -77,7 +79,7 @@ class FlapKinematics:
     def b_array(self) -> np.ndarray:
         return np.asarray(self.fourier_b_rad, dtype=float)
 
-    def state(self, t_s):
+    def state(self, t_s: float | np.ndarray) -> tuple[float, float, float] | tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(phi_w, phi_w_dot, phi_w_ddot) at t_s (scalar or array, same shape)."""
         t = np.asarray(t_s, dtype=float)
         out = np.empty((3, t.size))
@@ -86,19 +88,19 @@ class FlapKinematics:
             return float(out[0, 0]), float(out[1, 0]), float(out[2, 0])
         return tuple(o.reshape(t.shape) for o in out)
 
-    def angle_rad(self, t_s):
+    def angle_rad(self, t_s: float | np.ndarray) -> float | np.ndarray:
         """phi_w(t), rad. Same shape as t_s."""
         return self.state(t_s)[0]
 
-    def rate_radps(self, t_s):
+    def rate_radps(self, t_s: float | np.ndarray) -> float | np.ndarray:
         """d phi_w / dt, rad/s."""
         return self.state(t_s)[1]
 
-    def accel_radps2(self, t_s):
+    def accel_radps2(self, t_s: float | np.ndarray) -> float | np.ndarray:
         """d2 phi_w / dt2, rad/s^2."""
         return self.state(t_s)[2]
 
-    def phase(self, t_s):
+    def phase(self, t_s: float | np.ndarray) -> float | np.ndarray:
         """Cycle phase t/T in [0, 1)."""
         return np.mod(np.asarray(t_s, dtype=float) * self.freq_hz, 1.0)
 

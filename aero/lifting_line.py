@@ -24,10 +24,16 @@ N..2N-1 the right wing (root to tip); ``left_root_to_tip`` and
 """
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
 import numpy as np
 from threadpoolctl import threadpool_limits
 
 from aero.errors import check_range
+
+if TYPE_CHECKING:
+    from aero.geometry import StripGeometry
 
 TWO_PI = 2.0 * np.pi
 
@@ -67,7 +73,7 @@ class LiftingLine:
             used by the per-step kernel
     """
 
-    def __init__(self, semi_span_m: float, edges_m, chord_m, lift_slope_per_rad: float = TWO_PI):
+    def __init__(self, semi_span_m: float, edges_m: np.ndarray, chord_m: np.ndarray, lift_slope_per_rad: float = TWO_PI):
         semi = check_range("semi_span_m", semi_span_m, 0.0, 1e3, "m", low_open=True)
         a0 = check_range("lift_slope_per_rad", lift_slope_per_rad, 0.0, 100.0, "1/rad", low_open=True)
         edges = np.asarray(edges_m, dtype=float)
@@ -109,7 +115,7 @@ class LiftingLine:
         self.W_halves = mirror_halves(self.W)
 
     @classmethod
-    def from_chord(cls, semi_span_m: float, chord_of_y, strips_per_wing: int = 50,
+    def from_chord(cls, semi_span_m: float, chord_of_y: Callable[[np.ndarray], np.ndarray], strips_per_wing: int = 50,
                    lift_slope_per_rad: float = TWO_PI) -> LiftingLine:
         """Lifting line with uniform Glauert spacing and chord from ``chord_of_y``.
 
@@ -124,7 +130,7 @@ class LiftingLine:
         return cls(semi_span_m, edges, chord, lift_slope_per_rad)
 
     @classmethod
-    def from_strips(cls, strips, lift_slope_per_rad: float = TWO_PI) -> LiftingLine:
+    def from_strips(cls, strips: StripGeometry, lift_slope_per_rad: float = TWO_PI) -> LiftingLine:
         """Lifting line on the strips of :class:`aero.geometry.StripGeometry`."""
         return cls(strips.semi_span_m, strips.edges_m, strips.chord_m, lift_slope_per_rad)
 
@@ -132,7 +138,8 @@ class LiftingLine:
     def span_m(self) -> float:
         return 2.0 * self.semi_span_m
 
-    def solve(self, alpha_geo_rad, speed_mps):
+    def solve(self, alpha_geo_rad: float | np.ndarray,
+              speed_mps: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Circulation and induced angle for geometric AoA and local speed.
 
         alpha_geo_rad, speed_mps: (2N,) arrays or scalars, rad and m/s, at the
@@ -148,7 +155,8 @@ class LiftingLine:
             alpha_i = np.where(speed > 0.0, w / speed, 0.0)
         return gamma, alpha_i
 
-    def fourier_coefficients(self, alpha_geo_rad, speed_mps, reference_speed_mps: float):
+    def fourier_coefficients(self, alpha_geo_rad: float | np.ndarray, speed_mps: float | np.ndarray,
+                             reference_speed_mps: float) -> np.ndarray:
         """The A_n of the circulation series for reference speed U, (2N,)."""
         n2 = self.y_m.size
         rhs = (np.broadcast_to(np.asarray(alpha_geo_rad, dtype=float), (n2,))

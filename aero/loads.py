@@ -29,7 +29,8 @@ QUARTER_PI = 0.25 * math.pi
 
 
 @njit(cache=True)
-def twist_at_stations(phi_rad, w_down, phi_down, table_down, phi_up, table_up, out):
+def twist_at_stations(phi_rad: float, w_down: float, phi_down: np.ndarray, table_down: np.ndarray,
+                      phi_up: np.ndarray, table_up: np.ndarray, out: np.ndarray) -> None:
     """theta_gt at all stations for flap angle phi_rad, blended by w_down.
 
     phi_*: (nphi,) ascending grids; table_*: (nphi, n) twist at the stations
@@ -58,7 +59,8 @@ def twist_at_stations(phi_rad, w_down, phi_down, table_down, phi_up, table_up, o
 
 
 @njit(cache=True)
-def mirror_matvec2(G_halves, W_halves, x, g_out, w_out):
+def mirror_matvec2(G_halves: np.ndarray, W_halves: np.ndarray, x: np.ndarray, g_out: np.ndarray,
+                   w_out: np.ndarray) -> None:
     """g_out = G x and w_out = W x from the mirror blocks of G and W.
 
     G_halves, W_halves: (2, N, N) from aero.lifting_line.mirror_halves, each
@@ -90,8 +92,10 @@ def mirror_matvec2(G_halves, W_halves, x, g_out, w_out):
 
 
 @njit(cache=True)
-def strip_loads(u_x, u_z, twist_rad, G_halves, W_halves, chord_m, width_m, rho, cd0, hddot_mps2,
-                f_x, f_z, am_z, gamma, alpha_i, alpha_e, speed):
+def strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray, G_halves: np.ndarray,
+                W_halves: np.ndarray, chord_m: np.ndarray, width_m: np.ndarray, rho: float, cd0: float,
+                hddot_mps2: np.ndarray, f_x: np.ndarray, f_z: np.ndarray, am_z: np.ndarray, gamma: np.ndarray,
+                alpha_i: np.ndarray, alpha_e: np.ndarray, speed: np.ndarray) -> None:
     """Loads on all 2N lifting-line stations, each in its wing frame.
 
     Inputs, (2N,): u_x, u_z air velocity [m/s], twist_rad [rad], chord_m,
@@ -130,7 +134,8 @@ def strip_loads(u_x, u_z, twist_rad, G_halves, W_halves, chord_m, width_m, rho, 
 
 
 @njit(cache=True)
-def tail_lift(u_x, u_z, rho, area_m2, cl0, cla_per_rad, wake_factor, out):
+def tail_lift(u_x: float, u_z: float, rho: float, area_m2: float, cl0: float, cla_per_rad: float,
+              wake_factor: float, out: np.ndarray) -> float:
     """Tail lift (eqs 5.11, 5.12) in the tail frame; returns the tail angle.
 
     (u_x, u_z): air velocity at the tail's aerodynamic centre in the tail
@@ -154,7 +159,7 @@ def tail_lift(u_x, u_z, rho, area_m2, cl0, cla_per_rad, wake_factor, out):
 
 
 @njit(cache=True)
-def fuselage_drag(u, rho, drag_area_m2, out):
+def fuselage_drag(u: np.ndarray, rho: float, drag_area_m2: float, out: np.ndarray) -> None:
     """Fuselage drag (eq 5.1) along the air velocity u (3,) relative to it, N."""
     v = math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])
     q = 0.5 * rho * v * drag_area_m2
@@ -162,6 +167,7 @@ def fuselage_drag(u, rho, drag_area_m2, out):
         out[i] = q * u[i]
 
 
-def wing_inertia_force_n(wing_mass_kg, cg_from_hinge_m, phi_ddot_radps2):
+def wing_inertia_force_n(wing_mass_kg: float, cg_from_hinge_m: float,
+                         phi_ddot_radps2: float | np.ndarray) -> float | np.ndarray:
     """Eq 3.18: F_zwi = -m_w r phi_w_ddot, per wing, N (rigid-body mode only)."""
     return -wing_mass_kg * cg_from_hinge_m * np.asarray(phi_ddot_radps2)

@@ -22,6 +22,7 @@ from __future__ import annotations
 import csv
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
@@ -29,12 +30,15 @@ from numba import njit
 from aero.errors import ParameterError
 from aero.flow import held_fixed_strip_air_velocity, inflow_angle_rad
 
+if TYPE_CHECKING:
+    from aero.kinematics import FlapKinematics
+
 DOWN, UP = 0, 1
 STROKE_NAMES = ("down", "up")
 
 
 @njit(cache=True)
-def downstroke_weight(phase, top_phase, bottom_phase, blend_fraction):
+def downstroke_weight(phase: float, top_phase: float, bottom_phase: float, blend_fraction: float) -> float:
     """Weight of the downstroke table at cycle phase t/T (scalar), in [0, 1].
 
     1 inside the downstroke (top -> bottom reversal), 0 inside the upstroke,
@@ -60,7 +64,7 @@ class StrokeTable:
     theta_rad: np.ndarray
 
 
-def _bilinear_weights(grid: np.ndarray, x: np.ndarray, name: str):
+def _bilinear_weights(grid: np.ndarray, x: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarray]:
     x = np.asarray(x, dtype=float)
     tol = 1e-12 * max(1.0, float(np.max(np.abs(grid))))
     if np.any(x < grid[0] - tol) or np.any(x > grid[-1] + tol) or np.any(~np.isfinite(x)):
@@ -74,7 +78,7 @@ def _bilinear_weights(grid: np.ndarray, x: np.ndarray, name: str):
 class TwistTable:
     """Per-stroke twist tables with the stroke-reversal blend."""
 
-    def __init__(self, down: StrokeTable, up: StrokeTable, reversal_phases=(0.0, 0.5),
+    def __init__(self, down: StrokeTable, up: StrokeTable, reversal_phases: tuple[float, float] = (0.0, 0.5),
                  blend_fraction: float = 0.0):
         self.strokes = (down, up)
         self.top_phase, self.bottom_phase = (float(p) for p in reversal_phases)
@@ -86,7 +90,7 @@ class TwistTable:
             raise ParameterError(f"twist.blend_fraction: must be in [0, {shortest:.3f}) (the shorter stroke's "
                              f"share of the cycle), got {self.blend_fraction:g}")
 
-    def query(self, stroke: int, phi_rad, y_m):
+    def query(self, stroke: int, phi_rad: float | np.ndarray, y_m: float | np.ndarray) -> np.ndarray:
         """Bilinear theta_gt of one stroke at (phi_rad, y_m) (broadcast), rad."""
         tab = self.strokes[stroke]
         phi, y = np.broadcast_arrays(np.asarray(phi_rad, float), np.asarray(y_m, float))
@@ -96,7 +100,7 @@ class TwistTable:
         return ((1 - ti) * (1 - tj) * th[i, j] + ti * (1 - tj) * th[i + 1, j]
                 + (1 - ti) * tj * th[i, j + 1] + ti * tj * th[i + 1, j + 1])
 
-    def downstroke_weight(self, phase):
+    def downstroke_weight(self, phase: float | np.ndarray) -> float | np.ndarray:
         """Weight of the downstroke table at cycle phase t/T, in [0, 1].
 
         1 inside the downstroke, 0 inside the upstroke, linear ramps of width
@@ -107,7 +111,8 @@ class TwistTable:
              for x in p.ravel()]
         return np.asarray(w).reshape(p.shape) if p.ndim else w[0]
 
-    def blended(self, phase, phi_rad, y_m):
+    def blended(self, phase: float | np.ndarray, phi_rad: float | np.ndarray,
+                y_m: float | np.ndarray) -> float | np.ndarray:
         """theta_gt at phase, phi_w and y with the reversal blend, rad."""
         w = self.downstroke_weight(phase)
         return w * self.query(DOWN, phi_rad, y_m) + (1 - w) * self.query(UP, phi_rad, y_m)
@@ -124,7 +129,7 @@ class TwistTable:
                 raise ParameterError(f"twist table: {name}stroke y range [{tab.y_m[0]:g}, {tab.y_m[-1]:g}] m "
                                  f"does not cover the wing [0, {y_max:g}] m")
 
-    def at_stations(self, station_y_m):
+    def at_stations(self, station_y_m: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
         """Each stroke's table resampled to stations: (phi grids, (nphi, n) tables).
 
         Linear in y at the station positions, so that interpolating the
@@ -138,7 +143,7 @@ class TwistTable:
         return out
 
 
-def _stroke_samples(kin, stroke: int, samples: int):
+def _stroke_samples(kin: FlapKinematics, stroke: int, samples: int) -> tuple[np.ndarray, np.ndarray]:
     """phi and phi_dot over one stroke of ``kin``, sorted by phi ascending."""
     top, bot = kin.reversal_phases()
     start, end = (top, bot) if stroke == DOWN else (bot, top)
@@ -150,9 +155,11 @@ def _stroke_samples(kin, stroke: int, samples: int):
     return phi[order], phi_dot[order]
 
 
-def prescribed_twist(kin_design, station_y_m, design_speed_mps, design_aoa_rad,
-                     root_tip_aoa_rad, compliance, semi_span_m, phi_points=41,
-                     blend_fraction=0.0) -> TwistTable:
+def prescribed_twist(kin_design: FlapKinematics, station_y_m: np.ndarray, design_speed_mps: float,
+                     design_aoa_rad: float,
+                     root_tip_aoa_rad: tuple[tuple[float, float], tuple[float, float]],
+                     compliance: float, semi_span_m: float, phi_points: int = 41,
+                     blend_fraction: float = 0.0) -> TwistTable:
     """Twist table from a prescribed sectional AoA (thesis section 3.4.1).
 
     kin_design: FlapKinematics at the design frequency.
@@ -180,7 +187,8 @@ def prescribed_twist(kin_design, station_y_m, design_speed_mps, design_aoa_rad,
 CSV_COLUMNS = ("stroke", "phi_w_rad", "y_m", "theta_gt_rad")
 
 
-def read_twist_csv(path, reversal_phases, blend_fraction=0.0) -> TwistTable:
+def read_twist_csv(path: str | Path, reversal_phases: tuple[float, float],
+                   blend_fraction: float = 0.0) -> TwistTable:
     """A measured twist table from CSV (columns: stroke, phi_w_rad, y_m, theta_gt_rad).
 
     stroke is 'down' or 'up'; each stroke must fill a full (phi_w, y) grid.
@@ -192,7 +200,8 @@ def read_twist_csv(path, reversal_phases, blend_fraction=0.0) -> TwistTable:
         reader = csv.DictReader(fh)
         cols = tuple(c.strip() for c in (reader.fieldnames or ()))
         if cols != CSV_COLUMNS:
-            raise ParameterError(f"twist CSV {path.name}: columns must be {','.join(CSV_COLUMNS)}, got {','.join(cols) or 'none'}")
+            raise ParameterError(f"twist CSV {path.name}: columns must be {','.join(CSV_COLUMNS)}, "
+                                 f"got {','.join(cols) or 'none'}")
         rows = {DOWN: [], UP: []}
         for n, row in enumerate(reader, start=2):
             stroke = row["stroke"].strip().lower()
@@ -220,7 +229,7 @@ def read_twist_csv(path, reversal_phases, blend_fraction=0.0) -> TwistTable:
     return TwistTable(tables[0], tables[1], reversal_phases, blend_fraction)
 
 
-def write_twist_csv(table: TwistTable, path) -> None:
+def write_twist_csv(table: TwistTable, path: str | Path) -> None:
     """Write a TwistTable in the CSV layout read by :func:`read_twist_csv`."""
     with Path(path).open("w", newline="") as fh:
         w = csv.writer(fh)

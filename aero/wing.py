@@ -62,7 +62,8 @@ class WingPair:
                                 self.phi_up, self.table_up, out)
         return out
 
-    def evaluate(self, u_x, u_z, twist_rad, phi_ddot_radps2):
+    def evaluate(self, u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray,
+                 phi_ddot_radps2: float) -> dict[str, np.ndarray]:
         """Strip loads for station air velocities (u_x, u_z) in the wing frames.
 
         Returns a dict of arrays: f_aero, f_am (2N, 2) forces (x, z) [N] in

@@ -5,13 +5,12 @@ Reference numbers are taken from the thesis text (../shared/seed/, eqs 3.1-3.4,
 """
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from fwuav_mj.vehicle import default_vehicle_path, load_vehicle
+from fwuav_mj.vehicle import default_vehicle_path, load_vehicle, writer
 
 # Thesis eq 3.1 (rad): a0, a1, b1, a2, b2, a3, b3.
 THESIS_A = (-0.009228, 0.4244, 0.0668, -0.01609)   # a0, a1, a2, a3
@@ -72,52 +71,19 @@ def thesis_chord_of_y(y):
 
 def edit_line(text: str, section: str, key: str, new_line: str | None) -> str:
     """Replace the line ``key = ...`` of ``[section]`` by new_line (None: delete)."""
-    out, cur, done = [], None, False
-    for line in text.splitlines(keepends=True):
-        m = re.match(r"\s*\[([^\]]+)\]\s*(#.*)?$", line)
-        if m:
-            cur = m.group(1).strip()
-        elif cur == section and re.match(rf"\s*{re.escape(key)}\s*=", line):
-            done = True
-            if new_line is not None:
-                out.append(new_line.rstrip("\n") + "\n")
-            continue
-        out.append(line)
-    if not done:
-        raise KeyError(f"[{section}] {key} not in the vehicle file")
-    return "".join(out)
+    if new_line is None:
+        return writer.delete_param(text, f"{section}.{key}")
+    return writer.insert_line(writer.delete_param(text, f"{section}.{key}"), section, new_line)
 
 
 def edit_field(text: str, section: str, key: str, field: str, new_text: str) -> str:
     """Set ``field = new_text`` (raw TOML) inside the inline table of [section] key."""
-    out, cur, done = [], None, False
-    pat = re.compile(rf'({field}\s*=\s*)(\[[^\]]*\]|"[^"]*"|[^,}}]+)')
-    for line in text.splitlines(keepends=True):
-        m = re.match(r"\s*\[([^\]]+)\]\s*(#.*)?$", line)
-        if m:
-            cur = m.group(1).strip()
-        elif cur == section and re.match(rf"\s*{re.escape(key)}\s*=", line):
-            line, n = pat.subn(lambda mm: mm.group(1) + new_text, line, count=1)
-            assert n == 1, f"no field {field} in [{section}] {key}"
-            done = True
-        out.append(line)
-    if not done:
-        raise KeyError(f"[{section}] {key} not in the vehicle file")
-    return "".join(out)
+    return writer.set_fields(text, f"{section}.{key}", **{field: writer.Raw(new_text)})
 
 
 def insert_after_header(text: str, section: str, new_line: str) -> str:
     """Insert new_line right after the [section] header."""
-    out, done = [], False
-    for line in text.splitlines(keepends=True):
-        out.append(line)
-        m = re.match(r"\s*\[([^\]]+)\]\s*(#.*)?$", line)
-        if m and m.group(1).strip() == section and not done:
-            out.append(new_line.rstrip("\n") + "\n")
-            done = True
-    if not done:
-        raise KeyError(f"[{section}] not in the vehicle file")
-    return "".join(out)
+    return writer.insert_line(text, section, new_line)
 
 
 @pytest.fixture(scope="session")

@@ -5,7 +5,8 @@ import shutil
 
 from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.simulation import Simulation
-from fwuav_mj.studies.calibration import FREE, errors_and_met, thesis_targets, write_values
+from fwuav_mj.studies.calibration import FREE, errors_and_met, thesis_targets
+from fwuav_mj.vehicle.writer import write_calibrated
 from fwuav_mj.vehicle import load_vehicle
 
 
@@ -34,8 +35,8 @@ def test_calibrated_values_are_sourced_and_inside_bounds():
         assert p.bounds[0] <= p.estimate <= p.bounds[1]
 
 
-def test_write_values_round_trip(tmp_path):
-    """write_values puts new values into a copy of the vehicle file, keeping
+def test_write_calibrated_round_trip(tmp_path):
+    """write_calibrated puts new values into a copy of the vehicle file, keeping
     its layout, bounds and starting estimates, also when written twice (a
     re-calibration); the file loads back with them."""
     src = load_vehicle().path
@@ -43,8 +44,8 @@ def test_write_values_round_trip(tmp_path):
     shutil.copy(src, dst)
     before = load_vehicle(dst)
     new = {"wing.profile_drag_coeff": 0.0123, "twist.compliance": 0.5}
-    write_values(dst, {k: 0.011 if "drag" in k else 0.3 for k in new}, before, "fwuav calibrate")
-    write_values(dst, new, load_vehicle(dst), "fwuav calibrate")   # a second calibration keeps the estimates
+    write_calibrated(dst, {k: 0.011 if "drag" in k else 0.3 for k in new}, before, "fwuav calibrate")
+    write_calibrated(dst, new, load_vehicle(dst), "fwuav calibrate")   # a second calibration keeps the estimates
     after = load_vehicle(dst)
     for k, v in new.items():
         assert after.params[k].value == v

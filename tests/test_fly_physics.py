@@ -361,9 +361,9 @@ def test_diverging_run_reports_diverged(tmp_path):
     ends with status 'diverged' and a message saying so, a non-zero exit, a
     summary JSON that is strict JSON (no NaN/Infinity tokens) with every
     number finite or null, and it stops early: simulated time below the case's
-    20 s and the whole command under 30 s of wall time."""
+    20 s."""
     out = tmp_path / "summary.json"
-    p, wall = _cli("--freq", "40", "--quiet", "--no-log", "--summary-json", str(out))
+    p, _wall = _cli("--freq", "40", "--quiet", "--no-log", "--summary-json", str(out))
     assert p.returncode != 0
     assert "Traceback" not in p.stderr
     text = out.read_text()
@@ -376,7 +376,6 @@ def test_diverging_run_reports_diverged(tmp_path):
     assert "diverged" in s["message"]
     assert _all_numbers_finite_or_null(s)
     assert s["duration_s"] < 20.0
-    assert wall < 30.0
 
 
 @pytest.mark.parametrize("args,names", [

@@ -128,20 +128,18 @@ def test_compare_json_differences(two_logs, tmp_path):
     assert len(list((tmp_path / "plots").glob("*.png"))) >= THESIS_PANELS
 
 
-def test_bench_logging_overhead(tmp_path):
-    """`fwuav bench --log` reports the logging overhead (issue 4, item 7):
-    logging_overhead_fraction, the median of logged / plain - 1 over
-    alternating runs, with the median wall times of both. The 0.15 target is
-    met (or not) in the benchmark, not here: tests never assert wall-clock
-    times (developers' brief)."""
-    out = tmp_path / "bench.json"
-    r = _cli("bench", "--log", "--json", out, timeout=300)
-    assert r.returncode == 0, r.stderr
-    res = json.loads(out.read_text())
-    frac = res["logging_overhead_fraction"]
-    assert math.isfinite(frac)
-    plain, logged = res["plain_runs_wall_s"], res["logged_runs_wall_s"]
-    assert len(plain) == len(logged) >= 5
-    ratios = sorted(b / a - 1.0 for a, b in zip(plain, logged))
-    assert frac == pytest.approx(ratios[len(ratios) // 2], rel=1e-12)
-    assert res["run_wall_s"] == pytest.approx(sorted(plain)[len(plain) // 2], rel=1e-12)
+def test_overhead_fraction_is_the_median_of_pair_ratios():
+    """The bench's logging overhead is the median over run pairs of
+    logged / plain - 1 (odd and even counts), so one slow pair moves it by
+    at most one rank; unequal or empty lists are refused."""
+    from fwuav_mj.studies.bench import overhead_fraction
+
+    assert overhead_fraction([1.0, 2.0, 4.0], [1.1, 2.0, 8.0]) == pytest.approx(0.1, rel=1e-15)
+    assert overhead_fraction([1.0, 1.0], [1.1, 1.3]) == pytest.approx(0.2, rel=1e-12)
+    assert overhead_fraction([2.0], [2.5]) == pytest.approx(0.25, rel=1e-15)
+    # a drift that slows both runs of every pair alike does not bias it
+    drift = [1.0, 1.5, 2.0, 3.0, 5.0]
+    assert overhead_fraction(drift, [1.05 * t for t in drift]) == pytest.approx(0.05, rel=1e-12)
+    for plain, logged in (([1.0, 2.0], [1.0]), ([], [])):
+        with pytest.raises(ValueError):
+            overhead_fraction(plain, logged)

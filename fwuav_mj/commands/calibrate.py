@@ -26,7 +26,8 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from fwuav_mj.studies.calibration import TOLERANCES, calibrate, write_values
+    from fwuav_mj.studies.calibration import TOLERANCES, calibrate
+    from fwuav_mj.vehicle.writer import write_calibrated
     from fwuav_mj.vehicle import default_vehicle_path, load_vehicle
 
     path = args.vehicle or default_vehicle_path()
@@ -48,7 +49,7 @@ def run(args) -> int:
     if res.binding:
         print(f"at a bound: {', '.join(res.binding)}")
     if args.write:
-        write_values(path, res.values, vehicle, "fwuav calibrate")
+        write_calibrated(path, res.values, vehicle, "fwuav calibrate")
         load_vehicle(path)  # the written file must load
         print(f"wrote {len(res.values)} calibrated values into {path}")
     if args.json:

@@ -102,7 +102,7 @@ class RunBuffers:
         return self._arena.fd
 
     @classmethod
-    def create(cls, n_rows: int, width: int, n_samples: int, n_stations: int) -> "RunBuffers":
+    def create(cls, n_rows: int, width: int, n_samples: int, n_stations: int) -> RunBuffers:
         global _idle
         shapes = ((n_rows, width), (n_samples,), (n_samples, 4, n_stations))
         size = _layout(shapes)[1]
@@ -114,7 +114,7 @@ class RunBuffers:
         return cls(arena.buf, (arena.id, arena.size, shapes), arena)
 
     @classmethod
-    def attach(cls, spec: tuple, fd: int) -> "RunBuffers":
+    def attach(cls, spec: tuple, fd: int) -> RunBuffers:
         """The writer's side: map ``spec`` read-only from the received
         descriptor ``fd`` (closed here), or reuse the mapping of the same
         arena from the previous run."""

@@ -15,10 +15,21 @@ import numpy as np
 
 from fwuav_mj.logs.schema import MessageLayout
 from fwuav_mj.sim import layout as L
-from fwuav_mj.sim.derived import (MassModel, attitude_and_air_data, mass_model, column, flap_drive_torque, flap_power,
-                                  flap_rates, moments_about_com, net_force_w, wrenches)
+from fwuav_mj.sim.derived import (
+    MassModel,
+    attitude_and_air_data,
+    column,
+    flap_drive_torque,
+    flap_power,
+    flap_rates,
+    mass_model,
+    moments_about_com,
+    net_force_w,
+    wrenches,
+)
 from fwuav_mj.sim.frames import axis_angle_quats, quat_mul_batch, world_to_body_batch
 from fwuav_mj.sim.recorder import SLICES
+
 
 @dataclass(frozen=True)
 class LogContext:

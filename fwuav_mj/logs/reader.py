@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 from mcap.exceptions import McapError
-from mcap.stream_reader import StreamReader
 from mcap.records import Attachment, Channel, Footer, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
 from mcap_protobuf.decoder import DecoderFactory
 
 from fwuav_mj.errors import InputError

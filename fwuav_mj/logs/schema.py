@@ -11,7 +11,7 @@ protobuf itself from the schema stored in the file.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
@@ -51,7 +51,7 @@ MESSAGES = {
 }
 
 
-@lru_cache(maxsize=None)
+@cache
 def file_descriptor() -> descriptor_pb2.FileDescriptorProto:
     fd = descriptor_pb2.FileDescriptorProto(name=FILE_NAME, package=PACKAGE, syntax="proto3")
     for name, fields in MESSAGES.items():
@@ -63,7 +63,7 @@ def file_descriptor() -> descriptor_pb2.FileDescriptorProto:
     return fd
 
 
-@lru_cache(maxsize=None)
+@cache
 def _pool():
     pool = descriptor_pool.DescriptorPool()
     pool.Add(file_descriptor())
@@ -106,7 +106,7 @@ class MessageLayout:
     header: np.ndarray      # (size,) uint8 with tags and lengths, zeros elsewhere
 
     @classmethod
-    def build(cls, name: str, **lengths) -> "MessageLayout":
+    def build(cls, name: str, **lengths) -> MessageLayout:
         fields, chunks, offsets, pos = [], [], {}, 0
         for number, (field, length) in enumerate(MESSAGES[name], start=1):
             n = lengths[length] if isinstance(length, str) else length

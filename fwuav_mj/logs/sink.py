@@ -146,8 +146,8 @@ def serve(stream, ack, fd_socket) -> None:
     # Import now what the first file needs, while the parent builds its model.
     import foxglove  # noqa: F401
 
-    import fwuav_mj.logs.foxglove  # noqa: F401
     import fwuav_mj.logs.encode  # noqa: F401
+    import fwuav_mj.logs.foxglove  # noqa: F401
     from fwuav_mj.logs.buffers import RunBuffers
     sink = None
     try:

@@ -31,19 +31,19 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from numba import njit
 from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap_protobuf.schema import build_file_descriptor_set
+from numba import njit
 
 from fwuav_mj import __version__
-from fwuav_mj.sim import kernel as K
-from fwuav_mj.logs.foxglove import scene_update
+from fwuav_mj.logs.buffers import RunBuffers
 from fwuav_mj.logs.encode import LogContext
+from fwuav_mj.logs.foxglove import scene_update
 from fwuav_mj.logs.schema import schema_data
 from fwuav_mj.logs.sink import McapSink, ProcessSink
+from fwuav_mj.sim import kernel as K
 from fwuav_mj.sim.recorder import WIDTH
-from fwuav_mj.logs.buffers import RunBuffers
 
 LIBRARY = f"fwuav-mj {__version__}"
 TOPICS = {"/state": "State", "/wings": "Wings", "/wings/strips": "WingStrips", "/tail": "Tail",
@@ -51,7 +51,7 @@ TOPICS = {"/state": "State", "/wings": "Wings", "/wings/strips": "WingStrips", "
 FOXGLOVE_TOPICS = {"/tf": FrameTransforms, "/scene": SceneUpdate}
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def git_commit(path: Path) -> str | None:
     """The repository's HEAD commit (with '-dirty' if modified), or None."""
     try:
@@ -75,7 +75,7 @@ def versions() -> dict:
 
 
 def default_log_path(case: str | None, logs_dir: str | Path = "logs") -> Path:
-    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    stamp = _dt.datetime.now(_dt.UTC).strftime("%Y%m%dT%H%M%SZ")
     return Path(logs_dir) / f"{case or 'flight'}-{stamp}.mcap"
 
 
@@ -123,7 +123,7 @@ class FlightLogger:
         self.finished = False
         self.write_time_s = 0.0  # wall time spent encoding and writing
 
-    def __enter__(self) -> "FlightLogger":
+    def __enter__(self) -> FlightLogger:
         return self
 
     def __exit__(self, exc_type, exc, tb) -> bool:
@@ -141,7 +141,7 @@ class FlightLogger:
                   for k, p in v.params.items()}
         repo = Path(__file__).resolve().parent.parent
         start = dict(
-            start_time_utc=_dt.datetime.now(_dt.timezone.utc).isoformat(),
+            start_time_utc=_dt.datetime.now(_dt.UTC).isoformat(),
             case=str(sim.config.case),
             config=json.dumps(sim.config.to_dict()),
             overrides=json.dumps(extra.get("overrides", {})),
@@ -245,7 +245,7 @@ class FlightLogger:
             if not_logged:
                 status, message = "error", "the run was not given observer=logger: no samples were logged"
             self.sink.metadata("run_end", dict(
-                end_time_utc=_dt.datetime.now(_dt.timezone.utc).isoformat(), status=str(status),
+                end_time_utc=_dt.datetime.now(_dt.UTC).isoformat(), status=str(status),
                 message=str(message or summary.get("message", "")), summary=json.dumps(summary)))
             self.sink.finish()
             finished_ok = True

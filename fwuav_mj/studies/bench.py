@@ -9,11 +9,15 @@ aero_step_ratio is their ratio. realtime_factor: simulated seconds per wall seco
 from __future__ import annotations
 
 import time
+from pathlib import Path
+from statistics import median
 
 import mujoco
 
+from fwuav_mj.flight import fly_simulation
 from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.simulation import Simulation
+from fwuav_mj.vehicle import Vehicle
 
 
 def _block_us(sim: Simulation, steps: int, with_aero: bool) -> float:
@@ -44,48 +48,49 @@ def _stepping_us(sim: Simulation, steps: int, repeats: int) -> tuple[float, floa
     return off, on
 
 
-def logging_overhead(sim: Simulation, log_dir, pairs: int = 9) -> dict:
+def overhead_fraction(plain_s: list[float], logged_s: list[float]) -> float:
+    """Median over run pairs of (logged / plain - 1): a slow drift of the
+    machine's speed affects both runs of a pair alike, so it does not bias
+    the median."""
+    if len(plain_s) != len(logged_s) or not plain_s:
+        raise ValueError("overhead_fraction: need as many logged as plain runs, at least one")
+    return median(b / a - 1.0 for a, b in zip(plain_s, logged_s))
+
+
+def logging_overhead(sim: Simulation, log_dir: str | Path, pairs: int = 9) -> dict:
     """Wall time of the whole run with its MCAP log against without.
 
-    The logged time counts everything logging adds: the logger's start
+    Both go through fwuav_mj.flight.fly_simulation, as ``fwuav fly`` does;
+    the logged time counts everything logging adds: the logger's start
     (metadata, attachments), the run, and waiting for the writer to finish
-    the file. Runs alternate plain / logged; the fraction is the median over
-    the pairs of (logged / plain - 1), which a slow drift of the machine's
-    speed does not bias.
+    the file. Runs alternate plain / logged (overhead_fraction).
     """
-    from pathlib import Path
-    from statistics import median
-
+    from fwuav_mj.flight import LogOptions, fly_simulation
     from fwuav_mj.logs.sink import prestart
-    from fwuav_mj.logs.writer import FlightLogger
 
     prestart()   # as fwuav fly does, before the model is built
     plain, logged = [], []
     for k in range(pairs):
-        sim.reset()
-        t0 = time.perf_counter()
-        sim.run(progress=False)
-        plain.append(time.perf_counter() - t0)
-        sim.reset()
-        t0 = time.perf_counter()
-        logger = FlightLogger(sim, Path(log_dir) / f"bench-{k}.mcap")
-        res = sim.run(progress=False, observer=logger)
-        logger.finish(res)
-        logged.append(time.perf_counter() - t0)
+        for runs, log in ((plain, None), (logged, LogOptions(path=Path(log_dir) / f"bench-{k}.mcap"))):
+            sim.reset()
+            t0 = time.perf_counter()
+            fly_simulation(sim, log)
+            runs.append(time.perf_counter() - t0)
     return dict(run_wall_s=median(plain), logged_run_wall_s=median(logged),
-                logging_overhead_fraction=median(b / a - 1.0 for a, b in zip(plain, logged)),
+                logging_overhead_fraction=overhead_fraction(plain, logged),
                 plain_runs_wall_s=plain, logged_runs_wall_s=logged)
 
 
-def run_bench(vehicle, case: str = "trim-3hz", dt_s: float = 1e-3, steps: int = 2000, repeats: int = 10,
-              log_dir=None, inertia: str = "multibody") -> dict:
+def run_bench(vehicle: Vehicle, case: str = "trim-3hz", dt_s: float = 1e-3, steps: int = 2000, repeats: int = 10,
+              log_dir: str | Path | None = None, inertia: str = "multibody") -> dict:
+    """Every speed measurement of the module docstring, in one run on one model."""
     cfg = FlightConfig.from_case(vehicle, case, dt_s=dt_s, inertia=inertia)
     sim = Simulation(vehicle, cfg)
     sim.run(progress=False)          # warm-up: numba compilation and caches
     off, on = _stepping_us(sim, steps, repeats)
     sim.reset()
     t0 = time.perf_counter()
-    res = sim.run(progress=False)
+    res = fly_simulation(sim)
     wall = time.perf_counter() - t0
     sim.reset()
     kernel_t0 = time.perf_counter()

@@ -2,7 +2,7 @@
 
 Only parameters whose source is an estimate (or an earlier calibration) and
 that have bounds in the vehicle file are tuned, and only inside those bounds
-(DESIGN.md section 7). Two stages:
+(docs/parameters.md, docs/calibration.md). Two stages:
 
 1. Steady balance: bounded least squares (scipy) on the cycle-mean wrench of
    the vehicle held at a target state (fwuav_mj.studies.held_loads): force along and
@@ -20,7 +20,6 @@ The result is reproducible: it starts from each parameter's recorded
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -35,7 +34,7 @@ FREE = (
     "twist.compliance", "wing.profile_drag_coeff", "fuselage.drag_area_m2", "wing.hinge_x_m",
     "tail.lift_slope_per_rad", "tail.wake_factor",
 )
-# Thesis tolerances (issue 3): V within 3 %, angles within 1 deg, |climb| < 0.15 m/s.
+# Thesis tolerances (docs/calibration.md): V within 3 %, angles within 1 deg, |climb| < 0.15 m/s.
 TOLERANCES = dict(mean_airspeed_mps=("rel", 0.03), mean_pitch_deg=("abs", 1.0), mean_aoa_deg=("abs", 1.0),
                   mean_tail_angle_deg=("abs", 1.0), mean_climb_rate_mps=("abs", 0.15))
 REGULARISATION = 0.02
@@ -202,41 +201,3 @@ def _simplex(z0: np.ndarray, step: float = 0.05) -> np.ndarray:
         p[i] = p[i] + step if p[i] + step <= 1.0 else p[i] - step
         pts.append(p)
     return np.array(pts)
-
-
-_VALUE_RE = r"(?P<head>^{key}\s*=\s*\{{\s*value\s*=\s*)(?P<value>[^,]+)(?P<mid>,\s*unit\s*=\s*\"[^\"]*\",\s*source\s*=\s*)\"(?P<source>[^\"]*)\"(?P<tail>.*)$"
-
-
-def write_values(path, values: dict, vehicle, command: str) -> None:
-    """Write calibrated values into a vehicle file in place, keeping its layout.
-
-    Each line becomes value = <new>, source = "calibrated: <command>; was
-    estimate: ...", and keeps its bounds; the starting estimate is kept as
-    ``estimate`` so the calibration stays reproducible.
-    """
-    path = Path(path)
-    lines = path.read_text().splitlines()
-    section = None
-    for i, line in enumerate(lines):
-        m = re.match(r"^\[(.+)\]\s*$", line)
-        if m:
-            section = m.group(1).strip()
-            continue
-        for dotted, value in values.items():
-            sec, key = dotted.split(".", 1)
-            if sec != section:
-                continue
-            mm = re.match(_VALUE_RE.format(key=re.escape(key)), line)
-            if not mm:
-                continue
-            p = vehicle.params[dotted]
-            estimate = p.estimate if p.estimate is not None else p.value
-            reason = p.source
-            if reason.startswith("calibrated:"):
-                reason = reason.split("; from ", 1)[1] if "; from " in reason else reason
-            tail = re.sub(r",\s*estimate\s*=\s*[^,}\s]+\s*", "", mm.group("tail")).rstrip()
-            if tail.endswith("}"):
-                tail = tail[:-1].rstrip() + f", estimate = {estimate!r} }}"
-            lines[i] = (f"{mm.group('head')}{float(value)!r}{mm.group('mid')}"
-                        f"\"calibrated: {command}; from {reason}\"{tail}")
-    path.write_text("\n".join(lines) + "\n")
