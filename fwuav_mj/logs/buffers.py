@@ -90,7 +90,7 @@ class RunBuffers:
     side); the writer maps them with :meth:`attach` from :attr:`spec` and the
     descriptor :attr:`fd`. :meth:`release` after the writer has finished."""
 
-    def __init__(self, buf, spec: tuple, arena: _Arena | None):
+    def __init__(self, buf: mmap.mmap, spec: tuple, arena: _Arena | None):
         self.spec = spec     # (arena id, size, shapes): picklable
         self._arena = arena
         layout, _ = _layout(spec[2])

@@ -9,7 +9,9 @@ process, off the simulation's core.
 """
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -30,6 +32,9 @@ from fwuav_mj.sim.derived import (
 from fwuav_mj.sim.frames import axis_angle_quats, quat_mul_batch, world_to_body_batch
 from fwuav_mj.sim.recorder import SLICES
 
+if TYPE_CHECKING:
+    from fwuav_mj.sim.simulation import Simulation
+
 
 @dataclass(frozen=True)
 class LogContext:
@@ -49,7 +54,7 @@ class LogContext:
     child_frames: tuple
 
     @classmethod
-    def from_sim(cls, sim) -> LogContext:
+    def from_sim(cls, sim: Simulation) -> LogContext:
         ix = sim.index
         return cls(nq=sim.model.nq, n_stations=sim.wing.n_stations, free_qpos=ix.free_qpos,
                    flap_qpos=tuple(int(q) for q in ix.flap_qpos), tail_qpos=ix.tail_qpos, mass=mass_model(sim),
@@ -57,7 +62,7 @@ class LogContext:
                    child_frames=ix.child_frames)
 
 
-def _ns(t_s) -> np.ndarray:
+def _ns(t_s: float | np.ndarray) -> np.ndarray:
     return np.round(np.asarray(t_s) * 1e9).astype(np.int64)
 
 
@@ -88,7 +93,8 @@ def tf_frames(raw: np.ndarray, ctx: LogContext) -> list:
     return frames
 
 
-def encode_batch(ctx: LogContext, layouts: dict, num_raw, tf_raw, strip_t_s, strips):
+def encode_batch(ctx: LogContext, layouts: dict[str, MessageLayout], num_raw: np.ndarray, tf_raw: np.ndarray,
+                 strip_t_s: np.ndarray, strips: np.ndarray) -> list[tuple[str, np.ndarray, np.ndarray | list[bytes]]]:
     """Messages of one batch: [(topic, t_ns (n,), payload)] where payload is an
     (n, size) uint8 array of serialized messages, or for /tf a list of bytes.
 
@@ -116,7 +122,7 @@ def encode_batch(ctx: LogContext, layouts: dict, num_raw, tf_raw, strip_t_s, str
     return out
 
 
-def layouts_for(ctx: LogContext, names) -> dict:
+def layouts_for(ctx: LogContext, names: Iterable[str]) -> dict[str, MessageLayout]:
     return {name: MessageLayout.build(name, nq=ctx.nq, strips=ctx.n_stations) for name in names}
 
 

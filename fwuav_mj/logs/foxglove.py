@@ -19,7 +19,7 @@ from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
 from google.protobuf.timestamp_pb2 import Timestamp
 
 
-def frame_transforms(t_ns, frames) -> list[bytes]:
+def frame_transforms(t_ns: np.ndarray, frames: list[tuple[str, str, np.ndarray, np.ndarray]]) -> list[bytes]:
     """Serialized FrameTransforms, one per time.
 
     t_ns: (n,) log times; frames: [(parent, child, positions (n, 3) m,
@@ -37,7 +37,7 @@ def frame_transforms(t_ns, frames) -> list[bytes]:
     return out
 
 
-def scene_update(model) -> SceneUpdate:
+def scene_update(model: mujoco.MjModel) -> SceneUpdate:
     """One frame-locked SceneUpdate drawing each body's visual geoms (triangles),
     each entity in its body's frame (frame_id = body name)."""
     scene = SceneUpdate()
@@ -60,7 +60,7 @@ def scene_update(model) -> SceneUpdate:
     return scene
 
 
-def geom_triangles(model, g: int):
+def geom_triangles(model: mujoco.MjModel, g: int) -> tuple[np.ndarray, np.ndarray]:
     """Vertices (k, 3) in the body frame and faces (f, 3) of a mesh or capsule geom."""
     R = np.empty(9)
     mujoco.mju_quat2Mat(R, model.geom_quat[g])

@@ -12,12 +12,13 @@ from __future__ import annotations
 import csv
 import json
 import struct
+from collections.abc import Collection, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from mcap.exceptions import McapError
-from mcap.records import Attachment, Channel, Footer, Message, Metadata, Schema
+from mcap.records import Attachment, Channel, Footer, McapRecord, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap_protobuf.decoder import DecoderFactory
 
@@ -76,7 +77,7 @@ class Run:
     def config(self) -> dict:
         return json.loads(self.start.get("config", "{}"))
 
-    def to_npz(self, path) -> Path:
+    def to_npz(self, path: str | Path) -> Path:
         """The numeric topics in one .npz: keys '<topic>/<field>' and '<topic>/t_s'."""
         arrays = {}
         for name, topic in self.topics.items():
@@ -91,7 +92,7 @@ class Run:
         np.savez_compressed(path, **arrays)
         return path
 
-    def to_csv(self, directory) -> list[Path]:
+    def to_csv(self, directory: str | Path) -> list[Path]:
         """One CSV per numeric topic (arrays spread over columns field[i])."""
         out_dir = Path(directory)
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -115,7 +116,7 @@ class Run:
         return paths
 
 
-def read_records(path):
+def read_records(path: str | Path) -> Iterator[McapRecord | tuple[str, str | None]]:
     """Yield the MCAP records of ``path`` in file order (chunks opened), and
     finally ('end', error) with None if the footer was reached or a one-line
     reason where the file stops early."""
@@ -147,7 +148,7 @@ def read_records(path):
         yield ("end", error)
 
 
-def load(path, topics=None) -> Run:
+def load(path: str | Path, topics: Collection[str] | None = None) -> Run:
     """Load an fwuav-mj log (see module docstring). topics: only these."""
     path = Path(path)
     schemas, channels, metadata, attachments = {}, {}, {}, {}
@@ -219,7 +220,7 @@ def transforms(run: Run, child: str) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return np.array(t), np.array(pos), np.array(quat)
 
 
-def recover(src, dst) -> dict:
+def recover(src: str | Path, dst: str | Path) -> dict:
     """Rewrite the readable part of ``src`` as a valid, indexed MCAP at ``dst``.
 
     Every record before the damage is kept (schemas, channels, messages,

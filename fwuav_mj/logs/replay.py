@@ -12,9 +12,18 @@ CPU with Mesa).
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import mujoco
+
+    from fwuav_mj.logs.reader import Run
+
+Panel = tuple[str, str, list[tuple[str, str, tuple[str, ...]]], str]
 
 PANELS = [
     # (file, title, [(topic, field, labels)], y label)
@@ -46,7 +55,8 @@ def _plt():
     return plt
 
 
-def plot_runs(runs: list, labels: list[str], out_dir, panels=PANELS) -> list[Path]:
+def plot_runs(runs: list[Run], labels: list[str], out_dir: str | Path,
+              panels: list[Panel] = PANELS) -> list[Path]:
     """One PNG per panel; several runs are overlaid (compare)."""
     plt = _plt()
     out = Path(out_dir)
@@ -81,7 +91,7 @@ def plot_runs(runs: list, labels: list[str], out_dir, panels=PANELS) -> list[Pat
     return paths
 
 
-def model_from_run(run):
+def model_from_run(run: Run) -> mujoco.MjModel:
     """The flown model stored in the log: the exact binary model (.mjb) when
     present, else the compiled MJCF (numbers rounded to 6 digits)."""
     import tempfile
@@ -100,7 +110,7 @@ def model_from_run(run):
     return mujoco.MjModel.from_xml_string(xml.decode())
 
 
-def repose(model, data, qpos) -> None:
+def repose(model: mujoco.MjModel, data: mujoco.MjData, qpos: np.ndarray) -> None:
     """Put the model at a logged qpos (kinematics only)."""
     import mujoco
     data.qpos[:] = qpos
@@ -108,8 +118,8 @@ def repose(model, data, qpos) -> None:
     mujoco.mj_forward(model, data)
 
 
-def render_video(run, path, fps: int = 30, width: int = 640, height: int = 480, camera: str = "track",
-                 progress=None) -> int:
+def render_video(run: Run, path: str | Path, fps: int = 30, width: int = 640, height: int = 480, camera: str = "track",
+                 progress: Callable[[int, int], None] | None = None) -> int:
     """Render the logged flight to an mp4; returns the number of frames."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     import imageio_ffmpeg

@@ -12,9 +12,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
+
+if TYPE_CHECKING:
+    from google.protobuf.message import Message
 
 PACKAGE = "fwuav"
 FILE_NAME = "fwuav/log.proto"
@@ -70,7 +74,7 @@ def _pool():
     return pool
 
 
-def message_class(name: str):
+def message_class(name: str) -> type[Message]:
     """The protobuf message class fwuav.<name>."""
     return message_factory.GetMessageClass(_pool().FindMessageTypeByName(f"{PACKAGE}.{name}"))
 
@@ -106,7 +110,7 @@ class MessageLayout:
     header: np.ndarray      # (size,) uint8 with tags and lengths, zeros elsewhere
 
     @classmethod
-    def build(cls, name: str, **lengths) -> MessageLayout:
+    def build(cls, name: str, **lengths: int) -> MessageLayout:
         fields, chunks, offsets, pos = [], [], {}, 0
         for number, (field, length) in enumerate(MESSAGES[name], start=1):
             n = lengths[length] if isinstance(length, str) else length

@@ -22,8 +22,16 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING, BinaryIO
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import foxglove
+
+    from fwuav_mj.logs.buffers import RunBuffers
+    from fwuav_mj.logs.encode import LogContext
 
 FLUSH_S = 1.0
 
@@ -37,7 +45,8 @@ class McapSink:
     its channels log to it alone.
     """
 
-    def __init__(self, path: str, library: str, schemas: list, flush_s: float = FLUSH_S, context=None):
+    def __init__(self, path: str, library: str, schemas: list, flush_s: float = FLUSH_S,
+                 context: LogContext | None = None):
         """schemas: [(topic, schema_name, schema_data)], one channel per topic;
         context: a fwuav_mj.logs.encode.LogContext for batch()."""
         import foxglove
@@ -61,11 +70,12 @@ class McapSink:
         self._layouts = None
         self.buffers = None
 
-    def attach_buffers(self, buffers) -> None:
+    def attach_buffers(self, buffers: RunBuffers) -> None:
         """The run's fwuav_mj.logs.buffers.RunBuffers, which batch() reads."""
         self.buffers = buffers
 
-    def batch(self, num_rows: tuple, tf_rows: tuple, strip_samples: tuple) -> None:
+    def batch(self, num_rows: tuple[int, int, int], tf_rows: tuple[int, int, int],
+              strip_samples: tuple[int, int]) -> None:
         """Encode and write new rows of the buffers: num_rows and tf_rows are
         (start, stop, step) of recorder rows at the number and /tf rates,
         strip_samples (start, stop) of strip samples (fwuav_mj.logs.encode)."""
@@ -77,7 +87,7 @@ class McapSink:
                                                  b.rows[slice(*tf_rows)], b.strip_t_s[s], b.strips[s]):
             self.messages(topic, t_ns, payload)
 
-    def messages(self, topic: str, t_ns, payload) -> None:
+    def messages(self, topic: str, t_ns: np.ndarray | list[int], payload: np.ndarray | list[bytes]) -> None:
         """Messages of one topic: t_ns (n,) int log times, payload (n, size) uint8 rows
         or a list of bytes."""
         log = self._raw_log[topic]
@@ -115,7 +125,7 @@ class McapSink:
             os._exit(exit_code)   # no finalizers: they would write the footer
 
 
-def _raw_logger(channel):
+def _raw_logger(channel: foxglove.Channel) -> Callable[[bytes, int, int | None], None]:
     """log(data, log_time_ns, sink_id) of a foxglove Channel: its compiled
     core when the SDK exposes it (``Channel.base``, foxglove-sdk 0.30), whose
     Python wrapper's type checks would cost a microsecond a message."""
@@ -125,7 +135,7 @@ def _raw_logger(channel):
     return lambda data, t, _sink_id: channel.log(data, log_time=t)
 
 
-def _read_exact(stream, n: int) -> bytes | None:
+def _read_exact(stream: BinaryIO, n: int) -> bytes | None:
     buf = bytearray()
     while len(buf) < n:
         chunk = stream.read(n - len(buf))
@@ -135,7 +145,7 @@ def _read_exact(stream, n: int) -> bytes | None:
     return bytes(buf)
 
 
-def serve(stream, ack, fd_socket) -> None:
+def serve(stream: BinaryIO, ack: BinaryIO, fd_socket: socket.socket) -> None:
     """Child side: read length-prefixed pickled (name, args) commands. 'open'
     starts a file, 'attach_buffers' maps the run's shared memory (its
     descriptor arrives on ``fd_socket``), 'finish' ends the file (footer
@@ -215,7 +225,7 @@ class WriterProcess:
     def alive(self) -> bool:
         return self._proc.poll() is None and self.error is None
 
-    def send(self, name, *args, fd: int | None = None):
+    def send(self, name: str, *args: object, fd: int | None = None) -> None:
         """Write one command (and first the descriptor ``fd``, if given). A
         child that has gone is noted (``error``), not raised: the run goes on
         and the log's end reports the failure. An interrupt in the middle of
@@ -245,7 +255,7 @@ class WriterProcess:
         except subprocess.TimeoutExpired:
             pass
 
-    def exit_code(self):
+    def exit_code(self) -> int | None:
         return self._proc.poll()
 
     def wait_finished(self, timeout_s: float) -> None:
@@ -282,7 +292,8 @@ class ProcessSink:
         """The writer process needs POSIX descriptor passing (Linux, macOS)."""
         return os.name == "posix" and hasattr(socket, "send_fds")
 
-    def __init__(self, path: str, library: str, schemas: list, flush_s: float = FLUSH_S, context=None):
+    def __init__(self, path: str, library: str, schemas: list, flush_s: float = FLUSH_S,
+                 context: LogContext | None = None):
         self._w = shared()
         if self._w.busy:
             raise RuntimeError("another log is being written in this process")
@@ -291,25 +302,26 @@ class ProcessSink:
         self.closed = False
         self._w.send("open", self.path, library, schemas, flush_s, context)
 
-    def attach_buffers(self, buffers):
+    def attach_buffers(self, buffers: RunBuffers) -> None:
         self._w.send("attach_buffers", buffers.spec, fd=buffers.fd)
 
-    def batch(self, num_rows, tf_rows, strip_samples):
+    def batch(self, num_rows: tuple[int, int, int], tf_rows: tuple[int, int, int],
+              strip_samples: tuple[int, int]) -> None:
         self._w.send("batch", num_rows, tf_rows, strip_samples)
 
-    def messages(self, topic, t_ns, payload):
+    def messages(self, topic: str, t_ns: np.ndarray | list[int], payload: np.ndarray | list[bytes]) -> None:
         self._w.send("messages", topic, np.asarray(t_ns), payload)
 
-    def metadata(self, name, data):
+    def metadata(self, name: str, data: dict) -> None:
         self._w.send("metadata", name, data)
 
-    def attachment(self, name, media_type, data, time_ns):
+    def attachment(self, name: str, media_type: str, data: bytes, time_ns: int) -> None:
         self._w.send("attachment", name, media_type, data, time_ns)
 
-    def flush(self):
+    def flush(self) -> None:
         self._w.send("flush")
 
-    def finish(self, timeout_s: float = 300.0):
+    def finish(self, timeout_s: float = 300.0) -> None:
         """End the file and wait for the writer. Raises LogWriteError if the
         writer has died or does not answer (it is then stopped)."""
         if self.closed:

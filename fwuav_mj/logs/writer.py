@@ -1,4 +1,4 @@
-"""Write a free-flight run to MCAP (DESIGN.md section 9).
+"""Write a free-flight run to MCAP (docs/logs.md).
 
 One file per run: the resolved configuration and versions as metadata at the
 start, the compiled MJCF and the vehicle file as attachments, then time
@@ -28,6 +28,8 @@ import platform
 import subprocess
 import time
 from pathlib import Path
+from types import TracebackType
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -44,6 +46,10 @@ from fwuav_mj.logs.schema import schema_data
 from fwuav_mj.logs.sink import McapSink, ProcessSink
 from fwuav_mj.sim import kernel as K
 from fwuav_mj.sim.recorder import WIDTH
+
+if TYPE_CHECKING:
+    from fwuav_mj.sim.result import FlightResult
+    from fwuav_mj.sim.simulation import Simulation
 
 LIBRARY = f"fwuav-mj {__version__}"
 TOPICS = {"/state": "State", "/wings": "Wings", "/wings/strips": "WingStrips", "/tail": "Tail",
@@ -90,7 +96,7 @@ class FlightLogger:
     False, or a system without descriptor passing, writes it in this process.
     """
 
-    def __init__(self, sim, path, rate_hz: float = 500.0, strip_rate_hz: float = 100.0,
+    def __init__(self, sim: Simulation, path: str | Path, rate_hz: float = 500.0, strip_rate_hz: float = 100.0,
                  rate_3d_hz: float = 60.0, flush_s: float = 1.0, extra_config: dict | None = None,
                  background: bool = True):
         self.sim = sim
@@ -126,7 +132,8 @@ class FlightLogger:
     def __enter__(self) -> FlightLogger:
         return self
 
-    def __exit__(self, exc_type, exc, tb) -> bool:
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> bool:
         if exc is not None:
             self.abort(f"run failed: {exc_type.__name__}: {exc}")
         else:
@@ -185,7 +192,7 @@ class FlightLogger:
         self.sink.attach_buffers(self.buffers)
         return self.buffers.rows
 
-    def on_step(self, sim) -> None:
+    def on_step(self, sim: Simulation) -> None:
         """Called on every strip sample (stride): keep the strips, and
         send the batch every send_s of wall time."""
         b, k = self.buffers, self._n_strips
@@ -226,7 +233,7 @@ class FlightLogger:
         self.sink.batch((first_num, end, self.every), (first_tf, end, self.every_3d), strips)
 
     # -- end ------------------------------------------------------------------
-    def finish(self, result=None, status: str | None = None, message: str = "") -> None:
+    def finish(self, result: FlightResult | None = None, status: str | None = None, message: str = "") -> None:
         """Write the rest, the end metadata (status, summary) and the index.
 
         Raises fwuav_mj.logs.sink.LogWriteError if the writer process died or
@@ -265,7 +272,7 @@ class FlightLogger:
 
 
 @njit(cache=True)
-def _capture_strips(row, stations, rho):
+def _capture_strips(row: np.ndarray, stations: np.ndarray, rho: float) -> None:
     """One /wings/strips sample from the kernel's station outputs (rows of
     fwuav_mj.sim.kernel): lift per span rho V Gamma, alpha_e, Gamma, twist."""
     for k in range(stations.shape[1]):
@@ -275,7 +282,7 @@ def _capture_strips(row, stations, rho):
         row[3, k] = stations[K.S_TWIST, k]
 
 
-def _qpos_names(model) -> list[str]:
+def _qpos_names(model: mujoco.MjModel) -> list[str]:
     names = [""] * model.nq
     for j in range(model.njnt):
         adr = model.jnt_qposadr[j]

@@ -23,11 +23,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from aero.loads import fuselage_drag, tail_lift, wing_inertia_force_n
 from fwuav_mj.vehicle.mass import rot_y, vehicle_inertia
+
+if TYPE_CHECKING:
+    from aero.wing import WingPair
+    from fwuav_mj.vehicle import Vehicle
 
 D = np.diag([1.0, -1.0, -1.0])   # z-up body axes <-> NED body axes
 
@@ -65,7 +70,7 @@ class RigidBodyReference:
     wing: aero.wing.WingPair at the run's frequency; with_tail; tail_setting_rad.
     """
 
-    def __init__(self, vehicle, wing, with_tail: bool = True, tail_setting_rad: float | None = None):
+    def __init__(self, vehicle: Vehicle, wing: WingPair, with_tail: bool = True, tail_setting_rad: float | None = None):
         self.v = vehicle
         self.wing = wing
         self.with_tail = with_tail
@@ -85,7 +90,7 @@ class RigidBodyReference:
         self.tail_hinge = np.array([-t.arm_m, 0.0, 0.0])
         self.cg_shift_m_per_rad = vehicle.rigid.cg_shift_slope_cm_per_deg * 0.01 * 180.0 / math.pi
 
-    def _loads_zup(self, t: float, v_b: np.ndarray, w_b: np.ndarray):
+    def _loads_zup(self, t: float, v_b: np.ndarray, w_b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Force and moment about the CG in z-up body axes (no gravity)."""
         kin = self.wing.kinematics
         phi, phi_dot, phi_ddot = kin.state(t)
@@ -137,7 +142,7 @@ class RigidBodyReference:
         F += fd
         return F, M
 
-    def _loads_ned(self, t, v_ned, w_ned):
+    def _loads_ned(self, t: float, v_ned: np.ndarray, w_ned: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The one conversion: NED body state in, NED body loads out."""
         F, M = self._loads_zup(t, D @ v_ned, D @ w_ned)
         return D @ F, D @ M

@@ -25,7 +25,7 @@ from mcap.writer import Writer
 
 from fwuav_mj.logs import load
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CLI = [sys.executable, "-m", "fwuav_mj.cli"]
 WRITER_MODULE = "fwuav_mj.logs.sink"
 

@@ -25,7 +25,7 @@ from fwuav_mj.reference.rigid_body import D, RigidBodyReference, r2_body_to_ned
 from fwuav_mj.sim.frames import quat_from_euler, rotation_from_quat
 from fwuav_mj.vehicle.aero_model import wing_pair
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(autouse=True)

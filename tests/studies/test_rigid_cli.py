@@ -22,7 +22,7 @@ import pytest
 from fwuav_mj.vehicle.aero_model import chord_law
 from fwuav_mj.vehicle.mass import parallel_axis, vehicle_parts
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _cli(*args, timeout=300):

@@ -22,7 +22,7 @@ import pytest
 
 from fwuav_mj.logs import load
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CLI = [sys.executable, "-m", "fwuav_mj.cli"]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 # Thesis Figs 5.4, 5.11, 5.12 panels: forces, moments, angular velocity,

@@ -27,7 +27,7 @@ from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.frames import quat_from_euler, rotation_from_quat
 from fwuav_mj.sim.simulation import EveryStep, Simulation
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(autouse=True)

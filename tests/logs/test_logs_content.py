@@ -35,7 +35,7 @@ from fwuav_mj.logs.writer import FlightLogger
 from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.simulation import Simulation
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 OWN_TOPICS = {"/state": "State", "/wings": "Wings", "/wings/strips": "WingStrips", "/tail": "Tail"}
 ALL_TOPICS = {"/state", "/wings", "/wings/strips", "/tail", "/tf", "/scene"}
 CHILDREN = ("wing_left", "wing_right", "tail")

@@ -33,7 +33,7 @@ from fwuav_mj.logs.writer import FlightLogger
 from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.simulation import Simulation
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 _CHILD = """
 import os, pickle, sys
