@@ -36,7 +36,7 @@ _SUBPACKAGES = ("logs", "sim", "studies", "vehicle", "reference")
 __all__ = ["__version__", *_LAZY, *_SUBPACKAGES]
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> object:
     if name in _LAZY:
         module, attr = _LAZY[name]
         value = getattr(importlib.import_module(module), attr)

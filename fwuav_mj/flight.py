@@ -37,7 +37,7 @@ class LogOptions:
     extra_config: dict = field(default_factory=dict)
 
 
-def _log_options(log) -> LogOptions | None:
+def _log_options(log: bool | str | Path | LogOptions | None) -> LogOptions | None:
     if log is None or log is False:
         return None
     if log is True:
@@ -51,7 +51,7 @@ def _log_options(log) -> LogOptions | None:
 
 def fly(case: str = DEFAULT_CASE, vehicle: str | Path | Vehicle | None = None,
         log: bool | str | Path | LogOptions | None = None, progress: bool | None = False,
-        **overrides) -> FlightResult:
+        **overrides: object) -> FlightResult:
     """Fly a case of the vehicle file headless and return its FlightResult.
 
     case: a flight case of the vehicle file (``tailless``, ``trim-3hz``,

@@ -1,7 +1,7 @@
 """Shared fixtures for the aero and CLI tests.
 
-Reference numbers are taken from the thesis text (../shared/seed/, eqs 3.1-3.4,
-3.11-3.18, 5.11-5.15) and DESIGN.md sections 2-5, never from the code's output.
+Reference numbers are taken from the thesis text (eqs 3.1-3.4,
+3.11-3.18, 5.11-5.15) and docs/ever from the code's output.
 """
 from __future__ import annotations
 

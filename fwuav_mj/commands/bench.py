@@ -1,6 +1,8 @@
 """``fwuav bench``: speed of the aero callback and of a whole run."""
 from __future__ import annotations
 
+import argparse
+
 from fwuav_mj.commands.common import bounded, config_option, write_json
 
 HELP = "benchmark: MuJoCo step time with and without aero, and the real-time factor"
@@ -16,7 +18,7 @@ logger's start and the wait for the file's end included), the median of
 (logged / plain - 1)."""
 
 
-def add_arguments(p):
+def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--vehicle", metavar="PATH", help="vehicle file (default models/cleo11/cleo11.toml)")
     config_option(p, "dt_s", dest="dt", default=1e-3,
                    help="MuJoCo timestep")
@@ -29,7 +31,7 @@ def add_arguments(p):
     p.add_argument("--json", metavar="PATH", help="write the results as JSON")
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     import tempfile
 
     from fwuav_mj.studies.bench import run_bench

@@ -1,6 +1,8 @@
 """``fwuav calibrate``: tune the estimated parameters on the 3 Hz trim."""
 from __future__ import annotations
 
+import argparse
+
 from fwuav_mj.commands.common import bounded, write_json
 
 HELP = "calibrate the estimated parameters on the thesis' 3 Hz trim (writes the vehicle file with --write)"
@@ -16,7 +18,7 @@ values in models/cleo11/cleo11.toml. --write puts the result into the file
 with 'calibrated:' sources."""
 
 
-def add_arguments(p):
+def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--vehicle", metavar="PATH", help="vehicle file (default models/cleo11/cleo11.toml)")
     p.add_argument("--max-flights", type=bounded("max-flights", 1, 2000, integer=True), default=160,
                    metavar="N", help="free flights allowed in stage 2 (default 160)")
@@ -25,7 +27,7 @@ def add_arguments(p):
     p.add_argument("--quiet", action="store_true", help="print only the result")
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from fwuav_mj.studies.calibration import TOLERANCES, calibrate
     from fwuav_mj.vehicle.writer import write_calibrated
     from fwuav_mj.vehicle import default_vehicle_path, load_vehicle

@@ -4,14 +4,16 @@ from __future__ import annotations
 import argparse
 import json
 import math
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from fwuav_mj.errors import InputError, ParameterError, check_range
 
 
-def bounded(name: str, low: float, high: float, unit: str = "", low_open=False, integer=False):
+def bounded(name: str, low: float, high: float, unit: str = "", low_open: bool = False,
+            integer: bool = False) -> Callable[[str], float | int]:
     """An argparse type that accepts a finite number in [low, high] (or (low, high])."""
-    def parse(text: str):
+    def parse(text: str) -> float | int:
         try:
             value = check_range(name, text, low, high, unit, low_open=low_open)
             if integer and value != math.floor(value):
@@ -23,7 +25,7 @@ def bounded(name: str, low: float, high: float, unit: str = "", low_open=False, 
     return parse
 
 
-def write_json(path, data) -> None:
+def write_json(path: str | Path, data: object) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n")
@@ -38,8 +40,8 @@ def _range_text(meta: dict) -> str:
     return f"{lb}{lo:g}, {hi:g}]{unit}"
 
 
-def config_option(p: argparse.ArgumentParser, name: str, *, required: bool = False, default=None,
-                  nargs: str | None = None, const=None, help_default: str | None = None,
+def config_option(p: argparse.ArgumentParser, name: str, *, required: bool = False, default: object = None,
+                  nargs: str | None = None, const: object = None, help_default: str | None = None,
                   dest: str | None = None, option: str | None = None, help: str | None = None) -> None:
     """Add the option of FlightConfig field ``name``: its unit, range and help
     come from the field (``option``, ``help`` override the name and text).
@@ -73,12 +75,12 @@ def config_option(p: argparse.ArgumentParser, name: str, *, required: bool = Fal
                    help=f"{text}, {rng}" + (f" ({default_text})" if default_text else ""))
 
 
-def field_default(name: str):
+def field_default(name: str) -> object:
     """The default value of a FlightConfig field."""
     from fwuav_mj.sim.config import FlightConfig
     return FlightConfig.__dataclass_fields__[name].default
 
 
-def config_overrides(args: argparse.Namespace, names) -> dict:
+def config_overrides(args: argparse.Namespace, names: Iterable[str]) -> dict:
     """FlightConfig overrides from parsed options (those not given are left out)."""
     return {n: getattr(args, n) for n in names if getattr(args, n, None) is not None}

@@ -1,6 +1,8 @@
 """``fwuav compare``: two logged runs side by side."""
 from __future__ import annotations
 
+import argparse
+
 HELP = "compare two MCAP logs: summary metrics side by side with differences, overlaid plots"
 DESCRIPTION = """\
 Print the summary metrics of two runs side by side with their differences
@@ -12,7 +14,7 @@ METRICS = [("mean_airspeed_mps", "m/s"), ("mean_pitch_deg", "deg"), ("mean_aoa_d
            ("final_airspeed_mps", "m/s"), ("final_pitch_deg", "deg")]
 
 
-def add_arguments(p):
+def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("a", metavar="A.mcap")
     p.add_argument("b", metavar="B.mcap")
     p.add_argument("--plots", metavar="DIR", help="write overlaid plots into DIR")
@@ -28,7 +30,7 @@ def compare_summaries(sa: dict, sb: dict) -> list[dict]:
     return rows
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from fwuav_mj.commands.common import write_json
     from fwuav_mj.logs import load
 

@@ -1,7 +1,14 @@
 """``fwuav fly``: a headless free-flight run of a thesis case."""
 from __future__ import annotations
 
+import argparse
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
 from fwuav_mj.commands.common import bounded, config_option, config_overrides, field_default, write_json
+
+if TYPE_CHECKING:
+    from fwuav_mj.sim.result import FlightSummary
 
 _HOLD_START = -1.0   # --hold-altitude without a value: hold the start altitude
 
@@ -35,7 +42,7 @@ def case_names() -> str:
         return "see the vehicle file's [cases]"
 
 
-def add_flight_arguments(p, duration_default_help: str = "the case's") -> None:
+def add_flight_arguments(p: argparse.ArgumentParser, duration_default_help: str = "the case's") -> None:
     """Options shared by fly, bench and other commands that fly a case."""
     p.add_argument("--case", default="trim-3hz", metavar="NAME",
                    help=f"flight case of the vehicle file: {case_names()} (default trim-3hz)")
@@ -49,7 +56,7 @@ def add_flight_arguments(p, duration_default_help: str = "the case's") -> None:
             config_option(p, name)
 
 
-def flight_overrides(args) -> dict:
+def flight_overrides(args: argparse.Namespace) -> dict:
     """FlightConfig overrides of the flight options (``--hold-altitude``
     without a value holds the start altitude)."""
     overrides = config_overrides(args, FLIGHT_OPTIONS)
@@ -58,7 +65,7 @@ def flight_overrides(args) -> dict:
     return overrides
 
 
-def add_arguments(p) -> None:
+def add_arguments(p: argparse.ArgumentParser) -> None:
     add_flight_arguments(p)
     p.add_argument("--summary-json", metavar="PATH", help="write the summary as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no printed summary")
@@ -67,7 +74,7 @@ def add_arguments(p) -> None:
     add_log_rate_arguments(p)
 
 
-def add_log_rate_arguments(p) -> None:
+def add_log_rate_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--log-rate", type=bounded("log-rate", 0.0, 10000.0, "Hz", low_open=True), default=500.0,
                    metavar="HZ", help="rate of /state, /wings, /tail and /control, Hz (default 500; at most one "
                                       "per step)")
@@ -77,9 +84,9 @@ def add_log_rate_arguments(p) -> None:
                    metavar="HZ", help="rate of /tf (3D view), Hz (default 60)")
 
 
-def format_summary(s) -> str:
+def format_summary(s: FlightSummary | dict) -> str:
     """The summary (a FlightSummary, or its dict) as a few aligned lines a person can read."""
-    def f(key, unit, fmt="{:.3f}"):
+    def f(key: str, unit: str, fmt: str = "{:.3f}") -> str:
         v = s.get(key)
         return "n/a" if v is None else fmt.format(v) + (f" {unit}" if unit else "")
     lines = [
@@ -97,11 +104,11 @@ def format_summary(s) -> str:
     return "\n".join(lines)
 
 
-def _vec(v):
+def _vec(v: Sequence[float | None] | None) -> str:
     return "n/a" if v is None else "(" + ", ".join("n/a" if x is None else f"{x:.3f}" for x in v) + ")"
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     import sys
 
     import fwuav_mj

@@ -1,6 +1,8 @@
 """``fwuav forces``: wing forces with the body held fixed (thesis section 3.4)."""
 from __future__ import annotations
 
+import argparse
+
 import numpy as np
 
 from fwuav_mj.commands.common import bounded, config_option, write_json
@@ -17,7 +19,7 @@ it (wind axes), both wings, N. Power is the drive's flapping power, W.
 Defaults are the thesis validation case (2.8 Hz, 7 m/s, 4 deg)."""
 
 
-def add_arguments(p):
+def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--vehicle", metavar="PATH", help="vehicle file (default: models/cleo11/cleo11.toml)")
     config_option(p, "freq_hz", dest="freq",
                    help="flapping frequency", help_default="default: the vehicle's 'forces' case")
@@ -36,7 +38,7 @@ def add_arguments(p):
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from aero.held_fixed import held_fixed_forces

@@ -1,6 +1,8 @@
 """``fwuav inertia``: the rigid-body assumption against the multibody model."""
 from __future__ import annotations
 
+import argparse
+
 from fwuav_mj.commands.common import config_option, write_json
 
 HELP = "multibody vs rigid-body inertia: inertia and CG over a flap cycle, and the case flown both ways"
@@ -15,7 +17,7 @@ KEYS = ("mean_airspeed_mps", "mean_pitch_deg", "mean_aoa_deg", "mean_tail_angle_
         "mean_pitch_rate_degps", "altitude_change_m")
 
 
-def add_arguments(p):
+def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--case", default="trim-3hz", metavar="NAME", help="flight case (default trim-3hz)")
     p.add_argument("--vehicle", metavar="PATH", help="vehicle file")
     config_option(p, "duration_s", dest="duration",
@@ -24,7 +26,7 @@ def add_arguments(p):
     p.add_argument("--json", metavar="PATH", help="write the results as JSON")
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from fwuav_mj.sim.config import FlightConfig
     from fwuav_mj.studies.inertia import fly_both, inertia_over_cycle, plots
     from fwuav_mj.vehicle import load_vehicle

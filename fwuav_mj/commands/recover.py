@@ -1,6 +1,8 @@
 """``fwuav recover``: make a killed run's log a valid indexed MCAP again."""
 from __future__ import annotations
 
+import argparse
+
 HELP = "rewrite a log whose run was killed (no footer) as a valid indexed MCAP"
 DESCRIPTION = """\
 Read every complete record of IN (a run killed with SIGKILL leaves a file
@@ -8,12 +10,12 @@ without its index and footer) and write them to OUT as a valid, indexed
 MCAP, with a run_end record saying the run is incomplete."""
 
 
-def add_arguments(p):
+def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("src", metavar="IN")
     p.add_argument("dst", metavar="OUT")
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from fwuav_mj.logs import recover
 
     kept = recover(args.src, args.dst)

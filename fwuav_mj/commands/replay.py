@@ -1,6 +1,8 @@
 """``fwuav replay``: read a log back: summary, plots, video, CSV."""
 from __future__ import annotations
 
+import argparse
+
 HELP = "replay a run's MCAP log: summary, thesis-style plots, headless video, CSV"
 DESCRIPTION = """\
 Read an fwuav-mj MCAP log (also one whose run was killed: every chunk written
@@ -10,7 +12,7 @@ run's status and summary; --plots writes PNG panels like thesis Figs 5.4,
 (mujoco.Renderer, MUJOCO_GL=egl); --csv writes one CSV per topic."""
 
 
-def add_arguments(p):
+def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("log", metavar="LOG", help="MCAP log file")
     p.add_argument("--plots", metavar="DIR", help="write PNG plots into DIR")
     p.add_argument("--video", metavar="FILE.mp4", help="render a headless video")
@@ -19,7 +21,7 @@ def add_arguments(p):
     p.add_argument("--npz", metavar="FILE", help="write all topics into one .npz")
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from fwuav_mj.commands.fly import format_summary
     from fwuav_mj.logs import load
 

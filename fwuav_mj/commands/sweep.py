@@ -1,6 +1,8 @@
 """``fwuav sweep``: periodic trims over flap frequency, in parallel."""
 from __future__ import annotations
 
+import argparse
+
 import os
 
 from fwuav_mj.commands.common import bounded, config_option
@@ -16,7 +18,7 @@ Writes a CSV row per point and a trim map (V, pitch, climb rate, power and
 the largest Floquet multiplier against frequency)."""
 
 
-def add_arguments(p):
+def add_arguments(p: argparse.ArgumentParser) -> None:
     config_option(p, "freq_hz", dest="freqs", option="--freqs", nargs="+", default=[2.5, 3.0, 3.5, 4.0, 4.5, 5.0],
                   help="flap frequencies", help_default="default 2.5 ... 5")
     config_option(p, "tail_pitch_deg", dest="tail_pitch", nargs="+", help="tail settings (default the vehicle file's)")
@@ -32,7 +34,7 @@ def add_arguments(p):
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     import sys
     from pathlib import Path
 

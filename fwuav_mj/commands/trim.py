@@ -1,6 +1,8 @@
 """``fwuav trim``: periodic trim and Floquet stability at a flap frequency."""
 from __future__ import annotations
 
+import argparse
+
 from fwuav_mj.commands.common import config_option, write_json
 
 HELP = "periodic trim (shooting over one flap cycle) and Floquet multipliers"
@@ -20,7 +22,7 @@ the phugoid, exchanging speed and height over seconds; the fast pair is the
 short period (pitch and AoA), damped within a cycle or two."""
 
 
-def add_arguments(p):
+def add_arguments(p: argparse.ArgumentParser) -> None:
     config_option(p, "freq_hz", dest="freq", required=True)
     p.add_argument("--vehicle", metavar="PATH", help="vehicle file")
     config_option(p, "tail_pitch_deg", dest="tail_pitch")
@@ -29,7 +31,7 @@ def add_arguments(p):
     p.add_argument("--json", metavar="PATH", help="write the result as JSON")
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     import math
 
     import numpy as np

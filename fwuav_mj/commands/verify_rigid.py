@@ -1,6 +1,8 @@
 """``fwuav verify-rigid``: the MuJoCo rigid model against an independent reference."""
 from __future__ import annotations
 
+import argparse
+
 from fwuav_mj.commands.common import bounded, config_option, write_json
 
 HELP = "check the MuJoCo rigid model against an independent numpy RK4 of thesis eqs 4.1, 4.2, 4.8, 4.12"
@@ -13,7 +15,7 @@ max_abs_dev_q_radps, and speed_ratio (reference wall time / MuJoCo wall time).
 Targets over 2 s of trim-3hz: 1e-3, 0.05 deg, 0.01 rad/s."""
 
 
-def add_arguments(p):
+def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--case", default="trim-3hz", metavar="NAME", help="flight case (default trim-3hz)")
     p.add_argument("--vehicle", metavar="PATH", help="vehicle file")
     p.add_argument("--duration", type=bounded("duration", 0.0, 600.0, "s", low_open=True), default=2.0,
@@ -23,7 +25,7 @@ def add_arguments(p):
     p.add_argument("--json", metavar="PATH", help="write the results as JSON")
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     from fwuav_mj.studies.verify_rigid import verify_rigid
     from fwuav_mj.vehicle import load_vehicle
 

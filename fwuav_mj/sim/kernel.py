@@ -147,7 +147,7 @@ _drop_stale_cache()
 
 
 @njit(cache=True)
-def _point_velocity(cvel, b, com, p, out):
+def _point_velocity(cvel: np.ndarray, b: int, com: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
     w0, w1, w2 = cvel[b, 0], cvel[b, 1], cvel[b, 2]
     r0, r1, r2 = p[0] - com[0], p[1] - com[1], p[2] - com[2]
     out[0] = cvel[b, 3] + w1 * r2 - w2 * r1
@@ -156,7 +156,7 @@ def _point_velocity(cvel, b, com, p, out):
 
 
 @njit(cache=True)
-def apply_wrench(cdof, com, chain, wrench_row, qfrc):
+def apply_wrench(cdof: np.ndarray, com: np.ndarray, chain: np.ndarray, wrench_row: np.ndarray, qfrc: np.ndarray) -> None:
     """qfrc += J^T [f; tau] for a wrench row (f, tau, point) on a dof chain."""
     f0, f1, f2 = wrench_row[0], wrench_row[1], wrench_row[2]
     r0, r1, r2 = wrench_row[6] - com[0], wrench_row[7] - com[1], wrench_row[8] - com[2]
@@ -172,7 +172,7 @@ def apply_wrench(cdof, com, chain, wrench_row, qfrc):
 
 
 @njit(cache=True)
-def _axis_rotation(axis, angle, out):
+def _axis_rotation(axis: np.ndarray, angle: float, out: np.ndarray) -> None:
     """Row-major rotation matrix about a unit axis (Rodrigues)."""
     c, s = np.cos(angle), np.sin(angle)
     x, y, z = axis[0], axis[1], axis[2]
@@ -183,7 +183,8 @@ def _axis_rotation(axis, angle, out):
 
 
 @njit(cache=True)
-def wing_poses(xpos, xmat, cvel, com, ids, prm, phi, phi_dot, pose):
+def wing_poses(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.ndarray, ids: np.ndarray, prm: np.ndarray,
+               phi: float, phi_dot: float, pose: np.ndarray) -> None:
     """Each wing's frame: pose[w] = R (9, row-major, wing to world), origin (3),
     angular velocity (3), origin velocity (3); world frame.
 
@@ -216,7 +217,7 @@ def wing_poses(xpos, xmat, cvel, com, ids, prm, phi, phi_dot, pose):
 
 
 @njit(cache=True)
-def strip_air_velocity(pose, stat, wind, u_x, u_z):
+def strip_air_velocity(pose: np.ndarray, stat: np.ndarray, wind: np.ndarray, u_x: np.ndarray, u_z: np.ndarray) -> None:
     """Air velocity at every strip in its wing frame (chordwise u_x, normal u_z).
 
     Strip quarter-chord points sit at (0, r_y, 0) in their wing frame; a point
@@ -237,7 +238,8 @@ def strip_air_velocity(pose, stat, wind, u_x, u_z):
 
 
 @njit(cache=True)
-def wing_wrenches(xmat, xpos, ids, prm, stat, st, pose, phi, phi_ddot, wrench, sc):
+def wing_wrenches(xmat: np.ndarray, xpos: np.ndarray, ids: np.ndarray, prm: np.ndarray, stat: np.ndarray, st: np.ndarray,
+                  pose: np.ndarray, phi: float, phi_ddot: float, wrench: np.ndarray, sc: np.ndarray) -> None:
     """One wrench per wing about its hinge (the wing body's origin), world axes.
 
     Sums the strips in the wing frame (strip at (0, r_y, 0), force
@@ -271,7 +273,8 @@ def wing_wrenches(xmat, xpos, ids, prm, stat, st, pose, phi, phi_ddot, wrench, s
 
 
 @njit(cache=True)
-def tail_wrench(xpos, xmat, cvel, com, ids, prm, wind, wrench, sc):
+def tail_wrench(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.ndarray, ids: np.ndarray, prm: np.ndarray,
+                wind: np.ndarray, wrench: np.ndarray, sc: np.ndarray) -> None:
     """The tail's lift at its aerodynamic centre from its own local air
     velocity (thesis eqs 5.11-5.15, docs/model.md), and its angle, signed lift
     and speed in sc; zeros without a tail."""
@@ -306,7 +309,8 @@ def tail_wrench(xpos, xmat, cvel, com, ids, prm, wind, wrench, sc):
 
 
 @njit(cache=True)
-def fuselage_wrench(xpos, cvel, com, ids, prm, wind, wrench):
+def fuselage_wrench(xpos: np.ndarray, cvel: np.ndarray, com: np.ndarray, ids: np.ndarray, prm: np.ndarray, wind: np.ndarray,
+                    wrench: np.ndarray) -> None:
     """Fuselage drag (thesis eq 5.1) at the fuselage body's origin."""
     bf = ids[I_FUS]
     p = np.empty(3)
@@ -326,7 +330,7 @@ def fuselage_wrench(xpos, cvel, com, ids, prm, wind, wrench):
 
 
 @njit(cache=True)
-def extra_moments(xmat, cvel, ids, prm, wrench):
+def extra_moments(xmat: np.ndarray, cvel: np.ndarray, ids: np.ndarray, prm: np.ndarray, wrench: np.ndarray) -> None:
     """The named damping options, as moments on the fuselage row: the pitch
     rate damping -c q (thesis §5.1.3) and the gyroscopic correction of
     eq 5.17's doubled I_yy (rigid model)."""
@@ -349,7 +353,8 @@ def extra_moments(xmat, cvel, ids, prm, wrench):
 
 
 @njit(cache=True)
-def strip_state(t, xpos, xmat, cvel, com, ints, static, st, sc, pose):
+def strip_state(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.ndarray, ints: np.ndarray,
+                static: np.ndarray, st: np.ndarray, sc: np.ndarray, pose: np.ndarray) -> np.ndarray:
     """Flap state, wing poses, every strip's air velocity and twist, and the
     strip loads, into st and sc (rows of fwuav_mj.sim.layout)."""
     n = ints[H_N_STATIONS]
@@ -384,7 +389,8 @@ def strip_state(t, xpos, xmat, cvel, com, ints, static, st, sc, pose):
 
 
 @njit(cache=True)
-def vehicle_loads(t, xpos, xmat, cvel, subtree_com, cdof, qfrc, ints, static, out):
+def vehicle_loads(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, subtree_com: np.ndarray, cdof: np.ndarray,
+                  qfrc: np.ndarray, ints: np.ndarray, static: np.ndarray, out: np.ndarray) -> None:
     """All aerodynamic wrenches of the vehicle at time t (module docstring).
 
     MuJoCo arrays: xpos, xmat, cvel, subtree_com, cdof, qfrc (qfrc_passive,
@@ -413,7 +419,8 @@ def vehicle_loads(t, xpos, xmat, cvel, subtree_com, cdof, qfrc, ints, static, ou
 
 
 @njit(cache=True)
-def _rigid_wing_terms(Rf, x_cg, R, prm, phi, phi_ddot, row):
+def _rigid_wing_terms(Rf: np.ndarray, x_cg: np.ndarray, R: np.ndarray, prm: np.ndarray, phi: float, phi_ddot: float,
+                      row: np.ndarray) -> None:
     """Rigid mode, thesis eqs 5.2-5.7, for one wing's wrench row (about its hinge):
 
     - eq 5.7 CG shift in the moment arms of eq 5.5: the vehicle CG rises by

@@ -30,7 +30,7 @@ CHANNELS = {
 }
 
 
-def _slices():
+def _slices() -> tuple[dict[str, slice], int]:
     out, i = {}, 0
     for name, width in CHANNELS.items():
         out[name] = slice(i, i + width)
@@ -42,8 +42,10 @@ SLICES, WIDTH = _slices()
 
 
 @njit(cache=True)
-def _write_row(row, t, com, com_vel, fus_pos, quat, omega, flap, flap_rate, tail_q,
-               scalars, wrench, act_force, act_ids, control):
+def _write_row(row: np.ndarray, t: float, com: np.ndarray, com_vel: np.ndarray, fus_pos: np.ndarray,
+               quat: np.ndarray, omega: np.ndarray, flap: np.ndarray, flap_rate: np.ndarray, tail_q: float,
+               scalars: np.ndarray, wrench: np.ndarray, act_force: np.ndarray, act_ids: np.ndarray,
+               control: np.ndarray) -> None:
     row[0] = t
     j = 1
     for src in (com, com_vel, fus_pos, quat, omega, flap, flap_rate):

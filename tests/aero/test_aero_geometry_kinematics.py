@@ -1,6 +1,6 @@
 """Flap kinematics (thesis eq 3.1) and wing strip geometry (eqs 3.2-3.4).
 
-DESIGN.md section 3: phi_w range about -21.6 deg to +26.7 deg; the series starts
+docs/model.md: phi_w range about -21.6 deg to +26.7 deg; the series starts
 near its top; root chord about 0.204 m, tip 0.073 m, one wing's area about
 0.0829 m^2, mean chord about 0.182 m, area centroid about 0.212 m.
 """
@@ -46,7 +46,7 @@ def test_vehicle_kinematics_are_eq_3_1(vehicle):
 
 
 def test_flap_range(kin):
-    """Over one cycle phi_w spans -21.6 deg ... +26.7 deg (DESIGN.md section 3,
+    """Over one cycle phi_w spans -21.6 deg ... +26.7 deg (docs/model.md,
     from eq 3.1), to 0.1 deg; the code's angle equals eq 3.1 written out to 1e-12 rad."""
     t = np.linspace(0.0, kin.period_s, 20001)
     phi = kin.angle_rad(t)
@@ -87,7 +87,7 @@ def _bisect(f, lo, hi, n=200):
 
 
 def test_series_starts_at_top_of_stroke(kin):
-    """DESIGN.md section 2: at t = 0 the series is near its maximum. phi_w_dot(0)
+    """docs/frames.md: at t = 0 the series is near its maximum. phi_w_dot(0)
     = w (b1 + 2 b2 + 3 b3) > 0 and changes sign + to - within the first 2 % of the
     cycle (top reversal, start of the downstroke phi_w_dot < 0); phi_w there is
     the cycle maximum (+26.7 deg, 0.1 deg). reversal_phases() gives this top and the
@@ -128,7 +128,7 @@ def test_flap_law_scales_with_frequency():
 
 def test_root_and_tip_chord(law):
     """Eq 3.4 by hand: c(1) = A + B + C + D + E + F = 0.20380 m (root) and
-    c(51) = 0.07308 m (tip); DESIGN.md: root about 0.2038, tip about 0.0731 (1e-4 m).
+    c(51) = 0.07308 m (tip); docs/model.md: root about 0.2038, tip about 0.0731 (1e-4 m).
     The chord law gives them at sections 1 and 51 to 1e-12 m, and at y = 0 and
     y = y(51) (eq 3.3 inverted) to 1e-12 m and 1e-4 m: 50 B = 1.571 lies 2e-4 rad
     past pi/2, so y(s) is not invertible at s = 51 and the inverse returns
@@ -162,10 +162,10 @@ def test_strip_edges_are_eq_3_3_at_50(law):
 
 
 def test_wing_area_mean_chord_centroid(law):
-    """One wing's area at 50 strips: 0.0829 m^2 (DESIGN.md section 3) within 0.5 %,
+    """One wing's area at 50 strips: 0.0829 m^2 (docs/model.md) within 0.5 %,
     and within 0.5 % of the integral of c dy from eqs 3.3-3.4 (independent
     trapezoid quadrature over s, 20 001 points); mean chord 0.182 m and area
-    centroid 0.212 m (DESIGN.md) within 0.5 %."""
+    centroid 0.212 m (docs/model.md) within 0.5 %."""
     A, B, C = THESIS_SPAN_FIT
     g = law.strips(50)
     s = np.linspace(1.0, 51.0, 20001)
@@ -182,7 +182,7 @@ def test_wing_area_mean_chord_centroid(law):
 
 @pytest.mark.parametrize("n", [20, 200])
 def test_other_strip_counts_same_wing(law, n):
-    """Other strip counts are the same wing (DESIGN.md section 3, normalised section
+    """Other strip counts are the same wing (docs/model.md, normalised section
     coordinate): area within 1 % of the 50-strip area, same root (0) and tip
     (eq 3.3 at s = 51) to 1e-15 m, N strips, widths summing to the semi-span."""
     A, B, C = THESIS_SPAN_FIT

@@ -129,7 +129,7 @@ def test_body_forces_are_eqs_3_14_to_3_16(vehicle, periodic, i):
 
 
 def test_aero_does_not_import_mujoco():
-    """DESIGN.md section 1: aero/ is pure numpy, no MuJoCo import (usable and
+    """docs/README.md: aero/ is pure numpy, no MuJoCo import (usable and
     testable on its own)."""
     code = ("import aero, aero.wing, aero.held_fixed, fwuav_mj.vehicle, aero.loads, aero.twist, "
             "aero.lifting_line, aero.geometry, aero.kinematics, aero.flow, aero.errors, sys; "

@@ -1,4 +1,4 @@
-"""Full-span lifting line (aero.lifting_line), DESIGN.md section 4 item 3.
+"""Full-span lifting line (aero.lifting_line), docs/model.md item 3.
 
 References: Prandtl's lifting-line theory for an elliptic planform (e.g.
 Anderson, Fundamentals of Aerodynamics, sec. 5.3): uniform downwash,

@@ -1,4 +1,4 @@
-"""Vector strip loads, tail and fuselage (aero.loads), DESIGN.md sections 4-5.
+"""Vector strip loads, tail and fuselage (aero.loads), docs/.
 
 References: thesis eqs 3.11-3.13 (section forces FV, FT and the relative-wind
 angle theta_t), eq 3.17 (added mass), eqs 5.1 (fuselage drag), 5.11-5.15 (tail).
@@ -154,7 +154,7 @@ def test_tail_lift_eqs_5_11_5_12(cl0):
     with V = |u| the local speed, normal to the local flow (tail drag neglected,
     section 5.2.2), on the lift side for C_Lt > 0; tail angle = flow angle from
     the chord, theta_ti + atan of the body-frame flow angle (frame rotation).
-    rho = 1.225, A = 0.05 m^2, C_Lta = 2.4 /rad, a_v = 1.2 (DESIGN.md section 7);
+    rho = 1.225, A = 0.05 m^2, C_Lta = 2.4 /rad, a_v = 1.2 (docs/parameters.md);
     tolerance 1e-12 relative (exact formulas)."""
     V, theta_ti = 7.36, np.radians(-10.9)
     u_x, u_z, _ = tail_air_velocity(V, np.radians(3.0), 0.4, theta_ti, 0.30, 0.05)
@@ -186,7 +186,7 @@ def test_tail_lift_zero_flow():
 @pytest.mark.parametrize("v_body", [[7.36, 0.0, 0.0], [6.0, 0.5, -0.7], [-1.0, 2.0, 3.0]])
 def test_fuselage_drag_eq_5_1(v_body):
     """Fuselage drag (eq 5.1): magnitude 0.5 rho V^2 (C_D A) with (C_D A) = 0.003 m^2
-    (DESIGN.md section 7), directed opposite the fuselage's motion through the air
+    (docs/parameters.md), directed opposite the fuselage's motion through the air
     (1e-12 relative). At 7.36 m/s: 0.5 * 1.225 * 7.36^2 * 0.003 = 0.09954 N."""
     v = np.asarray(v_body, dtype=float)
     out = np.empty(3)

@@ -1,4 +1,4 @@
-"""Geometric twist (aero.twist), DESIGN.md section 3 and thesis section 3.4.1.
+"""Geometric twist (aero.twist), docs/model.md and thesis section 3.4.1.
 
 Prescribed sectional AoA: per stroke linear from root to tip (down +5/+5 deg,
 up +5/-4 deg); theta_gt = alpha_des - alpha_d - kappa (inflow_d - alpha_d) at the
@@ -18,7 +18,7 @@ from fwuav_mj.vehicle.aero_model import wing_pair
 
 V_D, ALPHA_D, F_D = 7.0, np.radians(4.0), 2.8      # thesis section 3.4.1 design point
 SEMI = 0.4544                                      # eq 3.3 A
-AOA = {DOWN: (np.radians(5.0), np.radians(5.0)),   # DESIGN.md section 3 / vehicle file
+AOA = {DOWN: (np.radians(5.0), np.radians(5.0)),   # docs/model.md / vehicle file
        UP: (np.radians(5.0), np.radians(-4.0))}
 
 
@@ -67,7 +67,7 @@ def grid_node_times(wing, stroke):
 @pytest.mark.parametrize("kappa", [1.0, 0.4])
 def test_prescribed_aoa_reproduced_at_design_point(thesis_vehicle, kappa):
     """Compliance kappa: at the design point the geometric AoA inflow + theta_gt is
-    alpha_des + (1 - kappa)(inflow - alpha_d) (DESIGN.md section 3); for kappa = 1
+    alpha_des + (1 - kappa)(inflow - alpha_d) (docs/model.md); for kappa = 1
     that is exactly the prescribed AoA, linear root -> tip per stroke (down +5/+5,
     up +5/-4 deg). Checked at every phi-grid node away from the reversal blend
     windows, at all 100 stations, both wings. Tolerance 1e-6 rad (the nodes hold
@@ -86,7 +86,7 @@ def test_prescribed_aoa_reproduced_at_design_point(thesis_vehicle, kappa):
 
 def test_prescribed_twist_between_nodes_is_linear_in_phi(wing_design):
     """Between phi-grid nodes the table is interpolated linearly in phi (bilinear
-    table, DESIGN.md section 3): at any time outside the reversal windows the twist
+    table, docs/model.md): at any time outside the reversal windows the twist
     equals the linear interpolation, at that phi, of the exact kappa = 1 twists
     alpha_des - inflow at the two neighbouring grid nodes (the table's own phi
     grid per stroke, nodes uniform in phase; inflow from the flight geometry by
@@ -118,7 +118,7 @@ def test_prescribed_twist_between_nodes_is_linear_in_phi(wing_design):
 
 
 def test_compliance_zero_is_flat_wing(thesis_vehicle):
-    """kappa = 0 (DESIGN.md section 3): theta_gt = alpha_des - alpha_d, independent
+    """kappa = 0 (docs/model.md): theta_gt = alpha_des - alpha_d, independent
     of phi_w and time within a stroke: downstroke 5 - 4 = 1 deg at every station,
     upstroke (5 - 9 y/0.4544) - 4 deg, at mid-stroke times (1e-12 rad)."""
     v = thesis_vehicle.replace(**{"twist.compliance": 0.0})
@@ -194,7 +194,7 @@ def test_table_twist_through_wing_pair(tmp_path, vehicle_path, vehicle_text):
 @pytest.mark.parametrize("phi,y", [(0.61, 0.1), (-0.51, 0.1), (0.0, 0.46), (0.0, -0.01), (np.nan, 0.1)])
 def test_query_outside_table_is_input_error(phi, y):
     """A query outside the table (phi grid [-0.5, 0.6] rad, y [0, 0.4544] m) is an
-    ParameterError, never an extrapolation (DESIGN.md section 3); one-line message."""
+    ParameterError, never an extrapolation (docs/model.md); one-line message."""
     tab = bilinear_table(PHI_GRID, Y_GRID)
     with pytest.raises(ParameterError) as exc:
         tab.query(DOWN, phi, y)
@@ -224,7 +224,7 @@ def _csv_lines(tmp_path):
 def test_malformed_csv_is_input_error(tmp_path, case):
     """CSVs with wrong columns, missing or repeated grid points, a bad stroke name,
     a non-number, a stroke without rows, or no file: ParameterError with a one-line
-    message (DESIGN.md section 3, measured table of a full grid per stroke; the
+    message (docs/model.md, measured table of a full grid per stroke; the
     7 x 9 grid has 63 rows per stroke)."""
     lines = _csv_lines(tmp_path)
     assert len(lines) == 1 + 2 * PHI_GRID.size * Y_GRID.size

@@ -1,4 +1,4 @@
-"""``fwuav forces`` through the real command line (subprocess), DESIGN.md section 8
+"""``fwuav forces`` through the real command line (subprocess), docs/calibration.md
 (held-fixed wing forces, thesis section 3.4: 2.8 Hz, 7 m/s, 4 deg by default)."""
 from __future__ import annotations
 

@@ -1,11 +1,11 @@
 """What an MCAP log of a run holds, and that it reads back as what was flown.
 
-References: DESIGN.md section 9 (one MCAP per run with configuration and
+References: docs/logs.md (one MCAP per run with configuration and
 versions as metadata, the vehicle model as an attachment, named topics,
 foxglove.FrameTransforms each frame and one frame-locked foxglove.SceneUpdate,
 protobuf encoding, MuJoCo (w, x, y, z) against Foxglove (x, y, z, w),
 each message's timestamp equal to its log time, numbers at ~500 Hz and 3D at
-~60 Hz) and the logging brief of issue 4 (topic names, rates, CSV/npz export,
+~60 Hz) and the logging brief of (topic names, rates, CSV/npz export,
 determinism, re-posing the logged model). Expected values come from the
 in-memory results of the same run, from MuJoCo itself or from the spec,
 never from the logger's own output.
@@ -91,7 +91,7 @@ def _close(actual, expected, rel=1e-12):
 
 @pytest.mark.parametrize("background", [True, False], ids=["writer-process", "in-process"])
 def test_logged_state_equals_in_memory_results(vehicle, tmp_path, background):
-    """DESIGN.md section 9 and issue 4 item 1: a 2 s run loaded back equals the
+    """docs/logs.md: a 2 s run loaded back equals the
     in-memory FlightResult to float precision at the logged times (500 Hz with
     dt = 1 ms: every 2nd step): airspeed, AoA, pitch, CG position, body rates
     on /state, flap angles on /wings, the tail angle on /tail; and the run_end
@@ -122,7 +122,7 @@ def test_logged_state_equals_in_memory_results(vehicle, tmp_path, background):
 # ------------------------------------------------------- 2. topics, schemas
 
 def test_topics_schemas_and_encodings(flown):
-    """DESIGN.md section 9 and issue 4 item 2: topics exactly /state, /wings,
+    """docs/logs.md: topics exactly /state, /wings,
     /wings/strips, /tail, /tf, /scene; protobuf everywhere; /tf is
     foxglove.FrameTransforms, /scene foxglove.SceneUpdate, the own topics
     fwuav.State, fwuav.Wings, fwuav.WingStrips, fwuav.Tail; the file is
@@ -146,7 +146,7 @@ def test_topics_schemas_and_encodings(flown):
 
 
 def test_own_messages_decode_with_the_schema_fields(flown):
-    """DESIGN.md section 9: the project's protobuf messages hold the numbers as
+    """docs/logs.md: the project's protobuf messages hold the numbers as
     double / repeated double fields (MESSAGES in log_schema), with array
     lengths fixed by the run (qpos: nq, strips: strips per wing); each
     message's own time field equals its log time (to the ns of the log time)."""
@@ -168,7 +168,7 @@ def test_own_messages_decode_with_the_schema_fields(flown):
 
 
 def test_tf_timestamps_frames_and_quaternion_order(flown):
-    """DESIGN.md section 9 and issue 4 item 2: /tf transforms carry the log time
+    """docs/logs.md: /tf transforms carry the log time
     as their timestamp; the tree is world -> fuselage -> wing_left,
     wing_right, tail; the world -> fuselage rotation is MuJoCo's (w, x, y, z)
     written as Foxglove's (x, y, z, w): at the times /state is also logged,
@@ -201,7 +201,7 @@ def test_tf_timestamps_frames_and_quaternion_order(flown):
 
 
 def test_scene_is_one_frame_locked_update_drawing_each_body(flown):
-    """DESIGN.md section 9: one frame-locked foxglove.SceneUpdate with the
+    """docs/logs.md: one frame-locked foxglove.SceneUpdate with the
     vehicle geometry drawn as primitives (the 3D panel does not read MJCF),
     each entity attached to a frame that /tf publishes."""
     raw = _raw_messages(flown["path"])
@@ -221,7 +221,7 @@ def test_scene_is_one_frame_locked_update_drawing_each_body(flown):
 # ------------------------------------------------------------- 3. metadata
 
 def test_run_start_metadata(flown):
-    """DESIGN.md section 9 and issue 4 item 3: run_start holds the full
+    """docs/logs.md: run_start holds the full
     configuration, the vehicle parameters, the versions of fwuav-mj, mujoco,
     numpy and mcap, a git commit key, the start time, the integrator and the
     timestep."""
@@ -248,7 +248,7 @@ def test_run_start_metadata(flown):
 
 
 def test_run_end_metadata(flown):
-    """DESIGN.md section 9 ("a readable file that says how it ended") and issue
+    """docs/logs.md ("a readable file that says how it ended") and issue
     4 item 3: run_end holds the status and the summary."""
     run = flown["run"]
     assert run.end["status"] == "ok"
@@ -256,7 +256,7 @@ def test_run_end_metadata(flown):
 
 
 def test_attachments_compiled_mjcf_and_vehicle_file(flown, vehicle_path):
-    """DESIGN.md section 9 ("the vehicle model as an attachment") and issue 4
+    """docs/logs.md ("the vehicle model as an attachment")
     item 3: the compiled MJCF loads with MjModel.from_xml_string and is the
     flown model (same bodies, joints, actuators, timestep, integrator); the
     vehicle TOML attachment is byte-equal to the vehicle file."""
@@ -279,7 +279,7 @@ def _spacing(t):
 
 
 def test_default_rates(flown):
-    """DESIGN.md section 9 (≈ 500 Hz numbers, ≈ 60 Hz 3D) and the fly
+    """docs/logs.md (≈ 500 Hz numbers, ≈ 60 Hz 3D) and the fly
     defaults (500, 100, 60 Hz): /state, /wings, /tail every 2 ms, the strips
     every 10 ms, /tf within 5 % of 60 Hz; all start at t = 0 and share the
     numbers' times."""
@@ -298,7 +298,7 @@ def test_default_rates(flown):
 
 
 def test_cli_log_rates(tmp_path):
-    """Issue 4 item 4 (fly --log-rate, --strip-rate, --tf-rate): --log-rate 100
+    """(fly --log-rate, --strip-rate, --tf-rate): --log-rate 100
     gives /state, /wings, /tail every 0.01 s, --strip-rate 50 the strips every
     0.02 s, --tf-rate 20 /tf every 0.05 s, over a 1 s run (t = 0 ... 1 s);
     run_start records the rates."""
@@ -322,7 +322,7 @@ def test_cli_log_rates(tmp_path):
 # ----------------------------------------------------------- 7. determinism
 
 def test_identical_runs_give_identical_payloads(tmp_path):
-    """Issue 4 item 7: two identical 1 s runs give byte-identical message
+    """two identical 1 s runs give byte-identical message
     payloads and log times on /state, /wings, /wings/strips, /tail and /tf
     (only the metadata's wall-clock times may differ)."""
     logs = [tmp_path / "a.mcap", tmp_path / "b.mcap"]
@@ -358,7 +358,7 @@ def _quat_close(a, b, tol):
 
 
 def test_reposed_fuselage_matches_tf(flown):
-    """Issue 4 item 9 (DESIGN.md section 9: the model attachment and /tf show
+    """(docs/logs.md: the model attachment and /tf show
     the same vehicle): the compiled MJCF from the log re-posed at logged
     /state qpos puts the fuselage body where /tf's world -> fuselage
     transform says, to 1e-9 (quaternion up to sign)."""
@@ -375,7 +375,7 @@ def test_reposed_fuselage_matches_tf(flown):
 
 @pytest.mark.parametrize("child", CHILDREN)
 def test_reposed_child_bodies_match_composed_tf(flown, child):
-    """Issue 4 item 9: with the compiled MJCF from the log re-posed at logged
+    """with the compiled MJCF from the log re-posed at logged
     /state qpos, each wing's and the tail's world pose equals the composition
     of /tf's world -> fuselage and fuselage -> child transforms at the same
     time, to 1e-9 (position in m; quaternion up to sign). The composition is
@@ -402,7 +402,7 @@ def test_reposed_child_bodies_match_composed_tf(flown, child):
 # ----------------------------------------------------------- 10. CSV / npz
 
 def test_csv_round_trips_the_arrays(flown, tmp_path):
-    """Issue 4 item 10: run.to_csv writes state.csv, wings.csv, tail.csv and
+    """run.to_csv writes state.csv, wings.csv, tail.csv and
     wings_strips.csv whose columns (t_s, then field or field[i]) give back
     the loaded arrays to 1e-15 relative (%.17g)."""
     run = flown["run"]
@@ -427,7 +427,7 @@ def test_csv_round_trips_the_arrays(flown, tmp_path):
 
 
 def test_npz_round_trips_exactly(flown, tmp_path):
-    """Issue 4 item 10: run.to_npz writes one .npz (keys '<topic>/<field>' and
+    """run.to_npz writes one .npz (keys '<topic>/<field>' and
     '<topic>/t_s') that np.load reads back (without pickles) equal to the
     loaded arrays, bit for bit."""
     run = flown["run"]

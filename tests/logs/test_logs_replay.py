@@ -1,8 +1,8 @@
 """Replay and compare of logged runs: plots, video, exports, the comparison
 table, and the cost of logging.
 
-References: DESIGN.md section 9 (logs readable by our own replay; 1. "MCAP
-log replay (Python and Foxglove)", "comparing" runs) and issue 4 item 11
+References: docs/logs.md (logs readable by our own replay; 1. "MCAP
+log replay (Python and Foxglove)", "comparing" runs)
 (replay --plots writes the PNG panels of thesis Figs 5.4, 5.11, 5.12, at
 least 8; --video writes an .mp4 rendered headless with MUJOCO_GL=egl;
 compare --json gives B - A of the summaries), item 10 (replay --csv, --npz),
@@ -53,7 +53,7 @@ def two_logs(tmp_path_factory):
 
 
 def test_replay_plots(two_logs, tmp_path):
-    """Issue 4 item 11: replay --plots DIR of a complete log exits 0 and writes
+    """replay --plots DIR of a complete log exits 0 and writes
     at least the 8 thesis panels (Figs 5.4, 5.11, 5.12) as PNG files."""
     out = tmp_path / "plots"
     r = _cli("replay", two_logs["a"], "--plots", out)
@@ -74,7 +74,7 @@ def _egl_renderer_available() -> tuple[bool, str]:
 
 
 def test_replay_video(two_logs, tmp_path):
-    """Issue 4 item 11 and the replay docs (mujoco.Renderer, MUJOCO_GL=egl):
+    """and the replay docs (mujoco.Renderer, MUJOCO_GL=egl):
     replay --video F.mp4 exits 0 and writes a non-empty MP4 (an 'ftyp' box)
     with at least one frame per 1/30 s of the 1 s flight (default --fps 30).
     Skipped only when mujoco.Renderer cannot be created with EGL."""
@@ -93,7 +93,7 @@ def test_replay_video(two_logs, tmp_path):
 
 
 def test_replay_csv_and_npz_options(two_logs, tmp_path):
-    """Issue 4 item 10 (replay --csv DIR --npz F): both exports are written and
+    """(replay --csv DIR --npz F): both exports are written and
     replay exits 0 without a traceback; the npz holds /state's arrays."""
     r = _cli("replay", two_logs["a"], "--csv", tmp_path / "csv", "--npz", tmp_path / "run.npz")
     assert "Traceback" not in r.stderr, r.stderr
@@ -105,7 +105,7 @@ def test_replay_csv_and_npz_options(two_logs, tmp_path):
 
 
 def test_compare_json_differences(two_logs, tmp_path):
-    """Issue 4 item 11 (compare A B --json: B - A): every metric row holds A's
+    """(compare A B --json: B - A): every metric row holds A's
     and B's summary values (as fly reported them in --summary-json) and
     their difference B - A; the speeds and means actually differ between a
     3 Hz and a 3.5 Hz run. --plots writes the overlaid panels."""

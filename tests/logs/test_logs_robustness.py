@@ -1,10 +1,10 @@
 """Logs of runs that end badly, and bad files given to replay, compare, recover.
 
-References: DESIGN.md section 9 ("A run that fails or is interrupted still
+References: docs/logs.md ("A run that fails or is interrupted still
 leaves a readable file that says how it ended"; an MCAP file without its
 footer is unreadable to the seeking reader but its complete chunks are read
 with the non-seeking reader; flush about every second so that nothing before
-the last flush is lost) and issue 4 items 5, 6 and 8 (replay exits 3 for an
+the last flush is lost) (replay exits 3 for an
 incomplete log, 2 for bad input with one line on stderr; recover makes a
 valid indexed MCAP whose status is 'incomplete'; Ctrl-C ends the log with
 status 'interrupted'; no writer process outlives its run).
@@ -132,14 +132,14 @@ def killed(tmp_path_factory):
 
 
 def test_killed_run_leaves_no_writer_process(killed):
-    """Issue 4 item 5 (log_sink: the child sees the pipe close, writes what it
+    """(log_sink: the child sees the pipe close, writes what it
     has and exits): the writer process of a SIGKILLed fly is gone soon after."""
     assert len(killed["writers"]) == 1, "expected one fwuav_mj.logs.sink child of fly"
     assert killed["left"] == [], f"writer process(es) {killed['left']} still running 10 s after the kill"
 
 
 def test_killed_run_log_is_readable_and_incomplete(killed):
-    """DESIGN.md section 9 and issue 4 item 5: load() reads a killed run's log:
+    """docs/logs.md: load() reads a killed run's log:
     complete False, status 'incomplete', no summary; /state covers several
     simulated seconds from t = 0 without a gap (nothing before the last flush
     is lost)."""
@@ -156,7 +156,7 @@ def test_killed_run_log_is_readable_and_incomplete(killed):
 
 
 def test_replay_of_killed_run_exits_3_and_says_incomplete(killed):
-    """Issue 4 item 5 (replay: exit 0 complete, 3 incomplete): replay of the
+    """(replay: exit 0 complete, 3 incomplete): replay of the
     killed run's log exits 3 and prints a line containing 'INCOMPLETE'."""
     r = subprocess.run([*CLI, "replay", str(killed["path"])], capture_output=True, text=True, timeout=120,
                        cwd=ROOT)
@@ -166,7 +166,7 @@ def test_replay_of_killed_run_exits_3_and_says_incomplete(killed):
 
 
 def test_recover_killed_run_gives_indexed_mcap(killed, tmp_path):
-    """Issue 4 item 5 and DESIGN.md section 9: recover IN OUT writes a valid
+    """and docs/logs.md: recover IN OUT writes a valid
     indexed MCAP (the seeking reader's summary reads it) with as many
     messages per topic as load() found in IN, and status 'incomplete'."""
     out = tmp_path / "recovered.mcap"
@@ -191,8 +191,8 @@ def test_recover_killed_run_gives_indexed_mcap(killed, tmp_path):
 # ------------------------------------------------------------ 6. Ctrl-C
 
 def test_ctrl_c_ends_the_log_as_interrupted(tmp_path):
-    """DESIGN.md section 9 ("a run that ... is interrupted still leaves a
-    readable file that says how it ended") and issue 4 item 6: SIGINT to a
+    """docs/logs.md ("a run that ... is interrupted still leaves a
+    readable file that says how it ended"): SIGINT to a
     long fly ends it within 20 s with a complete log, status 'interrupted',
     and a summary of the flown part; its writer process ends too."""
     log = tmp_path / "int.mcap"
@@ -303,7 +303,7 @@ def bad_inputs(tmp_path_factory):
 @pytest.mark.parametrize("bad", BAD_FILES + TRUNCATED_RECORDS)
 @pytest.mark.parametrize("command", ["replay", "compare-a", "compare-b", "recover"])
 def test_bad_file_is_one_line_error_exit_2(bad_inputs, command, bad):
-    """Issue 4 item 8 (replay/compare/recover: exit 2 for bad input): an empty
+    """(replay/compare/recover: exit 2 for bad input): an empty
     file, a file cut to 4 bytes, a text file, a valid MCAP that is not an
     fwuav-mj log, a missing path, and a log cut inside its header or its
     first metadata record each give exit code 2 with exactly one line on
@@ -318,7 +318,7 @@ def test_bad_file_is_one_line_error_exit_2(bad_inputs, command, bad):
 # ------------------------------------------------------ error inside a run
 
 def test_error_inside_run_ends_log_with_status_error(vehicle, tmp_path):
-    """DESIGN.md section 9 ("a run that fails ... still leaves a readable file
+    """docs/logs.md ("a run that fails ... still leaves a readable file
     that says how it ended") and FlightLogger.abort (what fly calls when the
     run raises): the log is complete, its status is 'error' with the message,
     and /state holds the samples up to the failure."""

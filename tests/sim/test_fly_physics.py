@@ -1,7 +1,7 @@
 """Free flight in MuJoCo: physics the runs must obey, the callback's life
 cycle, and the fly command's handling of divergence and bad input.
 
-References: DESIGN.md sections 2, 5, 6, 8, 10; thesis (../shared/seed/)
+References: docs/; the thesis
 section 5.1.3 (tail-less flight pitches down and keeps falling, Fig 5.4),
 section 5.2.2.1 (eqs 5.13-5.15, tail angle) and section 5.2.3 (the 3 Hz trim,
 and at 3.5 Hz: "the pitch angle has increased, which helps the UAV climb",
@@ -72,7 +72,7 @@ def _flap_reaction_error_bounds(vehicle, freq_hz, dt_s):
 
 @pytest.fixture(scope="module")
 def no_force_runs(vehicle):
-    """trim-3hz with aero and gravity off and V0 = 0, 2 s (6 flap cycles), at
+    """Trim-3hz with aero and gravity off and V0 = 0, 2 s (6 flap cycles), at
     dt = 1e-3 s and 5e-4 s."""
     return {dt: _fly(vehicle, "trim-3hz", duration_s=2.0, dt_s=dt, aero=False, gravity=False, speed_mps=0.0)
             for dt in (1e-3, 5e-4)}
@@ -116,7 +116,7 @@ def test_speed_zero_com_stays_put(vehicle, no_force_runs):
 
 
 def test_speed_zero_com_stays_put_to_1e6_with_rk4(tmp_path):
-    """Issue 3: with --no-aero --no-gravity --speed 0 the flapping vehicle's
+    """With --no-aero --no-gravity --speed 0 the flapping vehicle's
     centre of mass moves less than 1e-6 m in 2 s. Momentum conservation is
     exact in continuous time; the fourth-order integrator's error at
     dt = 1e-4 s is ~6e-8 m (1e-6 m at 2e-4 s: fourth order), where the
@@ -133,7 +133,7 @@ def test_speed_zero_com_stays_put_to_1e6_with_rk4(tmp_path):
 
 
 def test_initial_com_velocity_is_the_case_speed(vehicle):
-    """DESIGN.md section 8 initial conditions (V0 = 6 m/s, alpha0 = theta0 =
+    """docs/calibration.md initial conditions (V0 = 6 m/s, alpha0 = theta0 =
     4 deg, so flight path gamma0 = 0): the vehicle's velocity, i.e. its CoM
     velocity (what the summary's airspeed and AoA are computed from), at t = 0
     is V0 (cos gamma0, 0, sin gamma0) = (6, 0, 0) m/s, to 1e-9 m/s."""
@@ -144,7 +144,7 @@ def test_initial_com_velocity_is_the_case_speed(vehicle):
 
 def test_speed_zero_vehicle_does_not_start_rotating(vehicle, no_force_runs):
     """The cases give V0, alpha0 and theta0 and no initial rates (thesis
-    sections 5.1.3, 5.2.3; DESIGN.md section 8), so the vehicle starts without
+    sections 5.1.3, 5.2.3; docs/calibration.md), so the vehicle starts without
     rotating: zero angular momentum about its CoM. With no external moment
     that is conserved, and a one-parameter (phi_w only) periodic shape change
     gives no net rotation per cycle (no geometric phase). So after a whole
@@ -229,7 +229,7 @@ def tail_sim(vehicle):
 @pytest.mark.parametrize("q,w_b,pitch_deg", [(0.3, 0.0, 0.0), (-0.3, 0.0, 0.0), (0.0, 0.15, 0.0),
                                              (0.0, -0.15, 0.0), (0.3, 0.15, 0.0), (-0.2, 0.1, 6.0)])
 def test_tail_angle_matches_eqs_5_13_to_5_15(vehicle, tail_sim, q, w_b, pitch_deg):
-    """Thesis eqs 5.13-5.15 (DESIGN.md section 5): theta_t = theta_ti +
+    """Thesis eqs 5.13-5.15 (docs/model.md): theta_t = theta_ti +
     atan(q (l_T + f_c cos theta_ti) / V) + atan(w_b / V), with thesis q nose
     up + (ours: omega_y = -q, body y is left) and w_b the body-frame heave
     velocity, down + (ours: body-z velocity = -w_b), V = 7.36 m/s.
@@ -285,7 +285,7 @@ def test_tail_angle_at_rest_attitude_is_setting(vehicle, tail_sim):
 # --------------------------------------------------------- callback life cycle
 
 def test_callback_removed_after_a_run(vehicle):
-    """DESIGN.md section 10: the passive callback is process-global; a run
+    """docs/mujoco_conventions.md: the passive callback is process-global; a run
     installs it and removes it when it ends. Before: None; during (seen from
     on_step): our callback; after: None."""
     assert mujoco.get_mjcb_passive() is None
@@ -297,7 +297,7 @@ def test_callback_removed_after_a_run(vehicle):
 
 
 def test_callback_removed_after_a_failed_run(vehicle):
-    """DESIGN.md section 10: the callback is removed also when the run fails.
+    """docs/mujoco_conventions.md: the callback is removed also when the run fails.
     An exception raised from on_step propagates out of run() unchanged and
     leaves no callback installed."""
     sim = Simulation(vehicle, FlightConfig.from_case(vehicle, "trim-3hz", duration_s=0.05))
@@ -315,7 +315,7 @@ def test_callback_removed_after_a_failed_run(vehicle):
 
 
 def test_second_concurrent_simulation_is_refused(vehicle):
-    """DESIGN.md section 10: refuse a second concurrent simulation in one
+    """docs/mujoco_conventions.md: refuse a second concurrent simulation in one
     process with a clear error: CallbackBusyError whose message says that
     another simulation is running and that the callback is process-wide (so
     runs go one after another or to separate processes). The first one's

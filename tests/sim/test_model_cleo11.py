@@ -1,6 +1,6 @@
-"""Facts of the compiled Cleo 1.1 MuJoCo model (DESIGN.md sections 1, 6, 7).
+"""Facts of the compiled Cleo 1.1 MuJoCo model (docs/).
 
-References: DESIGN.md section 1 (model folder contents; masses of thesis
+References: docs/README.md (model folder contents; masses of thesis
 section 1.1: fuselage 270 g with avionics, each wing 33 g), the vehicle file
 models/cleo11/cleo11.toml ([vehicle] inertia of the whole vehicle about its CG
 at phi_w = 0; the tail's mass is part of the fuselage's 270 g), the comment of
@@ -64,15 +64,15 @@ def _composite(m, d):
 
 @pytest.mark.parametrize("name", ["cleo11.xml", "scene.xml", "cleo11.toml", "README.md"])
 def test_model_folder_has_its_files(name):
-    """DESIGN.md section 1: models/cleo11/ holds the MJCF (cleo11.xml,
-    scene.xml), the vehicle file cleo11.toml, and a README (brief of issue 3)."""
+    """docs/README.md: models/cleo11/ holds the MJCF (cleo11.xml,
+    scene.xml), the vehicle file cleo11.toml, and a README."""
     path = MODEL_DIR / name
     assert MODEL_DIR.name == "cleo11" and MODEL_DIR.parent.name == "models"
     assert path.is_file() and path.stat().st_size > 0, f"missing {path}"
 
 
 def test_model_has_the_four_bodies_and_joints(model_tail, model_notail):
-    """DESIGN.md section 1: free fuselage ('root'), two wings on hinges whose
+    """docs/README.md: free fuselage ('root'), two wings on hinges whose
     axes are parallel to body x (mirrored for the right wing so phi_w > 0 is
     wing-up for both, section 2), and a tail on a pitch hinge (axis along body
     y); the tailless variant drops the tail body, joint and servo. Axes exact."""
@@ -90,7 +90,7 @@ def test_model_has_the_four_bodies_and_joints(model_tail, model_notail):
 
 
 def test_wing_up_is_positive_for_both_hinges(model_tail):
-    """DESIGN.md section 2: phi_w > 0 raises both wing tips (world z up,
+    """docs/frames.md: phi_w > 0 raises both wing tips (world z up,
     fuselage level). A point 0.4 m out along each wing at phi = +0.3 rad must
     be at z_hinge + 0.4 sin(0.3), to 1e-12 m."""
     m = model_tail
@@ -159,7 +159,7 @@ def test_hinges_and_tail_at_vehicle_file_offsets(vehicle, model_tail):
 
 
 def test_wing_centre_of_mass_from_hinge(vehicle, model_tail):
-    """Vehicle file wing.cg_from_hinge_m (DESIGN.md section 7: 0.212 m, the
+    """Vehicle file wing.cg_from_hinge_m (docs/parameters.md: 0.212 m, the
     area centroid): each wing's CG is that far out along the span from its
     hinge, on the hinge line (x, z offsets 0), to 1e-12 m."""
     m = model_tail

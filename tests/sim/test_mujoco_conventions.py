@@ -1,6 +1,6 @@
 """The MuJoCo facts the aero kernel relies on, checked against MuJoCo itself.
 
-DESIGN.md sections 2, 4 and 10 and the docstring of fwuav_mj/aero_kernel.py
+docs/the docstring of fwuav_mj/aero_kernel.py
 state these facts; every test here compares the kernel's use of them with an
 independent MuJoCo computation (mj_objectVelocity, mj_jac, mj_applyFT, or a
 central finite difference of positions advanced with mj_integratePos, which is
@@ -90,7 +90,7 @@ def _body_fd_rotation_rate(m, d, body_id, h=1e-6):
 
 
 def test_cvel_is_omega_and_velocity_at_root_subtree_com(sim):
-    """cvel[b] = [omega; v at subtree_com[root]] (DESIGN.md section 10).
+    """cvel[b] = [omega; v at subtree_com[root]] (docs/mujoco_conventions.md).
 
     For every body, v_origin = cvel[b,3:] + cvel[b,:3] x (xpos[b] -
     subtree_com[root]) must equal mj_objectVelocity's linear velocity of the
@@ -168,7 +168,7 @@ def test_free_joint_velocity_is_world_linear_and_body_angular(sim):
 
 
 def test_quaternion_is_w_first():
-    """MuJoCo quaternions are (w, x, y, z) (MuJoCo docs, DESIGN.md section 9).
+    """MuJoCo quaternions are (w, x, y, z) (MuJoCo docs, docs/logs.md).
 
     (cos a/2, 0, sin a/2, 0) must be the rotation about +y by a:
     [[c, 0, s], [0, 1, 0], [-s, 0, c]] to 1e-15. If the scalar were last this
@@ -197,13 +197,13 @@ def test_free_joint_qpos_quaternion_sets_xquat_and_xmat(sim):
 
 
 def test_strip_air_velocity_is_minus_mujoco_point_velocity_in_wing_frame(sim):
-    """DESIGN.md section 4 steps 1-2: u_i = v_wind - v_i in the wing frame.
+    """docs/model.md steps 1-2: u_i = v_wind - v_i in the wing frame.
 
     With no wind, each strip's (S_UX, S_UZ) from callback.compute() must equal
     the chordwise and normal components of -R_wing^T (J_p qvel), J_p from
     mj_jac at the strip point xpos + R (0, T_RY, 0) of its wing (T_WING 0 left,
     1 right), to 1e-10 (round-off only; speeds ~ 10 m/s). Left strips must
-    lie at +y (body y is left, DESIGN.md section 2), right strips at -y, all
+    lie at +y (body y is left, docs/frames.md), right strips at -y, all
     within the half span 0.4544 m (eq 3.3).
     """
     _set_random_state(sim)
@@ -264,7 +264,7 @@ def test_apply_wrench_equals_mj_applyFT(sim):
 
 
 def test_installed_callback_adds_its_wrenches_to_qfrc_passive(sim):
-    """DESIGN.md section 10: inside the passive callback xpos, xmat, cvel,
+    """docs/mujoco_conventions.md: inside the passive callback xpos, xmat, cvel,
     cdof, subtree_com are current, the MjData MuJoCo passes is ours, and the
     aero loads are added to qfrc_passive, never written over it. With joint
     damping on the flap hinges (so qfrc_passive already holds -b qdot before
@@ -328,7 +328,7 @@ def test_euler_quaternion_round_trip(roll, pitch, yaw):
 
 
 def test_aerospace_angle_signs():
-    """DESIGN.md section 2 / frames docstring, world x fwd, y left, z up:
+    """docs/frames.md / frames docstring, world x fwd, y left, z up:
     pitch up + puts the nose (body x) above the horizon: x_world_z = sin(theta);
     roll + is right wing down, i.e. the left wing (body y) up: y_world_z =
     sin(phi); yaw + is nose right, i.e. towards world -y: x_world_y = -sin(psi).

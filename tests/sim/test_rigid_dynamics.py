@@ -1,4 +1,4 @@
-"""Issue 5, body dynamics of the two inertia models (DESIGN.md section 6).
+"""Body dynamics of the two inertia models (docs/model.md).
 
 Rigid (thesis): one body of constant inertia; the wings move only
 kinematically; their inertia force is eq 3.18, F_zwi = -m_w r phi_ddot (per

@@ -1,4 +1,4 @@
-"""Issue 5, the two inertia models as built (DESIGN.md section 6).
+"""The two inertia models as built (docs/model.md).
 
 Multibody: the fuselage, two massive wings and the tail, whose composite
 inertia at phi_w = 0 (tail at its setting) must be the vehicle file's tensor

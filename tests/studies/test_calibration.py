@@ -1,4 +1,4 @@
-"""The shipped calibration and the calibration file writer (issue 3)."""
+"""The shipped calibration and the calibration file writer."""
 from __future__ import annotations
 
 import shutil
@@ -6,8 +6,8 @@ import shutil
 from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.simulation import Simulation
 from fwuav_mj.studies.calibration import FREE, errors_and_met, thesis_targets
-from fwuav_mj.vehicle.writer import write_calibrated
 from fwuav_mj.vehicle import load_vehicle
+from fwuav_mj.vehicle.writer import write_calibrated
 
 
 def test_calibrated_vehicle_meets_thesis_trim():
@@ -25,7 +25,7 @@ def test_calibrated_vehicle_meets_thesis_trim():
 def test_calibrated_values_are_sourced_and_inside_bounds():
     """Every tuned parameter is an estimate turned calibration: source
     'calibrated: fwuav calibrate', its starting estimate kept, both inside
-    the DESIGN.md section 7 bounds."""
+    the docs/parameters.md bounds."""
     vehicle = load_vehicle()
     for name in FREE:
         p = vehicle.params[name]

@@ -1,4 +1,4 @@
-"""Issue 5, the command line of the inertia comparison (fwuav inertia) and
+"""the command line of the inertia comparison (fwuav inertia) and
 the rigid-only options of fwuav fly.
 
 Physics fixed here: the multibody CG at phi_w is the wings' CGs

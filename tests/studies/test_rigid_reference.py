@@ -1,4 +1,4 @@
-"""Issue 5, the independent rigid-body reference (fwuav_mj.reference.rigid_body) and the
+"""the independent rigid-body reference (fwuav_mj.reference.rigid_body) and the
 MuJoCo rigid model against it (fwuav_mj.studies.verify_rigid).
 
 The reference integrates thesis eqs 4.1, 4.2, 4.8 and 4.12 (NED frames, R2 of
@@ -116,7 +116,7 @@ def test_verify_rigid_meets_the_issue_targets(vehicle):
     """fwuav_mj.studies.verify_rigid.verify_rigid(vehicle, "trim-3hz", 2.0, 1e-3):
     the MuJoCo rigid model and the independent numpy RK4 of eqs 4.1-4.12
     agree: max_rel_dev_airspeed < 1e-3, max_abs_dev_pitch_deg < 0.05,
-    max_abs_dev_q_radps < 0.01 (issue 5), the run completes (status ok) over
+    max_abs_dev_q_radps < 0.01, the run completes (status ok) over
     the requested 2 s at 1e-3 s."""
     from fwuav_mj.studies.verify_rigid import verify_rigid
     r = verify_rigid(vehicle, "trim-3hz", 2.0, 1e-3)

@@ -1,4 +1,4 @@
-"""Periodic trim, Floquet multipliers, altitude hold and sweeps (issue 6)."""
+"""Periodic trim, Floquet multipliers, altitude hold and sweeps."""
 from __future__ import annotations
 
 import json
@@ -27,8 +27,8 @@ def trim3(vehicle):
 
 
 def test_trim_residual_below_1e6(trim3):
-    """The trim is a fixed point of the one-cycle map: max |P(x) - x| < 1e-6
-    (issue 6), Newton from the thesis' initial conditions (V0 6 m/s, 4 deg)."""
+    """The trim is a fixed point of the one-cycle map: max |P(x) - x| < 1e-6,
+    Newton from the thesis' initial conditions (V0 6 m/s, 4 deg)."""
     assert trim3.converged
     assert trim3.residual < 1e-6
 
@@ -52,7 +52,7 @@ def test_trim_matches_long_flight_last_cycle(vehicle, trim3):
 def test_multipliers_invariant_to_fd_step(vehicle, trim3):
     """Floquet multipliers from the finite-difference monodromy matrix do not
     depend on the difference step: steps 3x larger give the same
-    multipliers within 1e-3 (issue 6)."""
+    multipliers within 1e-3."""
     other = find_trim(vehicle, 3.0, fd_scale=3.0)
     a = np.sort_complex(trim3.multipliers)
     b = np.sort_complex(other.multipliers)
@@ -80,7 +80,7 @@ def test_multipliers_predict_the_phugoid(vehicle, trim3):
 
 
 def test_trim_json_and_modes(tmp_path):
-    """`fwuav trim --freq 3 --json` has the keys of issue 6; multipliers are
+    """`fwuav trim --freq 3 --json` has the keys of docs/validation.md; multipliers are
     [re, im] pairs, modes carry labels phugoid and short period."""
     out = tmp_path / "t.json"
     r = subprocess.run([sys.executable, "-m", "fwuav_mj.cli", "trim", "--freq", "3", "--json", str(out)],
@@ -96,7 +96,7 @@ def test_trim_json_and_modes(tmp_path):
 
 
 def test_altitude_hold_keeps_climb_case_level():
-    """Issue 6: the altitude hold keeps `climb-3.5hz` within 1 m of its start
+    """the altitude hold keeps `climb-3.5hz` within 1 m of its start
     altitude after 10 s; without it the case climbs out of that band."""
     vehicle = load_vehicle()
     free = Simulation(vehicle, FlightConfig.from_case(vehicle, "climb-3.5hz", duration_s=10.0)).run(progress=False)
@@ -132,7 +132,7 @@ def serial_sweep():
 
 def test_sweep_process_pool_equals_serial(serial_sweep):
     """A 4-point sweep on 2 worker processes equals the serial sweep exactly
-    (every point is deterministic; issue 6)."""
+    (every point is deterministic)."""
     pool = run_sweep(sweep_points([3.0, 3.5, 4.0, 4.5]), workers=2)
     assert pool == serial_sweep
     assert all(r["converged"] for r in pool)
@@ -155,8 +155,7 @@ def test_sweep_trends(serial_sweep):
 
 
 def test_sweep_cli_writes_csv_and_map(tmp_path):
-    """`fwuav sweep` writes a CSV row per point with the columns of issue 6
-    and a trim-map PNG."""
+    """`fwuav sweep` writes a CSV row per point with the columns of and a trim-map PNG."""
     import csv
     out = tmp_path / "s.csv"
     r = subprocess.run([sys.executable, "-m", "fwuav_mj.cli", "sweep", "--freqs", "3", "4", "--workers", "2",

@@ -1,6 +1,6 @@
 """The vehicle file (fwuav_mj.vehicle): the shipped Cleo 1.1 file and its validation.
 
-DESIGN.md sections 3 and 7: every number in one file with unit, source and (for
+docs/: every number in one file with unit, source and (for
 estimates) calibration bounds; any unknown or missing key, wrong type, wrong
 unit, out-of-range value or estimate outside its bounds is an InputError with a
 one-line message naming the key.
@@ -44,7 +44,7 @@ def test_shipped_file_holds_the_thesis_numbers(vehicle):
 
 
 def test_estimates_inside_their_bounds(vehicle):
-    """DESIGN.md section 7: every estimate with bounds sits inside them, and the
+    """docs/parameters.md: every estimate with bounds sits inside them, and the
     bounds are the table's: a0 4.5-6.3 (so 2 pi = 6.283 is inside), c_d0 0.01-0.06,
     wing CG 0.15-0.25 m, hinge x -0.08 ... +0.02 m, kappa 0-1, blend 0-0.15,
     sectional AoA -15 ... +20 deg, C_Lta 1.5-3.5, a_v 1.0-1.5, fuselage C_D A
@@ -110,7 +110,7 @@ EDITS = {
 @pytest.mark.parametrize("case", sorted(EDITS))
 def test_bad_vehicle_file_is_one_line_input_error(tmp_path, vehicle_text, case):
     """An edited copy of the shipped file with one defect is an InputError whose
-    message is a single line and names the offending key (DESIGN.md section 7;
+    message is a single line and names the offending key (docs/parameters.md;
     e.g. wing.mass_kg = -1 is outside (0, 1] kg, wing CG 0.30 m is outside its
     bounds 0.15-0.25 m, an A in cm is the wrong unit)."""
     edit, key = EDITS[case]
