@@ -29,8 +29,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from fwuav_mj.studies.calibration import TOLERANCES, calibrate
-    from fwuav_mj.vehicle.writer import write_calibrated
     from fwuav_mj.vehicle import default_vehicle_path, load_vehicle
+    from fwuav_mj.vehicle.writer import write_calibrated
 
     path = args.vehicle or default_vehicle_path()
     vehicle = load_vehicle(path)

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import argparse
-
 import os
 
 from fwuav_mj.commands.common import bounded, config_option

@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 from mcap.exceptions import McapError
-from mcap.records import Attachment, Channel, Footer, McapRecord, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
+from mcap.records import Attachment, Channel, Chunk, Footer, McapRecord, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader, breakup_chunk
 from mcap_protobuf.decoder import DecoderFactory
 
 from fwuav_mj.errors import InputError
@@ -40,6 +40,10 @@ class Topic:
     def __len__(self) -> int:
         return self.t_s.size
 
+    def __repr__(self) -> str:
+        span = f", {self.t_s[0]:.3f}..{self.t_s[-1]:.3f} s" if len(self) else ""
+        return f"Topic({self.name!r}, {len(self)} messages{span}, fields: {', '.join(self.fields)})"
+
 
 @dataclass
 class Run:
@@ -53,6 +57,13 @@ class Run:
 
     def __getitem__(self, topic: str) -> Topic:
         return self.topics[topic]
+
+    def __repr__(self) -> str:
+        counts = ", ".join(f"{name} {len(t)}" for name, t in self.topics.items())
+        state = self.topics.get("/state")
+        duration = f"{state.t_s[-1] - state.t_s[0]:.3f} s" if state is not None and len(state) else "no samples"
+        return (f"Run({self.path.name!r}, status {self.status!r}, {'complete' if self.complete else 'INCOMPLETE'}, "
+                f"{duration}; messages: {counts})")
 
     @property
     def start(self) -> dict:
@@ -116,29 +127,47 @@ class Run:
         return paths
 
 
-def read_records(path: str | Path) -> Iterator[McapRecord | tuple[str, str | None]]:
+MAGIC = b"\x89MCAP0\r\n"
+
+
+def read_records(path: str | Path, skip_damaged: bool = False) -> Iterator[McapRecord | tuple[str, str | None]]:
     """Yield the MCAP records of ``path`` in file order (chunks opened), and
     finally ('end', error) with None if the footer was reached or a one-line
-    reason where the file stops early."""
+    reason where the file stops early.
+
+    A chunk whose bytes are damaged (its LZ4 data or CRC) is an InputError
+    naming its place, or with ``skip_damaged`` a ('damaged', reason) item in
+    its stead, the reading going on with the next chunk.
+    """
     path = Path(path)
+    if path.is_dir():
+        raise InputError(f"log: {str(path)!r} is a directory, not a log file")
     if not path.is_file():
         raise InputError(f"log: no such file {str(path)!r}")
-    if path.stat().st_size == 0:
+    size = path.stat().st_size
+    if size == 0:
         raise InputError(f"log {path.name}: the file is empty")
     with path.open("rb") as fh:
         head = fh.read(8)
-        if head != b"\x89MCAP0\r\n":
+        if head != MAGIC:
+            if MAGIC.startswith(head):
+                raise InputError(f"log {path.name}: truncated after {size} bytes, inside the MCAP magic")
             raise InputError(f"log {path.name}: not an MCAP file (bad magic)")
         fh.seek(0)
-        reader = StreamReader(fh, validate_crcs=True)
+        reader = StreamReader(fh, emit_chunks=True)
         error = "the file ends before its footer (the run was killed or the file truncated)"
-        size, record_end = path.stat().st_size, 8
+        record_end = 8
         try:
             for record in reader.records:
                 record_end = fh.tell()
+                if isinstance(record, Chunk):
+                    yield from _chunk_records(path, record, record_end, skip_damaged)
+                    continue
                 yield record
                 if isinstance(record, Footer):
                     error = None
+        except InputError:
+            raise
         except (McapError, EOFError, ValueError, OSError, struct.error) as exc:  # truncated record or chunk
             # Cut exactly after a whole record, the reader fails on the next
             # opcode: that is a missing footer, not a broken record.
@@ -146,6 +175,18 @@ def read_records(path: str | Path) -> Iterator[McapRecord | tuple[str, str | Non
                 error = (f"the file stops inside a record ({type(exc).__name__}); "
                          "the run was killed or the file truncated")
         yield ("end", error)
+
+
+def _chunk_records(path: Path, chunk: Chunk, end_byte: int, skip_damaged: bool) -> Iterator:
+    try:
+        records = breakup_chunk(chunk, validate_crc=True)
+    except Exception as exc:   # lz4/zstd decompression, CRC or a broken inner record: the chunk is damaged
+        reason = f"the chunk ending at byte {end_byte} is damaged ({type(exc).__name__}: {exc})".rstrip(": ")
+        if not skip_damaged:
+            raise InputError(f"log {path.name}: {reason}; `fwuav recover` keeps every good chunk") from None
+        yield ("damaged", reason)
+        return
+    yield from records
 
 
 def load(path: str | Path, topics: Collection[str] | None = None) -> Run:
@@ -175,6 +216,8 @@ def load(path: str | Path, topics: Collection[str] | None = None) -> Run:
         elif isinstance(rec, Attachment):
             attachments[rec.name] = rec.data
     if "run_start" not in metadata:
+        if end_error is not None and not channels:
+            raise InputError(f"log {path.name}: truncated before its start metadata ({end_error})")
         raise InputError(f"log {path.name}: not an fwuav-mj log (no run_start metadata)")
     # A complete log without /state is broken unless its run ended in error
     # before the first sample; a run killed before its first flush has its
@@ -223,8 +266,8 @@ def transforms(run: Run, child: str) -> tuple[np.ndarray, np.ndarray, np.ndarray
 def recover(src: str | Path, dst: str | Path) -> dict:
     """Rewrite the readable part of ``src`` as a valid, indexed MCAP at ``dst``.
 
-    Every record before the damage is kept (schemas, channels, messages,
-    metadata, attachments). A log without its run_end gets one with status
+    Every readable record is kept (schemas, channels, messages, metadata,
+    attachments); a damaged chunk is dropped and counted (damaged_chunks). A log without its run_end gets one with status
     'incomplete', so that the recovered file says how the run ended.
     Returns counts of what was kept.
     """
@@ -236,23 +279,30 @@ def recover(src: str | Path, dst: str | Path) -> dict:
     kept = dict(messages=0, metadata=0, attachments=0)
     end_error = None
     had_end = False
-    records = list(read_records(src))
+    records = list(read_records(src, skip_damaged=True))
     if not any(isinstance(r, Metadata) and r.name == "run_start" for r in records):
         raise InputError(f"log {src.name}: not an fwuav-mj log (no run_start metadata)")
+    damaged = [r[1] for r in records if isinstance(r, tuple) and r[0] == "damaged"]
     dst.parent.mkdir(parents=True, exist_ok=True)
     with dst.open("wb") as fh:
         w = Writer(fh, compression=CompressionType.ZSTD)
         w.start(profile="", library="fwuav-mj recover")
         schema_ids, channel_ids = {}, {}
         last_t = 0
+        # Schemas and channels first, from wherever they are (a complete file
+        # repeats them in its summary), so that messages after a damaged first
+        # chunk keep their channels.
         for rec in records:
-            if isinstance(rec, tuple):
-                end_error = rec[1]
-            elif isinstance(rec, Schema) and rec.id not in schema_ids:
+            if isinstance(rec, Schema) and rec.id not in schema_ids:
                 schema_ids[rec.id] = w.register_schema(rec.name, rec.encoding, rec.data)
-            elif isinstance(rec, Channel) and rec.id not in channel_ids:
+        for rec in records:
+            if isinstance(rec, Channel) and rec.id not in channel_ids:
                 channel_ids[rec.id] = w.register_channel(rec.topic, rec.message_encoding,
                                                          schema_ids.get(rec.schema_id, 0), dict(rec.metadata))
+        for rec in records:
+            if isinstance(rec, tuple):
+                if rec[0] == "end":
+                    end_error = rec[1]
             elif isinstance(rec, Message) and rec.channel_id in channel_ids:
                 w.add_message(channel_ids[rec.channel_id], rec.log_time, rec.data, rec.publish_time, rec.sequence)
                 kept["messages"] += 1
@@ -264,10 +314,13 @@ def recover(src: str | Path, dst: str | Path) -> dict:
             elif isinstance(rec, Attachment):
                 w.add_attachment(rec.create_time, rec.log_time, rec.name, rec.media_type, rec.data)
                 kept["attachments"] += 1
+        if damaged:
+            w.add_metadata("recovered", dict(damaged_chunks=str(len(damaged)), first_damage=damaged[0]))
         if not had_end:
             w.add_metadata("run_end", dict(status="incomplete", message=(
                 f"recovered by fwuav recover: {end_error or 'no end record'}; last message at "
                 f"t = {last_t / 1e9:.3f} s"), summary=""))
         w.finish()
-    kept["was_complete"] = end_error is None
+    kept["was_complete"] = end_error is None and not damaged
+    kept["damaged_chunks"] = len(damaged)
     return kept

@@ -12,11 +12,14 @@ CPU with Mesa).
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from fwuav_mj.errors import InputError
 
 if TYPE_CHECKING:
     import mujoco
@@ -105,7 +108,6 @@ def model_from_run(run: Run) -> mujoco.MjModel:
             return mujoco.MjModel.from_binary_path(fh.name)
     xml = run.attachments.get("cleo11_compiled.xml")
     if xml is None:
-        from fwuav_mj.errors import InputError
         raise InputError(f"log {run.path.name}: has no compiled model attachment")
     return mujoco.MjModel.from_xml_string(xml.decode())
 
@@ -118,12 +120,36 @@ def repose(model: mujoco.MjModel, data: mujoco.MjData, qpos: np.ndarray) -> None
     mujoco.mj_forward(model, data)
 
 
+GL_PACKAGES = "apt-get install -y libegl1 libegl-mesa0 libgl1-mesa-dri"
+
+
+def _gl_error(exc: BaseException) -> InputError:
+    gl = os.environ.get("MUJOCO_GL", "egl")
+    first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    return InputError(f"video: no working OpenGL for headless rendering with MUJOCO_GL={gl} ({first[:160]}); "
+                      f"install Mesa EGL ({GL_PACKAGES}) and use MUJOCO_GL=egl")
+
+
+def _renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
+    """mujoco.Renderer, or an InputError saying which packages to install."""
+    try:
+        import mujoco
+        with warnings.catch_warnings():   # GLFW warns on stderr before it fails (no display)
+            warnings.simplefilter("ignore")
+            return mujoco.Renderer(model, height=height, width=width)
+    except Exception as exc:   # FatalError, OpenGL's NullFunctionError, a bad MUJOCO_GL: no GL here
+        raise _gl_error(exc) from None
+
+
 def render_video(run: Run, path: str | Path, fps: int = 30, width: int = 640, height: int = 480, camera: str = "track",
                  progress: Callable[[int, int], None] | None = None) -> int:
     """Render the logged flight to an mp4; returns the number of frames."""
     os.environ.setdefault("MUJOCO_GL", "egl")
     import imageio_ffmpeg
-    import mujoco
+    try:
+        import mujoco
+    except RuntimeError as exc:   # an invalid MUJOCO_GL value fails the import
+        raise _gl_error(exc) from None
 
     model = model_from_run(run)
     data = mujoco.MjData(model)
@@ -132,7 +158,7 @@ def render_video(run: Run, path: str | Path, fps: int = 30, width: int = 640, he
     frames_t = np.arange(t[0], t[-1] + 1e-9, 1.0 / fps)
     idx = np.clip(np.searchsorted(t, frames_t), 0, t.size - 1)
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    with mujoco.Renderer(model, height=height, width=width) as renderer:
+    with _renderer(model, width, height) as renderer:
         writer = imageio_ffmpeg.write_frames(str(path), (width, height), fps=fps, macro_block_size=8,
                                              quality=7)
         writer.send(None)

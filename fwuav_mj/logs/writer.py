@@ -24,6 +24,7 @@ from __future__ import annotations
 import datetime as _dt
 import functools
 import json
+import os
 import platform
 import subprocess
 import time
@@ -36,14 +37,15 @@ import numpy as np
 from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap_protobuf.schema import build_file_descriptor_set
-from numba import njit
 
 from fwuav_mj import __version__
+from fwuav_mj.errors import InputError
 from fwuav_mj.logs.buffers import RunBuffers
 from fwuav_mj.logs.encode import LogContext
 from fwuav_mj.logs.foxglove import scene_update
 from fwuav_mj.logs.schema import schema_data
 from fwuav_mj.logs.sink import McapSink, ProcessSink
+from fwuav_mj.outputs import create_exclusive
 from fwuav_mj.sim import kernel as K
 from fwuav_mj.sim.recorder import WIDTH
 
@@ -81,8 +83,28 @@ def versions() -> dict:
 
 
 def default_log_path(case: str | None, logs_dir: str | Path = "logs") -> Path:
-    stamp = _dt.datetime.now(_dt.UTC).strftime("%Y%m%dT%H%M%SZ")
-    return Path(logs_dir) / f"{case or 'flight'}-{stamp}.mcap"
+    """A log name no other run uses: ``<logs_dir>/<case>-<UTC time to the
+    microsecond>Z-<pid>.mcap`` (not created; FlightLogger creates its file
+    exclusively)."""
+    stamp = _dt.datetime.now(_dt.UTC).strftime("%Y%m%dT%H%M%S.%fZ")
+    return Path(logs_dir) / f"{case or 'flight'}-{stamp}-{os.getpid()}.mcap"
+
+
+def new_log_path(case: str | None, logs_dir: str | Path = "logs") -> Path:
+    """A new, empty log file at default_log_path, created exclusively (a
+    suffix is added in the unlikely case that the name is taken), so that two
+    runs started at once never share a file."""
+    base = default_log_path(case, logs_dir).with_suffix("")
+    for k in range(1000):
+        path = base.with_name(base.name + (f"-{k}" if k else "") + ".mcap")
+        if path.exists():
+            continue
+        try:
+            return create_exclusive(path, "log")
+        except InputError:
+            if not path.exists():
+                raise
+    raise InputError(f"log: no free file name beside {str(base)!r}")
 
 
 class FlightLogger:
@@ -96,12 +118,14 @@ class FlightLogger:
     False, or a system without descriptor passing, writes it in this process.
     """
 
-    def __init__(self, sim: Simulation, path: str | Path, rate_hz: float = 500.0, strip_rate_hz: float = 100.0,
+    def __init__(self, sim: Simulation, path: str | Path | None, rate_hz: float = 500.0, strip_rate_hz: float = 100.0,
                  rate_3d_hz: float = 60.0, flush_s: float = 1.0, extra_config: dict | None = None,
-                 background: bool = True):
+                 background: bool = True, overwrite: bool = False):
         self.sim = sim
-        self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        # The file is created here, exclusively unless overwrite: a path that
+        # cannot be written, or a log that exists, is refused before the run.
+        self.path = (new_log_path(sim.config.case) if path is None
+                     else create_exclusive(path, "log", overwrite=overwrite))
         dt = sim.config.dt_s
         self.every = max(1, int(round(1.0 / (rate_hz * dt))))
         self.strip_every = max(1, int(round(1.0 / (strip_rate_hz * dt))))
@@ -199,7 +223,7 @@ class FlightLogger:
         if b is None:
             raise RuntimeError("FlightLogger.on_step outside Simulation.run(observer=logger)")
         if k < b.strip_t_s.shape[0]:
-            _capture_strips(b.strips[k], sim.callback.stations, self._rho)
+            K.capture_strips(b.strips[k], sim.callback.stations, self._rho)
             b.strip_t_s[k] = sim.data.time
             self._n_strips = k + 1
         if time.perf_counter() - self._last_send >= self.send_s:
@@ -269,17 +293,6 @@ class FlightLogger:
         """End the file after an error inside the run (status 'error')."""
         if not self.finished:
             self.finish(status="error", message=message)
-
-
-@njit(cache=True)
-def _capture_strips(row: np.ndarray, stations: np.ndarray, rho: float) -> None:
-    """One /wings/strips sample from the kernel's station outputs (rows of
-    fwuav_mj.sim.kernel): lift per span rho V Gamma, alpha_e, Gamma, twist."""
-    for k in range(stations.shape[1]):
-        row[0, k] = rho * stations[K.S_V, k] * stations[K.S_GAMMA, k]
-        row[1, k] = stations[K.S_AE, k]
-        row[2, k] = stations[K.S_GAMMA, k]
-        row[3, k] = stations[K.S_TWIST, k]
 
 
 def _qpos_names(model: mujoco.MjModel) -> list[str]:

@@ -10,6 +10,8 @@ fwuav_mj.sim.kernel for why not mj_applyFT).
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import mujoco
 import numpy as np
 
@@ -35,8 +37,8 @@ class AeroCallback:
     """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, index: VehicleIndex, wing: WingPair,
-                 vehicle: Vehicle, wind_w=(0.0, 0.0, 0.0), apply: bool = True, rigid: bool = False,
-                 pitch_rate_damping_nms: float = 0.0, eq517_extra_iyy_kgm2: float = 0.0):
+                 vehicle: Vehicle, wind_w: Sequence[float] | np.ndarray = (0.0, 0.0, 0.0), apply: bool = True,
+                 rigid: bool = False, pitch_rate_damping_nms: float = 0.0, eq517_extra_iyy_kgm2: float = 0.0) -> None:
         self.model, self.data, self.wing = model, data, wing
         ix = index
         body_ids = (ix.root, ix.wing_left, ix.wing_right, ix.tail, ix.fuselage)
@@ -69,18 +71,18 @@ class AeroCallback:
     @property
     def apply(self) -> bool:
         """Whether the aerodynamic loads act on the model."""
-        return self.prm[K.P_AERO] != 0.0
+        return self.prm[L.P_AERO] != 0.0
 
     def compute(self) -> None:
         """Evaluate the loads at the data's current state, applying nothing."""
-        keep = self.prm[K.P_APPLY]
-        self.prm[K.P_APPLY] = 0.0
+        keep = self.prm[L.P_APPLY]
+        self.prm[L.P_APPLY] = 0.0
         try:
             K.vehicle_loads(self.data.time, *self._args)
         finally:
-            self.prm[K.P_APPLY] = keep
+            self.prm[L.P_APPLY] = keep
 
-    def __call__(self, m, d) -> None:
+    def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
         if d is self.data:  # another model's step is not ours to load
             self._kernel(d.time, *self._args)
 
@@ -100,11 +102,11 @@ class AeroCallback:
                 mujoco.set_mjcb_passive(None)
             self.installed = False
 
-    def __enter__(self):
+    def __enter__(self) -> AeroCallback:
         self.install()
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> bool:
         self.remove()
         return False
 
@@ -118,8 +120,8 @@ def _fill_stations(stat: np.ndarray, wing: WingPair) -> None:
     stat[L.T_WIDTH] = wing.width_m
 
 
-def _fill_parameters(prm: np.ndarray, vehicle: Vehicle, wing: WingPair, wind_w, apply: bool, rigid: bool,
-                     pitch_rate_damping_nms: float, eq517_extra_iyy_kgm2: float) -> None:
+def _fill_parameters(prm: np.ndarray, vehicle: Vehicle, wing: WingPair, wind_w: Sequence[float] | np.ndarray, apply: bool,
+                     rigid: bool, pitch_rate_damping_nms: float, eq517_extra_iyy_kgm2: float) -> None:
     """The float parameters of the kernel from the vehicle file and the run."""
     kin, tw, t = wing.kinematics, wing.twist_table, vehicle.tail
     prm[L.P_RHO] = vehicle.environment.air_density_kgpm3
@@ -147,7 +149,7 @@ def _fill_parameters(prm: np.ndarray, vehicle: Vehicle, wing: WingPair, wind_w, 
     prm[L.P_FOURIER + nh + 1:L.P_FOURIER + 2 * nh + 1] = kin.b_array
 
 
-def _fill_hinges(prm: np.ndarray, model: mujoco.MjModel, wing_bodies) -> None:
+def _fill_hinges(prm: np.ndarray, model: mujoco.MjModel, wing_bodies: Sequence[int]) -> None:
     """Hinge positions and axes in the fuselage frame (the rigid model poses the wings with them)."""
     for w, b in enumerate(wing_bodies):
         j = model.body_jntadr[b]

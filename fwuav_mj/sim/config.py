@@ -12,6 +12,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 from enum import Enum, StrEnum
+from typing import Any
 
 from aero.errors import check_range
 from fwuav_mj.errors import InputError
@@ -41,7 +42,7 @@ RK4_MAX_DT_S = 2.5e-4
 
 def _spec(unit: str = "", low: float | None = None, high: float | None = None, *, option: str | None = None,
           help: str = "", low_open: bool = False, integer: bool = False, metavar: str | None = None,
-          default=dataclasses.MISSING):
+          default: object = dataclasses.MISSING) -> Any:
     """A FlightConfig field with its unit, range [low, high] (or (low, high]),
     command-line option and help text."""
     meta = dict(unit=unit, low=low, high=high, option=option, help=help, low_open=low_open, integer=integer,
@@ -97,7 +98,7 @@ class FlightConfig:
                                           help="hold this altitude with the tail (PI on altitude and pitch; "
                                                "without M: the start altitude)")
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
             _check_field(f, getattr(self, f.name))
         object.__setattr__(self, "integrator", _enum(Integrator, "integrator", self.integrator))
@@ -120,7 +121,7 @@ class FlightConfig:
         return self.aoa_deg if self.pitch_deg is None else self.pitch_deg
 
     @classmethod
-    def from_case(cls, vehicle: Vehicle, case: str, **overrides) -> FlightConfig:
+    def from_case(cls, vehicle: Vehicle, case: str, **overrides: object) -> FlightConfig:
         """The vehicle file's flight case with overrides (None values are ignored)."""
         cases = flight_cases(vehicle)
         if case not in cases:
@@ -150,7 +151,7 @@ def field_spec(name: str) -> dict:
     return dict(_FIELDS[name].metadata)
 
 
-def _check_field(f: dataclasses.Field, value) -> None:
+def _check_field(f: dataclasses.Field, value: object) -> None:
     m = f.metadata
     if value is None or m.get("low") is None:
         return
@@ -160,7 +161,7 @@ def _check_field(f: dataclasses.Field, value) -> None:
         raise InputError(f"{label}: must be an integer, got {value!r}")
 
 
-def _enum(cls: type[Enum], name: str, value) -> Enum:
+def _enum(cls: type[Enum], name: str, value: object) -> Enum:
     try:
         return cls(value)
     except ValueError:

@@ -44,7 +44,7 @@ class AltitudeHold:
     period_s: float            # low-pass time constant: one flap period
     gains: dict = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self.gains = dict(GAINS if self.gains is None else self.gains)
         self.h_f = None
         self.hdot_f = 0.0

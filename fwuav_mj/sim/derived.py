@@ -9,12 +9,16 @@ gravity, the flap drive torque and the flapping power.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from fwuav_mj.sim import layout as L
 from fwuav_mj.sim.frames import air_data_batch, eulers_from_rotations, rotations_from_quats
 from fwuav_mj.sim.recorder import SLICES
+
+if TYPE_CHECKING:
+    from fwuav_mj.sim.simulation import Simulation
 
 
 @dataclass(frozen=True)
@@ -28,7 +32,7 @@ class MassModel:
     wing_hinge_inertia_kgm2: float
 
 
-def mass_model(sim) -> MassModel:
+def mass_model(sim: Simulation) -> MassModel:
     """The MassModel of a Simulation's vehicle and model."""
     return MassModel(mass_kg=sim.vehicle.total_mass_kg, gravity_mps2=tuple(float(g) for g in sim.model.opt.gravity),
                      rigid=sim.rigid, wing_hinge_inertia_kgm2=sim.wing.hinge_inertia_kgm2)

@@ -2,7 +2,7 @@
 
 MuJoCo world: x forward, y left, z up. Fuselage body: x nose, y left, z up.
 Quaternions are MuJoCo's (w, x, y, z). Reports use aerospace terms that do not
-depend on the axis convention (DESIGN.md section 2): roll phi (right wing down
+depend on the axis convention (docs/frames.md): roll phi (right wing down
 +), pitch theta (nose up +), yaw psi (nose right +), airspeed V, angle of
 attack alpha (nose up +), sideslip beta, flight-path angle gamma (climb +),
 altitude h (up +). The thesis' NED frames are x, -y, -z of ours:
@@ -11,6 +11,7 @@ R_NED = D R D with D = diag(1, -1, -1).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import mujoco
 import numpy as np
@@ -18,7 +19,7 @@ import numpy as np
 _D = np.diag([1.0, -1.0, -1.0])
 
 
-def rotation_from_quat(quat_wxyz) -> np.ndarray:
+def rotation_from_quat(quat_wxyz: Sequence[float] | np.ndarray) -> np.ndarray:
     """Body-to-world rotation matrix (3, 3) of a MuJoCo quaternion."""
     mat = np.empty(9)
     mujoco.mju_quat2Mat(mat, np.asarray(quat_wxyz, dtype=float))
@@ -43,19 +44,20 @@ def euler_from_rotation(R: np.ndarray) -> tuple[float, float, float]:
     return tuple(float(a[0]) for a in eulers_from_rotations(np.asarray(R, float)[None]))
 
 
-def euler_from_quat(quat_wxyz) -> tuple[float, float, float]:
+def euler_from_quat(quat_wxyz: Sequence[float] | np.ndarray) -> tuple[float, float, float]:
     """Aerospace (roll, pitch, yaw), rad, of a MuJoCo quaternion."""
     return euler_from_rotation(rotation_from_quat(quat_wxyz))
 
 
-def pitch_from_quat(quat_wxyz) -> float:
+def pitch_from_quat(quat_wxyz: Sequence[float] | np.ndarray) -> float:
     """Pitch theta, rad (nose up +), of a MuJoCo quaternion: asin R[2, 0] as
     in eulers_from_rotations, in scalar math for a per-step controller."""
     w, x, y, z = (float(c) for c in quat_wxyz)
     return math.asin(max(-1.0, min(1.0, 2.0 * (x * z - w * y))))
 
 
-def air_data(vel_w, R_b_to_w, wind_w=(0.0, 0.0, 0.0)) -> dict:
+def air_data(vel_w: Sequence[float] | np.ndarray, R_b_to_w: np.ndarray,
+             wind_w: Sequence[float] | np.ndarray = (0.0, 0.0, 0.0)) -> dict:
     """Airspeed, AoA, sideslip and flight-path angle of a velocity.
 
     vel_w: (3,) velocity of the vehicle (m/s, world); R_b_to_w: (3, 3) body
@@ -91,7 +93,7 @@ def rotations_from_quats(quats_wxyz: np.ndarray) -> np.ndarray:
     return R
 
 
-def eulers_from_rotations(R: np.ndarray):
+def eulers_from_rotations(R: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Aerospace (roll, pitch, yaw), each (n,), rad, of (n, 3, 3) rotations."""
     # R_NED = D R D flips the signs of the (0,1), (0,2), (1,0), (2,0) entries.
     pitch = np.arcsin(np.clip(R[:, 2, 0], -1.0, 1.0))
@@ -108,7 +110,7 @@ def world_to_body_batch(R: np.ndarray, v_w: np.ndarray) -> np.ndarray:
                      for i in range(3)], axis=1)
 
 
-def air_data_batch(vel_w: np.ndarray, R: np.ndarray, wind_w=(0.0, 0.0, 0.0)) -> dict:
+def air_data_batch(vel_w: np.ndarray, R: np.ndarray, wind_w: Sequence[float] | np.ndarray = (0.0, 0.0, 0.0)) -> dict:
     """air_data for (n, 3) velocities and (n, 3, 3) attitudes; arrays (n,).
 
     Also returns vel_b_mps (n, 3), the air-relative velocity in body axes.
@@ -136,7 +138,7 @@ def quat_mul_batch(a: np.ndarray, b: np.ndarray) -> np.ndarray:
                      w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2], axis=-1)
 
 
-def axis_angle_quats(axis, angles_rad: np.ndarray) -> np.ndarray:
+def axis_angle_quats(axis: Sequence[float] | np.ndarray, angles_rad: np.ndarray) -> np.ndarray:
     """(n, 4) quaternions of rotations by angles (n,) about a unit axis (3,),
     as mju_axisAngle2Quat."""
     half = 0.5 * np.asarray(angles_rad, float)

@@ -35,91 +35,7 @@ import aero.twist
 from aero.kinematics import flap_state
 from aero.loads import fuselage_drag, strip_loads, tail_lift, twist_at_stations
 from aero.twist import downstroke_weight
-from fwuav_mj.sim import layout
-from fwuav_mj.sim.layout import (
-    C_HINGE_L,
-    C_HINGE_R,
-    C_PHI,
-    C_PHI_DDOT,
-    C_PHI_DOT,
-    C_TAIL_ANGLE,
-    C_TAIL_LIFT,
-    C_TAIL_SPEED,
-    C_W_DOWN,
-    H_G,
-    H_GRID,
-    H_N_HARM,
-    H_N_PHI_DOWN,
-    H_N_PHI_MAX,
-    H_N_PHI_UP,
-    H_N_STATIONS,
-    H_NV,
-    H_OUT_END,
-    H_SC,
-    H_ST,
-    H_STAT,
-    H_STATIC_END,
-    H_TABLE,
-    H_W,
-    I_FUS,
-    I_ROOT,
-    I_TAIL,
-    I_WING_L,
-    I_WING_R,
-    N_HEADER,
-    N_IDS,
-    N_PRM,
-    N_ST,
-    N_STAT,
-    N_WRENCH,
-    P_AERO,
-    P_APPLY,
-    P_AXIS,
-    P_BLEND,
-    P_BOT,
-    P_CD0,
-    P_CG_SHIFT_M_PER_RAD,
-    P_EQ517_IYY,
-    P_FOURIER,
-    P_FUS_CDA,
-    P_HINGE,
-    P_OMEGA,
-    P_PITCH_DAMPING,
-    P_RHO,
-    P_RIGID,
-    P_TAIL_AC_X,
-    P_TAIL_AREA,
-    P_TAIL_AV,
-    P_TAIL_CL0,
-    P_TAIL_CLA,
-    P_TOP,
-    P_WIND_X,
-    P_WIND_Z,
-    P_WING_CG_R,
-    P_WING_MASS,
-    S_AE,
-    S_AI,
-    S_AMZ,
-    S_FX,
-    S_FZ,
-    S_GAMMA,
-    S_HDDOT,
-    S_TWIST,
-    S_UX,
-    S_UZ,
-    S_V,
-    T_CHORD,
-    T_RY,
-    T_SPAN_Y,
-    T_WIDTH,
-    T_WING,
-    W_FUS,
-    W_TAIL,
-    W_WING_L,
-    W_WING_R,
-    WRENCH_SIZE,
-    WRENCH_WIDTH,
-)
+from fwuav_mj.sim import layout as L
 
 
 def _drop_stale_cache() -> None:
@@ -127,7 +43,7 @@ def _drop_stale_cache() -> None:
     the aero kernels it calls (aero.loads, .kinematics, .twist) or in the buffer
     layout (fwuav_mj.sim.layout) would load stale machine code. Keep a hash of those sources beside the cache and
     drop the cache when it changes."""
-    sources = [Path(m.__file__) for m in (aero.loads, aero.kinematics, aero.twist, layout)] + [Path(__file__)]
+    sources = [Path(m.__file__) for m in (aero.loads, aero.kinematics, aero.twist, L)] + [Path(__file__)]
     digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
     cache = Path(__file__).parent / "__pycache__"
     stamp = cache / "kernel.deps-sha256"
@@ -143,7 +59,6 @@ def _drop_stale_cache() -> None:
 
 
 _drop_stale_cache()
-
 
 
 @njit(cache=True)
@@ -192,8 +107,8 @@ def wing_poses(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nda
     with the wing turned by the prescribed phi_w about its hinge axis.
     """
     for w in range(2):
-        if prm[P_RIGID] == 0.0:
-            b = ids[I_WING_L] if w == 0 else ids[I_WING_R]
+        if prm[L.P_RIGID] == 0.0:
+            b = ids[L.I_WING_L] if w == 0 else ids[L.I_WING_R]
             for i in range(9):
                 pose[w, i] = xmat[b, i]
             for i in range(3):
@@ -201,10 +116,10 @@ def wing_poses(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nda
                 pose[w, 12 + i] = cvel[b, i]
             _point_velocity(cvel, b, com, xpos[b], pose[w, 15:18])
         else:
-            bf = ids[I_FUS]
+            bf = ids[L.I_FUS]
             Rf = xmat[bf]
-            axis = prm[P_AXIS + 3 * w:P_AXIS + 3 * w + 3]
-            hinge = prm[P_HINGE + 3 * w:P_HINGE + 3 * w + 3]
+            axis = prm[L.P_AXIS + 3 * w:L.P_AXIS + 3 * w + 3]
+            hinge = prm[L.P_HINGE + 3 * w:L.P_HINGE + 3 * w + 3]
             Rh = np.empty(9)
             _axis_rotation(axis, phi, Rh)
             for i in range(3):
@@ -224,9 +139,9 @@ def strip_air_velocity(pose: np.ndarray, stat: np.ndarray, wind: np.ndarray, u_x
     p of a wing moves with v_origin + omega x (p - origin).
     """
     for k in range(stat.shape[1]):
-        w = 0 if stat[T_WING, k] == 0.0 else 1
+        w = 0 if stat[L.T_WING, k] == 0.0 else 1
         R = pose[w, 0:9]
-        ry = stat[T_RY, k]
+        ry = stat[L.T_RY, k]
         r0, r1, r2 = R[1] * ry, R[4] * ry, R[7] * ry      # p - origin, world
         w0, w1, w2 = pose[w, 12], pose[w, 13], pose[w, 14]
         a0 = wind[0] - (pose[w, 15] + w1 * r2 - w2 * r1)
@@ -246,30 +161,30 @@ def wing_wrenches(xmat: np.ndarray, xpos: np.ndarray, ids: np.ndarray, prm: np.n
     (f_x, 0, f_z)) and rotates to world once; the rigid mode adds its
     thesis terms (_rigid_wing_terms). Also the hinge moments sc[C_HINGE_*].
     """
-    aero = prm[P_AERO]   # 0 or 1: the loads are still evaluated (logs), not applied
+    aero = prm[L.P_AERO]   # 0 or 1: the loads are still evaluated (logs), not applied
     n = stat.shape[1]
     for wing in range(2):
         fx = fz = tx = tz = 0.0
         for k in range(n):
-            if stat[T_WING, k] != wing:
+            if stat[L.T_WING, k] != wing:
                 continue
-            gx = aero * st[S_FX, k]
-            gz = aero * (st[S_FZ, k] + st[S_AMZ, k])
-            ry = stat[T_RY, k]
+            gx = aero * st[L.S_FX, k]
+            gz = aero * (st[L.S_FZ, k] + st[L.S_AMZ, k])
+            ry = stat[L.T_RY, k]
             fx += gx
             fz += gz
             tx += ry * gz
             tz -= ry * gx
         # tx is about the wing frame's x; the right wing's flap axis is -x.
-        sc[C_HINGE_L if wing == 0 else C_HINGE_R] = tx if wing == 0 else -tx
+        sc[L.C_HINGE_L if wing == 0 else L.C_HINGE_R] = tx if wing == 0 else -tx
         R = pose[wing, 0:9]
-        row = W_WING_L if wing == 0 else W_WING_R
+        row = L.W_WING_L if wing == 0 else L.W_WING_R
         for i in range(3):
             wrench[row, i] = R[3 * i] * fx + R[3 * i + 2] * fz
             wrench[row, 3 + i] = R[3 * i] * tx + R[3 * i + 2] * tz
             wrench[row, 6 + i] = pose[wing, 9 + i]
-        if prm[P_RIGID] != 0.0:
-            _rigid_wing_terms(xmat[ids[I_FUS]], xpos[ids[I_FUS]], R, prm, phi, phi_ddot, wrench[row])
+        if prm[L.P_RIGID] != 0.0:
+            _rigid_wing_terms(xmat[ids[L.I_FUS]], xpos[ids[L.I_FUS]], R, prm, phi, phi_ddot, wrench[row])
 
 
 @njit(cache=True)
@@ -278,41 +193,41 @@ def tail_wrench(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nd
     """The tail's lift at its aerodynamic centre from its own local air
     velocity (thesis eqs 5.11-5.15, docs/model.md), and its angle, signed lift
     and speed in sc; zeros without a tail."""
-    aero = prm[P_AERO]
+    aero = prm[L.P_AERO]
     for i in range(9):
-        wrench[W_TAIL, i] = 0.0
-    sc[C_TAIL_ANGLE] = 0.0
-    sc[C_TAIL_LIFT] = 0.0
-    sc[C_TAIL_SPEED] = 0.0
-    bt = ids[I_TAIL]
+        wrench[L.W_TAIL, i] = 0.0
+    sc[L.C_TAIL_ANGLE] = 0.0
+    sc[L.C_TAIL_LIFT] = 0.0
+    sc[L.C_TAIL_SPEED] = 0.0
+    bt = ids[L.I_TAIL]
     if bt < 0:
         return
     p = np.empty(3)
     v = np.empty(3)
     R = xmat[bt]
     for i in range(3):
-        p[i] = xpos[bt, i] + R[3 * i] * prm[P_TAIL_AC_X]
+        p[i] = xpos[bt, i] + R[3 * i] * prm[L.P_TAIL_AC_X]
     _point_velocity(cvel, bt, com, p, v)
     a0, a1, a2 = wind[0] - v[0], wind[1] - v[1], wind[2] - v[2]
     ux = R[0] * a0 + R[3] * a1 + R[6] * a2
     uz = R[2] * a0 + R[5] * a1 + R[8] * a2
     f = np.empty(2)
-    sc[C_TAIL_ANGLE] = tail_lift(ux, uz, prm[P_RHO], prm[P_TAIL_AREA], prm[P_TAIL_CL0],
-                                 prm[P_TAIL_CLA], prm[P_TAIL_AV], f)
+    sc[L.C_TAIL_ANGLE] = tail_lift(ux, uz, prm[L.P_RHO], prm[L.P_TAIL_AREA], prm[L.P_TAIL_CL0],
+                                 prm[L.P_TAIL_CLA], prm[L.P_TAIL_AV], f)
     vt = np.sqrt(ux * ux + uz * uz)
-    sc[C_TAIL_SPEED] = vt
+    sc[L.C_TAIL_SPEED] = vt
     # signed lift along e_L = (u_z, -u_x) / V (up for air from ahead)
-    sc[C_TAIL_LIFT] = (f[0] * uz - f[1] * ux) / vt if vt > 0.0 else 0.0
+    sc[L.C_TAIL_LIFT] = (f[0] * uz - f[1] * ux) / vt if vt > 0.0 else 0.0
     for i in range(3):
-        wrench[W_TAIL, i] = aero * (R[3 * i] * f[0] + R[3 * i + 2] * f[1])
-        wrench[W_TAIL, 6 + i] = p[i]
+        wrench[L.W_TAIL, i] = aero * (R[3 * i] * f[0] + R[3 * i + 2] * f[1])
+        wrench[L.W_TAIL, 6 + i] = p[i]
 
 
 @njit(cache=True)
 def fuselage_wrench(xpos: np.ndarray, cvel: np.ndarray, com: np.ndarray, ids: np.ndarray, prm: np.ndarray, wind: np.ndarray,
                     wrench: np.ndarray) -> None:
     """Fuselage drag (thesis eq 5.1) at the fuselage body's origin."""
-    bf = ids[I_FUS]
+    bf = ids[L.I_FUS]
     p = np.empty(3)
     v = np.empty(3)
     u = np.empty(3)
@@ -321,12 +236,12 @@ def fuselage_wrench(xpos: np.ndarray, cvel: np.ndarray, com: np.ndarray, ids: np
     _point_velocity(cvel, bf, com, p, v)
     for i in range(3):
         u[i] = wind[i] - v[i]
-    fuselage_drag(u, prm[P_RHO], prm[P_FUS_CDA], v)
-    aero = prm[P_AERO]
+    fuselage_drag(u, prm[L.P_RHO], prm[L.P_FUS_CDA], v)
+    aero = prm[L.P_AERO]
     for i in range(3):
-        wrench[W_FUS, i] = aero * v[i]
-        wrench[W_FUS, 3 + i] = 0.0
-        wrench[W_FUS, 6 + i] = p[i]
+        wrench[L.W_FUS, i] = aero * v[i]
+        wrench[L.W_FUS, 3 + i] = 0.0
+        wrench[L.W_FUS, 6 + i] = p[i]
 
 
 @njit(cache=True)
@@ -334,22 +249,22 @@ def extra_moments(xmat: np.ndarray, cvel: np.ndarray, ids: np.ndarray, prm: np.n
     """The named damping options, as moments on the fuselage row: the pitch
     rate damping -c q (thesis §5.1.3) and the gyroscopic correction of
     eq 5.17's doubled I_yy (rigid model)."""
-    bf = ids[I_FUS]
+    bf = ids[L.I_FUS]
     Rf = xmat[bf]
     q = cvel[bf, 0] * Rf[1] + cvel[bf, 1] * Rf[4] + cvel[bf, 2] * Rf[7]   # omega . y_b
-    if prm[P_PITCH_DAMPING] != 0.0:
+    if prm[L.P_PITCH_DAMPING] != 0.0:
         for i in range(3):
-            wrench[W_FUS, 3 + i] -= prm[P_PITCH_DAMPING] * q * Rf[3 * i + 1]
-    if prm[P_EQ517_IYY] != 0.0:
+            wrench[L.W_FUS, 3 + i] -= prm[L.P_PITCH_DAMPING] * q * Rf[3 * i + 1]
+    if prm[L.P_EQ517_IYY] != 0.0:
         # Eq 5.17's -q_dot I_yy is the rigid body's I_yy doubled (fwuav_mj.sim.model),
         # which also adds I_yy q (omega x y_b) to the gyroscopic terms of the
         # roll and yaw equations; this moment takes it out again.
         w0, w1, w2 = cvel[bf, 0], cvel[bf, 1], cvel[bf, 2]
         y0, y1, y2 = Rf[1], Rf[4], Rf[7]
-        c = prm[P_EQ517_IYY] * q
-        wrench[W_FUS, 3] += c * (w1 * y2 - w2 * y1)
-        wrench[W_FUS, 4] += c * (w2 * y0 - w0 * y2)
-        wrench[W_FUS, 5] += c * (w0 * y1 - w1 * y0)
+        c = prm[L.P_EQ517_IYY] * q
+        wrench[L.W_FUS, 3] += c * (w1 * y2 - w2 * y1)
+        wrench[L.W_FUS, 4] += c * (w2 * y0 - w0 * y2)
+        wrench[L.W_FUS, 5] += c * (w0 * y1 - w1 * y0)
 
 
 @njit(cache=True)
@@ -357,34 +272,34 @@ def strip_state(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, 
                 static: np.ndarray, st: np.ndarray, sc: np.ndarray, pose: np.ndarray) -> np.ndarray:
     """Flap state, wing poses, every strip's air velocity and twist, and the
     strip loads, into st and sc (rows of fwuav_mj.sim.layout)."""
-    n = ints[H_N_STATIONS]
-    prm = static[:N_PRM]
-    stat = static[ints[H_STAT]:ints[H_G]].reshape((N_STAT, n))
+    n = ints[L.H_N_STATIONS]
+    prm = static[:L.N_PRM]
+    stat = static[ints[L.H_STAT]:ints[L.H_G]].reshape((L.N_STAT, n))
     half = n // 2
-    g_halves = static[ints[H_G]:ints[H_W]].reshape((2, half, half))
-    w_halves = static[ints[H_W]:ints[H_GRID]].reshape((2, half, half))
-    n_phi = ints[H_N_PHI_MAX]
-    tw_grid = static[ints[H_GRID]:ints[H_TABLE]].reshape((2, n_phi))
-    tw_tab = static[ints[H_TABLE]:ints[H_STATIC_END]].reshape((2, n_phi, n))
-    ids = ints[N_HEADER:N_HEADER + N_IDS]
-    nh = ints[H_N_HARM]
-    phi, phi_dot, phi_ddot = flap_state(t, prm[P_FOURIER:P_FOURIER + nh + 1],
-                                        prm[P_FOURIER + nh + 1:P_FOURIER + 2 * nh + 1], prm[P_OMEGA])
-    phase = (t * prm[P_OMEGA] / (2.0 * np.pi)) % 1.0
-    w_down = downstroke_weight(phase, prm[P_TOP], prm[P_BOT], prm[P_BLEND])
-    sc[C_PHI], sc[C_PHI_DOT], sc[C_PHI_DDOT], sc[C_W_DOWN] = phi, phi_dot, phi_ddot, w_down
+    g_halves = static[ints[L.H_G]:ints[L.H_W]].reshape((2, half, half))
+    w_halves = static[ints[L.H_W]:ints[L.H_GRID]].reshape((2, half, half))
+    n_phi = ints[L.H_N_PHI_MAX]
+    tw_grid = static[ints[L.H_GRID]:ints[L.H_TABLE]].reshape((2, n_phi))
+    tw_tab = static[ints[L.H_TABLE]:ints[L.H_STATIC_END]].reshape((2, n_phi, n))
+    ids = ints[L.N_HEADER:L.N_HEADER + L.N_IDS]
+    nh = ints[L.H_N_HARM]
+    phi, phi_dot, phi_ddot = flap_state(t, prm[L.P_FOURIER:L.P_FOURIER + nh + 1],
+                                        prm[L.P_FOURIER + nh + 1:L.P_FOURIER + 2 * nh + 1], prm[L.P_OMEGA])
+    phase = (t * prm[L.P_OMEGA] / (2.0 * np.pi)) % 1.0
+    w_down = downstroke_weight(phase, prm[L.P_TOP], prm[L.P_BOT], prm[L.P_BLEND])
+    sc[L.C_PHI], sc[L.C_PHI_DOT], sc[L.C_PHI_DDOT], sc[L.C_W_DOWN] = phi, phi_dot, phi_ddot, w_down
     wing_poses(xpos, xmat, cvel, com, ids, prm, phi, phi_dot, pose)
-    strip_air_velocity(pose, stat, prm[P_WIND_X:P_WIND_Z + 1], st[S_UX], st[S_UZ])
-    n_dn, n_up = ints[H_N_PHI_DOWN], ints[H_N_PHI_UP]
+    strip_air_velocity(pose, stat, prm[L.P_WIND_X:L.P_WIND_Z + 1], st[L.S_UX], st[L.S_UZ])
+    n_dn, n_up = ints[L.H_N_PHI_DOWN], ints[L.H_N_PHI_UP]
     twist_at_stations(phi, w_down, tw_grid[0, :n_dn], tw_tab[0, :n_dn], tw_grid[1, :n_up],
-                      tw_tab[1, :n_up], st[S_TWIST])
-    hddot = st[S_HDDOT]
-    span_y = stat[T_SPAN_Y]
+                      tw_tab[1, :n_up], st[L.S_TWIST])
+    hddot = st[L.S_HDDOT]
+    span_y = stat[L.T_SPAN_Y]
     for k in range(n):
         hddot[k] = span_y[k] * phi_ddot
-    strip_loads(st[S_UX], st[S_UZ], st[S_TWIST], g_halves, w_halves, stat[T_CHORD], stat[T_WIDTH],
-                prm[P_RHO], prm[P_CD0], hddot, st[S_FX], st[S_FZ], st[S_AMZ], st[S_GAMMA],
-                st[S_AI], st[S_AE], st[S_V])
+    strip_loads(st[L.S_UX], st[L.S_UZ], st[L.S_TWIST], g_halves, w_halves, stat[L.T_CHORD], stat[L.T_WIDTH],
+                prm[L.P_RHO], prm[L.P_CD0], hddot, st[L.S_FX], st[L.S_FZ], st[L.S_AMZ], st[L.S_GAMMA],
+                st[L.S_AI], st[L.S_AE], st[L.S_V])
     return stat
 
 
@@ -394,27 +309,27 @@ def vehicle_loads(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray
     """All aerodynamic wrenches of the vehicle at time t (module docstring).
 
     MuJoCo arrays: xpos, xmat, cvel, subtree_com, cdof, qfrc (qfrc_passive,
-    receives the wrenches when prm[P_APPLY] != 0). ints, static, out: the
+    receives the wrenches when prm[L.P_APPLY] != 0). ints, static, out: the
     buffers of fwuav_mj.sim.layout.
     """
-    n = ints[H_N_STATIONS]
-    prm = static[:N_PRM]
-    ids = ints[N_HEADER:N_HEADER + N_IDS]
-    nv = ints[H_NV]
-    chains = ints[N_HEADER + N_IDS:].reshape((N_WRENCH, nv))
-    wrench = out[:WRENCH_SIZE].reshape((N_WRENCH, WRENCH_WIDTH))
-    st = out[ints[H_ST]:ints[H_SC]].reshape((N_ST, n))
-    sc = out[ints[H_SC]:ints[H_OUT_END]]
-    com = subtree_com[ids[I_ROOT]]
-    wind = prm[P_WIND_X:P_WIND_Z + 1]
+    n = ints[L.H_N_STATIONS]
+    prm = static[:L.N_PRM]
+    ids = ints[L.N_HEADER:L.N_HEADER + L.N_IDS]
+    nv = ints[L.H_NV]
+    chains = ints[L.N_HEADER + L.N_IDS:].reshape((L.N_WRENCH, nv))
+    wrench = out[:L.WRENCH_SIZE].reshape((L.N_WRENCH, L.WRENCH_WIDTH))
+    st = out[ints[L.H_ST]:ints[L.H_SC]].reshape((L.N_ST, n))
+    sc = out[ints[L.H_SC]:ints[L.H_OUT_END]]
+    com = subtree_com[ids[L.I_ROOT]]
+    wind = prm[L.P_WIND_X:L.P_WIND_Z + 1]
     pose = np.empty((2, 18))
     stat = strip_state(t, xpos, xmat, cvel, com, ints, static, st, sc, pose)
-    wing_wrenches(xmat, xpos, ids, prm, stat, st, pose, sc[C_PHI], sc[C_PHI_DDOT], wrench, sc)
+    wing_wrenches(xmat, xpos, ids, prm, stat, st, pose, sc[L.C_PHI], sc[L.C_PHI_DDOT], wrench, sc)
     tail_wrench(xpos, xmat, cvel, com, ids, prm, wind, wrench, sc)
     fuselage_wrench(xpos, cvel, com, ids, prm, wind, wrench)
     extra_moments(xmat, cvel, ids, prm, wrench)
-    if prm[P_APPLY] != 0.0:
-        for row in range(N_WRENCH):
+    if prm[L.P_APPLY] != 0.0:
+        for row in range(L.N_WRENCH):
             apply_wrench(cdof, com, chains[row], wrench[row], qfrc)
 
 
@@ -431,12 +346,12 @@ def _rigid_wing_terms(Rf: np.ndarray, x_cg: np.ndarray, R: np.ndarray, prm: np.n
       aerodynamic forces): applied at the vehicle CG x_cg.
     """
     zb0, zb1, zb2 = Rf[2], Rf[5], Rf[8]
-    dz = prm[P_CG_SHIFT_M_PER_RAD] * phi
+    dz = prm[L.P_CG_SHIFT_M_PER_RAD] * phi
     F0, F1, F2 = row[0], row[1], row[2]
     row[3] -= dz * (zb1 * F2 - zb2 * F1)
     row[4] -= dz * (zb2 * F0 - zb0 * F2)
     row[5] -= dz * (zb0 * F1 - zb1 * F0)
-    f = -prm[P_WING_MASS] * prm[P_WING_CG_R] * phi_ddot
+    f = -prm[L.P_WING_MASS] * prm[L.P_WING_CG_R] * phi_ddot
     fx, fy, fz = f * zb0, f * zb1, f * zb2
     c0, c1, c2 = x_cg[0] - row[6], x_cg[1] - row[7], x_cg[2] - row[8]   # CG - hinge
     row[0] += fx
@@ -445,3 +360,15 @@ def _rigid_wing_terms(Rf: np.ndarray, x_cg: np.ndarray, R: np.ndarray, prm: np.n
     row[3] += c1 * fz - c2 * fy
     row[4] += c2 * fx - c0 * fz
     row[5] += c0 * fy - c1 * fx
+
+
+@njit(cache=True)
+def capture_strips(row: np.ndarray, stations: np.ndarray, rho: float) -> None:
+    """One /wings/strips log sample (4, 2N) from the station outputs: lift per
+    span rho V Gamma (N/m), alpha_e (rad), Gamma (m^2/s), twist (rad). Here
+    so that the stale-cache guard above covers it too."""
+    for k in range(stations.shape[1]):
+        row[0, k] = rho * stations[L.S_V, k] * stations[L.S_GAMMA, k]
+        row[1, k] = stations[L.S_AE, k]
+        row[2, k] = stations[L.S_GAMMA, k]
+        row[3, k] = stations[L.S_TWIST, k]

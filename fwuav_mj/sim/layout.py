@@ -17,6 +17,7 @@ scalar outputs, ``W_*`` wrench rows) are the buffers' vocabulary.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -90,7 +91,7 @@ class KernelLayout:
     n_harmonics: int
     nv: int
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.n_harmonics > MAX_HARMONICS:
             raise ValueError(f"kinematics: at most {MAX_HARMONICS} harmonics, got {self.n_harmonics}")
 
@@ -121,7 +122,7 @@ class KernelLayout:
         buf = np.zeros(sum(b - a for a, b in _offsets(shapes).values()))
         return buf, self._views(buf, shapes)
 
-    def new_ints(self, body_ids, chains: np.ndarray) -> np.ndarray:
+    def new_ints(self, body_ids: Sequence[int], chains: np.ndarray) -> np.ndarray:
         """The ``ints`` buffer: header, body ids (N_IDS,), dof chains (4, nv)."""
         st, ot = _offsets(self.static_shapes()), _offsets(self.out_shapes())
         header = np.zeros(N_HEADER, dtype=np.int64)

@@ -6,6 +6,7 @@ variants (no tail, rigid body) are built here too, never by editing XML text.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -47,7 +48,8 @@ def tail_planform_vertices(area_m2: float, aspect_ratio: float, thickness_m: flo
     return np.asarray([(x, y, z) for x, y in pts for z in (-0.5 * thickness_m, 0.5 * thickness_m)])
 
 
-def _set_inertial(body, mass_kg: float, com_m, inertia_kgm2) -> None:
+def _set_inertial(body: mujoco.MjsBody, mass_kg: float, com_m: Sequence[float] | np.ndarray,
+                  inertia_kgm2: np.ndarray) -> None:
     body.explicitinertial = True
     body.mass = mass_kg
     body.ipos = np.asarray(com_m, dtype=float)

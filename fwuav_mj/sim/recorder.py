@@ -73,7 +73,7 @@ class Recorder:
     """Rows of CHANNELS for up to ``capacity`` steps; ``data`` (capacity, WIDTH)
     float64 to record into given memory (a logger's shared buffer)."""
 
-    def __init__(self, capacity: int, data: np.ndarray | None = None):
+    def __init__(self, capacity: int, data: np.ndarray | None = None) -> None:
         if data is None:
             data = np.zeros((capacity, WIDTH))
         elif data.shape != (capacity, WIDTH) or data.dtype != np.float64:
@@ -81,6 +81,6 @@ class Recorder:
         self.data = data
         self.count = 0
 
-    def write(self, *values) -> None:
+    def write(self, *values: np.ndarray | float) -> None:
         _write_row(self.data[self.count], *values)
         self.count += 1

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass, field, fields
 from functools import cached_property
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -17,10 +18,14 @@ from fwuav_mj.sim import layout as L
 from fwuav_mj.sim.derived import attitude_and_air_data, nose_up_pitch_rate
 from fwuav_mj.sim.recorder import SLICES
 
+if TYPE_CHECKING:
+    from fwuav_mj.sim.recorder import Recorder
+    from fwuav_mj.sim.simulation import Simulation
+
 STATUS_OK, STATUS_DIVERGED, STATUS_GROUND, STATUS_INTERRUPTED = "ok", "diverged", "ground", "interrupted"
 
 
-def _finite_or_none(x):
+def _finite_or_none(x: object) -> float | list | None:
     """JSON-safe float: non-finite numbers become None (never NaN in a summary)."""
     if x is None:
         return None
@@ -71,7 +76,7 @@ class FlightSummary:
         names = {f.name for f in fields(cls)}
         return cls(**{k: v for k, v in d.items() if k in names})
 
-    def get(self, key: str, default=None):
+    def get(self, key: str, default: object = None) -> Any:
         """Dict-style access by field name (for tables that list keys)."""
         return getattr(self, key, default)
 
@@ -119,7 +124,7 @@ class FlightResult:
         return self.com_w_m[:, 2]
 
     @classmethod
-    def from_recorder(cls, rec, sim, wall_time_s: float = 0.0) -> FlightResult:
+    def from_recorder(cls, rec: Recorder, sim: Simulation, wall_time_s: float = 0.0) -> FlightResult:
         """The result of ``sim``'s run from its recorder ``rec``."""
         raw = rec.data[: rec.count].copy()
         # Keep only the finite prefix: a diverged run's last rows may be NaN.

@@ -15,9 +15,10 @@ import signal
 import sys
 import threading
 import time as _time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from types import FrameType
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import mujoco
 import numpy as np
@@ -33,6 +34,9 @@ from fwuav_mj.sim.recorder import Recorder
 from fwuav_mj.sim.result import STATUS_DIVERGED, STATUS_GROUND, STATUS_INTERRUPTED, STATUS_OK, FlightResult
 from fwuav_mj.vehicle import Vehicle
 from fwuav_mj.vehicle.aero_model import wing_pair
+
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 __all__ = ["STATUS_DIVERGED", "STATUS_GROUND", "STATUS_INTERRUPTED", "STATUS_OK", "EveryStep", "Simulation",
            "StepObserver"]
@@ -84,7 +88,7 @@ class Simulation:
     ``index`` holds the model's ids (fwuav_mj.sim.index.VehicleIndex).
     """
 
-    def __init__(self, vehicle: Vehicle, config: FlightConfig):
+    def __init__(self, vehicle: Vehicle, config: FlightConfig) -> None:
         self.vehicle, self.config = vehicle, config
         # The scene (floor, light, sky; no contacts) so the logged MJCF renders as it is.
         self.spec = build_spec(vehicle, ModelOptions(timestep_s=config.dt_s, with_tail=config.with_tail,
@@ -167,7 +171,7 @@ class Simulation:
         d.qvel[ix.velocity()] += target - d.subtree_linvel[ix.fuselage]
         mujoco.mj_forward(m, d)
 
-    def pose_held(self, t_s: float, pitch_rad: float, velocity_w_mps) -> None:
+    def pose_held(self, t_s: float, pitch_rad: float, velocity_w_mps: Sequence[float] | np.ndarray) -> None:
         """Pose the vehicle held in steady flight at time t_s: fuselage at
         pitch theta moving with velocity_w (3,) m/s (world) without rotating,
         wings on the flap law at t_s; positions and velocities evaluated (no
@@ -271,7 +275,7 @@ class Simulation:
         self.callback.install()
         return self
 
-    def __exit__(self, *exc) -> bool:
+    def __exit__(self, *exc: object) -> bool:
         self.callback.remove()
         return False
 
@@ -306,7 +310,7 @@ class Simulation:
             return {}
         old = {}
 
-        def request_stop(signum, frame):
+        def request_stop(signum: int, frame: FrameType | None) -> None:
             if self._stop_request is not None and signum == signal.SIGINT:
                 raise KeyboardInterrupt  # a second Ctrl-C: stop now
             self._stop_request = signal.Signals(signum).name
@@ -385,7 +389,7 @@ class Simulation:
         return False
 
 
-def _progress_bar(total: int, label: str, enabled: bool | None):
+def _progress_bar(total: int, label: str, enabled: bool | None) -> tqdm | None:
     if enabled is None:
         enabled = sys.stderr.isatty()
     if not enabled:

@@ -20,13 +20,17 @@ The result is reproducible: it starts from each parameter's recorded
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
-from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from fwuav_mj.studies.held_loads import mean_loads
 from fwuav_mj.vehicle.aero_model import chord_law
+
+if TYPE_CHECKING:
+    from fwuav_mj.vehicle import Vehicle
 
 CASE = "trim-3hz"
 FREE = (
@@ -55,7 +59,7 @@ class CalibrationResult:
         return all(self.met.values())
 
 
-def thesis_targets(vehicle) -> dict:
+def thesis_targets(vehicle: Vehicle) -> dict:
     c = vehicle.cases[CASE]
     gamma = c.thesis_pitch_deg - c.thesis_aoa_deg
     return dict(mean_airspeed_mps=c.thesis_airspeed_mps, mean_pitch_deg=c.thesis_pitch_deg,
@@ -63,7 +67,7 @@ def thesis_targets(vehicle) -> dict:
                 mean_climb_rate_mps=c.thesis_airspeed_mps * math.sin(math.radians(gamma)))
 
 
-def start_values(vehicle, names=FREE) -> dict:
+def start_values(vehicle: Vehicle, names: Iterable[str] = FREE) -> dict:
     out = {}
     for n in names:
         p = vehicle.params[n]
@@ -71,8 +75,8 @@ def start_values(vehicle, names=FREE) -> dict:
     return out
 
 
-def steady_balance(vehicle, start: dict, state: tuple[float, float, float], freq_hz: float,
-                   samples: int = 48):
+def steady_balance(vehicle: Vehicle, start: dict, state: tuple[float, float, float], freq_hz: float,
+                   samples: int = 48) -> tuple[dict, float]:
     """Stage 1: parameters that zero the held-state mean wrench at state (V, alpha, gamma)."""
     from scipy.optimize import least_squares
 
@@ -84,7 +88,7 @@ def steady_balance(vehicle, start: dict, state: tuple[float, float, float], freq
     weight = vehicle.total_mass_kg * vehicle.environment.gravity_mps2
     chord = chord_law(vehicle).strips(vehicle.wing.strips_per_wing).mean_chord_m
 
-    def residual(z):
+    def residual(z: np.ndarray) -> np.ndarray:
         x = lo + z * scale
         v = vehicle.replace(**dict(zip(names, x)))
         ml = mean_loads(v, freq_hz, *state, samples=samples)
@@ -97,14 +101,14 @@ def steady_balance(vehicle, start: dict, state: tuple[float, float, float], freq
     return dict(zip(names, x)), float(np.linalg.norm(sol.fun[:3]))
 
 
-def free_flight(vehicle, duration_s=None):
+def free_flight(vehicle: Vehicle, duration_s: float | None = None) -> dict:
     from fwuav_mj.sim.config import FlightConfig
     from fwuav_mj.sim.simulation import Simulation
     cfg = FlightConfig.from_case(vehicle, CASE, duration_s=duration_s)
     return Simulation(vehicle, cfg).run(progress=False).summary.to_dict()
 
 
-def errors_and_met(summary: dict, targets: dict):
+def errors_and_met(summary: dict, targets: dict) -> tuple[dict, dict]:
     errors, met = {}, {}
     for key, (kind, tol) in TOLERANCES.items():
         value = summary.get(key)
@@ -132,7 +136,7 @@ class _Met(Exception):
     pass
 
 
-def calibrate(vehicle, max_flights: int = 160, log=print) -> CalibrationResult:
+def calibrate(vehicle: Vehicle, max_flights: int = 160, log: Callable[[str], object] = print) -> CalibrationResult:
     """Both stages of the module docstring; returns the chosen values and checks.
 
     Stage 1 balances the vehicle held at the thesis trim state. Stage 2 tunes
@@ -157,7 +161,7 @@ def calibrate(vehicle, max_flights: int = 160, log=print) -> CalibrationResult:
     history = []
     best = {}
 
-    def flight(z):
+    def flight(z: np.ndarray) -> float:
         x = lo + np.clip(z, 0.0, 1.0) * (hi - lo)
         vals = dict(values, **dict(zip(tuned, x)))
         summary = free_flight(vehicle.replace(**vals))
@@ -188,7 +192,7 @@ def calibrate(vehicle, max_flights: int = 160, log=print) -> CalibrationResult:
                              binding, history)
 
 
-def _at_bound(vehicle, name: str, x: float) -> bool:
+def _at_bound(vehicle: Vehicle, name: str, x: float) -> bool:
     lo, hi = vehicle.params[name].bounds
     return min(x - lo, hi - x) <= 1e-6 * (hi - lo)
 

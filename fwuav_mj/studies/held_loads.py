@@ -19,6 +19,7 @@ import numpy as np
 
 from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.simulation import Simulation
+from fwuav_mj.vehicle import Vehicle
 
 
 @dataclass(frozen=True)
@@ -33,7 +34,7 @@ class MeanLoads:
     pitch_moment_Nm: float
 
 
-def mean_loads(vehicle, freq_hz: float, speed_mps: float, aoa_deg: float, gamma_deg: float = 0.0,
+def mean_loads(vehicle: Vehicle, freq_hz: float, speed_mps: float, aoa_deg: float, gamma_deg: float = 0.0,
                samples: int = 64, with_tail: bool = True, sim: Simulation | None = None) -> MeanLoads:
     """Mean wrench imbalance over one flap cycle held at (V, alpha, gamma)."""
     if sim is None:

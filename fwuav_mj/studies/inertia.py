@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -17,8 +18,13 @@ from fwuav_mj.sim.frames import rotation_from_quat
 from fwuav_mj.sim.model import ModelOptions, build_model
 from fwuav_mj.vehicle.aero_model import flap_kinematics
 
+if TYPE_CHECKING:
+    from pathlib import Path
 
-def composite_inertia(model, data, root_body: int) -> tuple[np.ndarray, np.ndarray]:
+    from fwuav_mj.vehicle import Vehicle
+
+
+def composite_inertia(model: mujoco.MjModel, data: mujoco.MjData, root_body: int) -> tuple[np.ndarray, np.ndarray]:
     """Inertia (3, 3) of the subtree of root_body about its centre of mass,
     world axes, and that centre (3,), from MuJoCo's body masses and inertias
     (after mj_kinematics and mj_comPos)."""
@@ -34,7 +40,7 @@ def composite_inertia(model, data, root_body: int) -> tuple[np.ndarray, np.ndarr
     return total, com
 
 
-def inertia_over_cycle(vehicle, freq_hz: float, samples: int = 121) -> dict:
+def inertia_over_cycle(vehicle: Vehicle, freq_hz: float, samples: int = 121) -> dict:
     """Multibody vehicle, fuselage fixed at the origin: body-axes inertia about
     the instantaneous CG and the CG's height against phi_w over one cycle."""
     model = build_model(vehicle, ModelOptions())
@@ -66,7 +72,7 @@ def inertia_over_cycle(vehicle, freq_hz: float, samples: int = 121) -> dict:
                 cg_shift_fit=dict(slope_cm_per_deg=float(slope), offset_cm=float(offset)))
 
 
-def fly_both(vehicle, case: str, duration_s=None) -> dict:
+def fly_both(vehicle: Vehicle, case: str, duration_s: float | None = None) -> dict:
     """The case flown multibody and rigid: {mode: FlightResult}."""
     from fwuav_mj.sim.config import FlightConfig
     from fwuav_mj.sim.simulation import Simulation
@@ -77,7 +83,7 @@ def fly_both(vehicle, case: str, duration_s=None) -> dict:
     return out
 
 
-def plots(cycle: dict, flights: dict, vehicle, out_dir) -> list:
+def plots(cycle: dict, flights: dict, vehicle: Vehicle, out_dir: str | Path) -> list:
     import matplotlib
     matplotlib.use("Agg")
     from pathlib import Path

@@ -3,13 +3,20 @@ from __future__ import annotations
 
 import csv
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from aero.held_fixed import HeldFixedResult
 
 GF_PER_N = 1000.0 / 9.80665  # the thesis plots forces in gram-force
 
 
-def write_forces_csv(res, path) -> None:
+def write_forces_csv(res: HeldFixedResult, path: str | Path) -> None:
     """One row per time sample: flap state, forces by source, power and torque."""
     cols = {
         "t_s": res.t_s, "t_over_T": res.t_s * res.freq_hz,
@@ -26,14 +33,14 @@ def write_forces_csv(res, path) -> None:
             w.writerow([f"{x:.10g}" for x in row])
 
 
-def _plt():
+def _plt() -> ModuleType:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     return plt
 
 
-def forces_plots(res, out_dir) -> list[Path]:
+def forces_plots(res: HeldFixedResult, out_dir: str | Path) -> list[Path]:
     """PNG plots corresponding to thesis Figs 3.11-3.18. Returns the paths."""
     plt = _plt()
     out = Path(out_dir)
@@ -42,7 +49,7 @@ def forces_plots(res, out_dir) -> list[Path]:
     phi_deg = np.degrees(res.phi_rad[one])
     paths = []
 
-    def save(fig, name):
+    def save(fig: Figure, name: str) -> None:
         p = out / name
         fig.tight_layout()
         fig.savefig(p, dpi=110)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import itertools
 import math
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
 COLUMNS = ("freq_hz", "tail_pitch_deg", "speed_guess_mps", "converged", "residual", "mean_airspeed_mps",
@@ -18,7 +19,8 @@ COLUMNS = ("freq_hz", "tail_pitch_deg", "speed_guess_mps", "converged", "residua
            "mean_power_W", "stable", "max_multiplier_modulus", "phugoid_period_s", "phugoid_time_constant_s")
 
 
-def sweep_points(freqs, tail_pitches=(None,), speeds=(None,)) -> list[dict]:
+def sweep_points(freqs: Iterable[float], tail_pitches: Iterable[float | None] = (None,),
+                 speeds: Iterable[float | None] = (None,)) -> list[dict]:
     return [dict(freq_hz=float(f), tail_pitch_deg=t, speed_guess_mps=s)
             for f, t, s in itertools.product(freqs, tail_pitches, speeds)]
 
@@ -51,8 +53,9 @@ def trim_point(point: dict, vehicle_path: str | None = None, inertia: str = "mul
     return row
 
 
-def run_sweep(points, vehicle_path=None, inertia="multibody", workers: int = 1, scheduler: str | None = None,
-              local_dask: bool = False, progress=None) -> list[dict]:
+def run_sweep(points: Sequence[dict], vehicle_path: str | None = None, inertia: str = "multibody", workers: int = 1,
+              scheduler: str | None = None, local_dask: bool = False,
+              progress: Callable[[int, int], object] | None = None) -> list[dict]:
     """Trim every point; rows in the order of ``points``.
 
     workers 1: serial in this process. workers > 1: a local process pool.
@@ -61,7 +64,7 @@ def run_sweep(points, vehicle_path=None, inertia="multibody", workers: int = 1, 
     n = len(points)
     done = 0
 
-    def tick():
+    def tick() -> None:
         nonlocal done
         done += 1
         if progress:
@@ -110,7 +113,7 @@ def run_sweep(points, vehicle_path=None, inertia="multibody", workers: int = 1, 
     return rows
 
 
-def write_csv(rows, path) -> Path:
+def write_csv(rows: Iterable[dict], path: str | Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with path.open("w", newline="") as fh:
@@ -122,7 +125,7 @@ def write_csv(rows, path) -> Path:
     return path
 
 
-def trim_map(rows, path) -> Path:
+def trim_map(rows: Sequence[dict], path: str | Path) -> Path:
     """Trim map: V, pitch, climb rate, power and stability against frequency."""
     import matplotlib
     matplotlib.use("Agg")

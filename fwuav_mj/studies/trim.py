@@ -19,6 +19,7 @@ pitch. Each shooting sets the wings on the flap law at phase 0.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import mujoco
@@ -28,6 +29,7 @@ from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.derived import flap_power, mass_model
 from fwuav_mj.sim.frames import air_data, euler_from_rotation, rotation_from_quat
 from fwuav_mj.sim.simulation import Simulation
+from fwuav_mj.vehicle import Vehicle
 
 STATE_NAMES = ("airspeed_mps", "aoa_rad", "q_radps", "pitch_rad")
 # Newton tolerance and finite-difference steps per state (m/s, rad, rad/s, rad).
@@ -62,7 +64,7 @@ class TrimResult:
 class CycleMap:
     """The one-cycle map P of a vehicle configuration (one Simulation, reused)."""
 
-    def __init__(self, vehicle, config: FlightConfig):
+    def __init__(self, vehicle: Vehicle, config: FlightConfig) -> None:
         self.sim = Simulation(vehicle, config)
         self.period_s = 1.0 / config.freq_hz
         self.steps = int(round(self.period_s / config.dt_s))
@@ -70,7 +72,7 @@ class CycleMap:
             raise ValueError("CycleMap: dt must divide the flap period (see exact_dt)")
         self.evaluations = 0
 
-    def set_state(self, x) -> None:
+    def set_state(self, x: Sequence[float] | np.ndarray) -> None:
         """Start of a cycle at t = 0 with state x (see module docstring)."""
         V, alpha, q, theta = (float(v) for v in x)
         self.sim.set_state(airspeed_mps=V, aoa_rad=alpha, pitch_rad=theta, pitch_rate_radps=q)
@@ -86,14 +88,14 @@ class CycleMap:
         q = -d.qvel[sim.index.angular_velocity()][1]
         return np.array([a["airspeed_mps"], a["aoa_rad"], q, pitch])
 
-    def __call__(self, x) -> np.ndarray:
+    def __call__(self, x: np.ndarray) -> np.ndarray:
         self.set_state(x)
         self.sim.advance(self.steps)
         self.sim.data.time = 0.0   # next cycle starts at phase 0 again
         self.evaluations += 1
         return self.measure()
 
-    def jacobian(self, x, steps=FD_STEPS) -> np.ndarray:
+    def jacobian(self, x: np.ndarray, steps: Sequence[float] | np.ndarray = FD_STEPS) -> np.ndarray:
         """Central finite differences of P at x."""
         J = np.empty((4, 4))
         for j in range(4):
@@ -102,7 +104,7 @@ class CycleMap:
             J[:, j] = (self(x + e) - self(x - e)) / (2 * steps[j])
         return J
 
-    def cycle_means(self, x) -> dict:
+    def cycle_means(self, x: Sequence[float] | np.ndarray) -> dict:
         """Means over one cycle from x: V, alpha, theta, gamma, climb rate, tail angle, power."""
         sim = self.sim
         self.set_state(x)
@@ -146,9 +148,9 @@ def label_modes(multipliers: np.ndarray, period_s: float) -> list[dict]:
     return out
 
 
-def find_trim(vehicle, freq_hz: float, tail_pitch_deg=None, inertia: str = "multibody", dt_s: float = 1e-3,
-              x0=None, tol: float = 1e-9, max_iter: int = 30, fd_scale: float = 1.0, case: str = "trim-3hz",
-              log=None) -> TrimResult:
+def find_trim(vehicle: Vehicle, freq_hz: float, tail_pitch_deg: float | None = None, inertia: str = "multibody",
+              dt_s: float = 1e-3, x0: np.ndarray | None = None, tol: float = 1e-9, max_iter: int = 30,
+              fd_scale: float = 1.0, case: str = "trim-3hz", log: Callable[[str], object] | None = None) -> TrimResult:
     """Periodic trim at freq_hz by Newton shooting (module docstring), with the
     timestep nearest dt_s that divides the flap period.
 

@@ -14,9 +14,10 @@ import numpy as np
 from fwuav_mj.reference.rigid_body import RigidBodyReference
 from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.simulation import Simulation
+from fwuav_mj.vehicle import Vehicle
 
 
-def verify_rigid(vehicle, case: str = "trim-3hz", duration_s: float = 2.0, dt_s: float = 1e-3) -> dict:
+def verify_rigid(vehicle: Vehicle, case: str = "trim-3hz", duration_s: float = 2.0, dt_s: float = 1e-3) -> dict:
     cfg = FlightConfig.from_case(vehicle, case, duration_s=duration_s, dt_s=dt_s, inertia="rigid",
                                  integrator="rk4")
     sim = Simulation(vehicle, cfg)

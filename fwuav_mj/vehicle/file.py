@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import tomllib
 from pathlib import Path
+from typing import TypeVar
 
 from aero.errors import ParameterError
 from fwuav_mj.errors import InputError
@@ -24,8 +25,10 @@ from fwuav_mj.vehicle.schema import (
     check_value,
 )
 
+_T = TypeVar("_T")
 
-def _parse_param(name: str, raw, meta: dict) -> Param:
+
+def _parse_param(name: str, raw: object, meta: dict) -> Param:
     if not isinstance(raw, dict):
         raise InputError(f"{name}: expected {{ value, unit, source }}, got {raw!r}")
     extra = set(raw) - {"value", "unit", "source", "bounds", "estimate"}
@@ -59,7 +62,8 @@ def _parse_param(name: str, raw, meta: dict) -> Param:
     return Param(value, raw["unit"], source, bounds, estimate)
 
 
-def _parse_section(sec_name: str, raw, cls, params: dict, optional: set[str] = frozenset()):
+def _parse_section(sec_name: str, raw: object, cls: type[_T], params: dict,
+                   optional: set[str] = frozenset()) -> _T:
     if not isinstance(raw, dict):
         raise InputError(f"{sec_name}: expected a table")
     fields = {f.name: f for f in dataclasses.fields(cls)}

@@ -10,11 +10,16 @@ mass at phi_w = 0. Inertias in kg m^2 about each part's own centre of mass.
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from fwuav_mj.errors import InputError
+
+if TYPE_CHECKING:
+    from fwuav_mj.vehicle.schema import Vehicle
 
 
 @dataclass(frozen=True)
@@ -27,7 +32,7 @@ class Part:
     inertia_kgm2: np.ndarray
 
 
-def parallel_axis(mass_kg: float, offset_m, inertia_kgm2) -> np.ndarray:
+def parallel_axis(mass_kg: float, offset_m: Sequence[float] | np.ndarray, inertia_kgm2: np.ndarray) -> np.ndarray:
     """Inertia about a point at -offset from the centre of mass (Steiner)."""
     r = np.asarray(offset_m, dtype=float)
     return np.asarray(inertia_kgm2, float) + mass_kg * (r @ r * np.eye(3) - np.outer(r, r))
@@ -58,7 +63,7 @@ def rot_y(angle_rad: float) -> np.ndarray:
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-def wing_part(vehicle, side: int, mean_chord_m: float) -> Part:
+def wing_part(vehicle: Vehicle, side: int, mean_chord_m: float) -> Part:
     """One wing at phi_w = 0. side +1 left, -1 right.
 
     Centre of mass r from the hinge along the span on the quarter-chord line;
@@ -78,7 +83,7 @@ def wing_part(vehicle, side: int, mean_chord_m: float) -> Part:
     return Part("wing_left" if side > 0 else "wing_right", m, com, inertia)
 
 
-def tail_part(vehicle) -> Part:
+def tail_part(vehicle: Vehicle) -> Part:
     """The tail at its setting angle: centre of mass on the hinge, delta plate."""
     t = vehicle.tail
     span = np.sqrt(t.aspect_ratio * t.area_m2)
@@ -88,7 +93,7 @@ def tail_part(vehicle) -> Part:
     return Part("tail", t.mass_kg, np.array([-t.arm_m, 0.0, 0.0]), inertia)
 
 
-def vehicle_inertia(vehicle) -> np.ndarray:
+def vehicle_inertia(vehicle: Vehicle) -> np.ndarray:
     """The vehicle file's whole-vehicle inertia tensor, kg m^2 (body axes, about the CG)."""
     v = vehicle.vehicle
     ixz = v.inertia_xz_kgm2
@@ -108,7 +113,7 @@ def check_physical(name: str, inertia: np.ndarray) -> None:
             f"(principal moments {ev[0]:.3g}, {ev[1]:.3g}, {ev[2]:.3g} kg m^2)")
 
 
-def fuselage_part(vehicle, others: list[Part]) -> Part:
+def fuselage_part(vehicle: Vehicle, others: list[Part]) -> Part:
     """The fuselage share: total vehicle less ``others``, keeping the CG at the origin.
 
     Its mass is the fuselage mass less the parts it carries (the tail).
@@ -126,7 +131,7 @@ def fuselage_part(vehicle, others: list[Part]) -> Part:
     return Part("fuselage", m_f, com_f, own)
 
 
-def vehicle_parts(vehicle, mean_chord_m: float, with_tail: bool = True) -> dict[str, Part]:
+def vehicle_parts(vehicle: Vehicle, mean_chord_m: float, with_tail: bool = True) -> dict[str, Part]:
     """All parts with the fuselage share, keyed by body name."""
     others = [wing_part(vehicle, +1, mean_chord_m), wing_part(vehicle, -1, mean_chord_m)]
     if with_tail:

@@ -13,6 +13,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from aero.errors import ParameterError, check_range
 from fwuav_mj.errors import InputError
@@ -20,8 +21,8 @@ from fwuav_mj.errors import InputError
 INF = math.inf
 
 
-def _p(unit: str, low=-INF, high=INF, kind: type = float, length: int | None = None,
-       low_open: bool = False):
+def _p(unit: str, low: float = -INF, high: float = INF, kind: type = float, length: int | None = None,
+       low_open: bool = False) -> Any:
     """Schema entry for one parameter: unit, physical range, type."""
     return field(metadata=dict(unit=unit, low=low, high=high, kind=kind,
                                length=length, low_open=low_open))
@@ -207,7 +208,7 @@ class Vehicle:
         return dataclasses.replace(self, params=params, **sections)
 
 
-def check_value(name: str, value, meta: dict):
+def check_value(name: str, value: object, meta: dict) -> bool | str | int | float | tuple[float, ...]:
     """``value`` checked against a schema entry's type, length and range."""
     kind, length = meta["kind"], meta["length"]
     if kind is bool:
@@ -230,7 +231,7 @@ def check_value(name: str, value, meta: dict):
     return _check_number(name, value, meta)
 
 
-def _check_number(name: str, value, meta: dict) -> float:
+def _check_number(name: str, value: object, meta: dict) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InputError(f"{name}: expected a number, got {value!r}")
     if not math.isfinite(float(value)):
@@ -241,7 +242,7 @@ def _check_number(name: str, value, meta: dict) -> float:
         raise InputError(str(exc)) from None
 
 
-def check_bounds(name: str, value, bounds, unit: str) -> None:
+def check_bounds(name: str, value: float, bounds: tuple[float, float] | None, unit: str) -> None:
     """A value inside its calibration bounds [low, high] (None: no bounds)."""
     if bounds is None:
         return

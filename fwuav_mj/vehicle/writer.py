@@ -13,6 +13,10 @@ import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from fwuav_mj.vehicle.schema import Vehicle
 
 FIELD_ORDER = ("value", "unit", "source", "bounds", "estimate")
 _HEADER = re.compile(r"^\s*\[([^\]]+)\]\s*(#.*)?$")
@@ -24,7 +28,7 @@ class Raw:
     text: str
 
 
-def toml_value(value) -> str:
+def toml_value(value: object) -> str:
     """``value`` as TOML text: bool, int, finite float (exact repr), str, list."""
     if isinstance(value, Raw):
         return value.text
@@ -82,7 +86,7 @@ def current_fields(text: str, dotted: str) -> dict:
     return dict(table)
 
 
-def set_fields(text: str, dotted: str, **fields) -> str:
+def set_fields(text: str, dotted: str, **fields: object) -> str:
     """``text`` with some fields of one parameter changed (others kept)."""
     merged = current_fields(text, dotted)
     merged.update(fields)
@@ -108,7 +112,7 @@ def insert_line(text: str, section: str, line: str) -> str:
     return "".join(out)
 
 
-def write_calibrated(path: str | Path, values: dict, vehicle, command: str) -> None:
+def write_calibrated(path: str | Path, values: dict, vehicle: Vehicle, command: str) -> None:
     """Write calibrated ``{"section.key": value}`` into the vehicle file at path.
 
     Each parameter gets its new value and the source ``"calibrated:

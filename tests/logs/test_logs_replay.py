@@ -11,7 +11,6 @@ and the `fwuav bench --log` target (logging overhead <= 0.15 of the run).
 from __future__ import annotations
 
 import json
-import math
 import os
 import subprocess
 import sys
@@ -45,7 +44,7 @@ def two_logs(tmp_path_factory):
         procs[k] = subprocess.Popen([*CLI, "fly", "--case", "trim-3hz", "--duration", "1", "--log", str(d / f"{k}.mcap"),
                                      "--summary-json", str(d / f"{k}.json"), "--quiet", *extra], cwd=ROOT,
                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    for k, p in procs.items():
+    for p in procs.values():
         _out, err = p.communicate(timeout=180)
         assert p.returncode == 0, err
     return dict(dir=d, a=d / "a.mcap", b=d / "b.mcap",

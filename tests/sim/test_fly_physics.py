@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from fwuav_mj.sim import kernel as K
+from fwuav_mj.sim import layout as L
 from fwuav_mj.sim.callback import CallbackBusyError
 from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.frames import quat_from_euler, rotation_from_quat
@@ -255,7 +255,7 @@ def test_tail_angle_matches_eqs_5_13_to_5_15(vehicle, tail_sim, q, w_b, pitch_de
     d.qvel[fv + 3:fv + 6] = (0.0, -q, 0.0)                # body rates: nose-up q is -omega_y
     mujoco.mj_forward(m, d)
     sim.callback.compute()
-    got = sim.callback.scalars[K.C_TAIL_ANGLE]
+    got = sim.callback.scalars[L.C_TAIL_ANGLE]
     ti = math.radians(t.setting_deg)
     arm = t.arm_m + t.ac_from_hinge_m * math.cos(ti)
     a, b = q * arm / V, w_b / V
@@ -278,7 +278,7 @@ def test_tail_angle_at_rest_attitude_is_setting(vehicle, tail_sim):
         d.qvel[fv + 3:fv + 6] = 0.0
         mujoco.mj_forward(sim.model, d)
         sim.callback.compute()
-        assert sim.callback.scalars[K.C_TAIL_ANGLE] == pytest.approx(math.radians(vehicle.tail.setting_deg),
+        assert sim.callback.scalars[L.C_TAIL_ANGLE] == pytest.approx(math.radians(vehicle.tail.setting_deg),
                                                                      abs=1e-12)
 
 

@@ -30,6 +30,7 @@ import numpy as np
 import pytest
 
 from fwuav_mj.sim import kernel as K
+from fwuav_mj.sim import layout as L
 from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.frames import euler_from_quat, pitch_from_quat, quat_from_euler, rotation_from_quat
 from fwuav_mj.sim.index import dof_chain
@@ -211,7 +212,7 @@ def test_strip_air_velocity_is_minus_mujoco_point_velocity_in_wing_frame(sim):
     cb.compute()
     stat = _stat(cb)
     n = cb.stations.shape[1]
-    ry, wing = stat[K.T_RY], stat[K.T_WING]
+    ry, wing = stat[L.T_RY], stat[L.T_WING]
     assert set(np.unique(wing)) == {0.0, 1.0}
     assert np.all(ry[wing == 0] > 0) and np.all(ry[wing == 1] < 0)
     assert np.all(np.abs(ry) <= 0.4544 + 1e-12)
@@ -225,8 +226,8 @@ def test_strip_air_velocity_is_minus_mujoco_point_velocity_in_wing_frame(sim):
         mujoco.mj_jac(m, d, jacp, None, p, b)
         u = R.T @ -(jacp @ d.qvel)
         expect[:, k] = u[0], u[2]
-    np.testing.assert_allclose(cb.stations[K.S_UX], expect[0], rtol=0, atol=1e-10)
-    np.testing.assert_allclose(cb.stations[K.S_UZ], expect[1], rtol=0, atol=1e-10)
+    np.testing.assert_allclose(cb.stations[L.S_UX], expect[0], rtol=0, atol=1e-10)
+    np.testing.assert_allclose(cb.stations[L.S_UZ], expect[1], rtol=0, atol=1e-10)
 
 
 def _stat(cb):
@@ -237,7 +238,7 @@ def _stat(cb):
     if stat is not None:
         return stat
     n = cb.stations.shape[1]
-    return cb.static[K.N_PRM:K.N_PRM + K.N_STAT * n].reshape(K.N_STAT, n)
+    return cb.static[L.N_PRM:L.N_PRM + L.N_STAT * n].reshape(L.N_STAT, n)
 
 
 def test_apply_wrench_equals_mj_applyFT(sim):
@@ -284,8 +285,8 @@ def test_installed_callback_adds_its_wrenches_to_qfrc_passive(sim):
             mujoco.mj_forward(m, d)
         loaded = d.qfrc_passive.copy()
         expect = base.copy()
-        for row, name in ((K.W_WING_L, "wing_left"), (K.W_WING_R, "wing_right"),
-                          (K.W_TAIL, "tail"), (K.W_FUS, "fuselage")):
+        for row, name in ((L.W_WING_L, "wing_left"), (L.W_WING_R, "wing_right"),
+                          (L.W_TAIL, "tail"), (L.W_FUS, "fuselage")):
             w = cb.wrench[row]
             mujoco.mj_applyFT(m, d, w[0:3].copy(), w[3:6].copy(), w[6:9].copy(), m.body(name).id, expect)
         assert np.abs(loaded - base).max() > 1e-3       # the aero loads are there at all

@@ -20,7 +20,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from fwuav_mj.sim import kernel as K
+from fwuav_mj.sim import layout as L
 from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.frames import quat_from_euler, rotation_from_quat
 from fwuav_mj.sim.simulation import Simulation
@@ -190,14 +190,14 @@ def test_rigid_wing_wrench_is_strips_plus_eq_3_18_plus_eq_5_7(vehicle, rigid_sim
     z_b = Rf[:, 2]
     phi, _, phi_ddot = flap(vehicle, t, 3.0)
     assert abs(phi) > 0.05
-    assert sim.callback.scalars[K.C_PHI] == pytest.approx(phi, abs=1e-12)
+    assert sim.callback.scalars[L.C_PHI] == pytest.approx(phi, abs=1e-12)
     slope = vehicle.rigid.cg_shift_slope_cm_per_deg * 0.01 / math.radians(1.0)
     assert slope == pytest.approx(0.0303667, rel=1e-5)
     dz = slope * phi
     w = vehicle.wing
     st = sim.callback.stations
     wing = sim.wing
-    for row, side, name in ((K.W_WING_L, +1, "wing_left"), (K.W_WING_R, -1, "wing_right")):
+    for row, side, name in ((L.W_WING_L, +1, "wing_left"), (L.W_WING_R, -1, "wing_right")):
         Rw = Rf @ rot_x(side * phi)
         hinge = x_cg + Rf @ np.array([w.hinge_x_m, side * w.hinge_y_m, w.hinge_z_m])
         b = m.body(name).id
@@ -205,8 +205,8 @@ def test_rigid_wing_wrench_is_strips_plus_eq_3_18_plus_eq_5_7(vehicle, rigid_sim
         np.testing.assert_allclose(d.xpos[b], hinge, rtol=0, atol=1e-12)
         mask = wing.side == side
         f_loc = np.zeros((mask.sum(), 3))
-        f_loc[:, 0] = st[K.S_FX, mask]
-        f_loc[:, 2] = st[K.S_FZ, mask] + st[K.S_AMZ, mask]
+        f_loc[:, 0] = st[L.S_FX, mask]
+        f_loc[:, 2] = st[L.S_FZ, mask] + st[L.S_AMZ, mask]
         r_loc = np.zeros((mask.sum(), 3))
         r_loc[:, 1] = side * wing.span_y_m[mask]
         f_w = f_loc @ Rw.T
@@ -238,12 +238,12 @@ def test_rigid_eq_3_18_gives_no_moment_about_the_cg_and_acts_with_aero_off(vehic
     x_cg = sim.data.xpos[fus]
     F_318 = -vehicle.wing.mass_kg * vehicle.wing.cg_from_hinge_m * phi_ddot * z_b
     assert np.linalg.norm(F_318) > 1.0
-    for row in (K.W_WING_L, K.W_WING_R):
+    for row in (L.W_WING_L, L.W_WING_R):
         got = sim.callback.wrench[row]
         np.testing.assert_allclose(got[0:3], F_318, rtol=0, atol=1e-12)
         np.testing.assert_allclose(got[3:6] + np.cross(got[6:9] - x_cg, got[0:3]), 0.0, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(sim.callback.wrench[K.W_TAIL, 0:6], 0.0, rtol=0, atol=0)
-    np.testing.assert_allclose(sim.callback.wrench[K.W_FUS, 0:6], 0.0, rtol=0, atol=0)
+    np.testing.assert_allclose(sim.callback.wrench[L.W_TAIL, 0:6], 0.0, rtol=0, atol=0)
+    np.testing.assert_allclose(sim.callback.wrench[L.W_FUS, 0:6], 0.0, rtol=0, atol=0)
 
 
 def test_rigid_symmetric_flight_wings_give_pitch_moment_only(vehicle, rigid_sim):
@@ -257,7 +257,7 @@ def test_rigid_symmetric_flight_wings_give_pitch_moment_only(vehicle, rigid_sim)
     fus = sim.fuselage_id
     Rf = d.xmat[fus].reshape(3, 3)
     M = np.zeros(3)
-    for row in (K.W_WING_L, K.W_WING_R):
+    for row in (L.W_WING_L, L.W_WING_R):
         wr = sim.callback.wrench[row]
         M += wr[3:6] + np.cross(wr[6:9] - d.xpos[fus], wr[0:3])
     M_b = Rf.T @ M
@@ -287,7 +287,7 @@ def test_pitch_rate_damping_is_minus_c_q(vehicle, inertia):
     _hold(sim, 0.05, (0.0, 0.0, 100.0), euler, R @ np.array([6.0, 0.0, 0.0]), omega_b)
     y_b = sim.data.xmat[sim.fuselage_id].reshape(3, 3)[:, 1]
     q = omega_b[1]
-    tau = sim.callback.wrench[K.W_FUS, 3:6]
+    tau = sim.callback.wrench[L.W_FUS, 3:6]
     np.testing.assert_allclose(tau, -C * q * y_b, rtol=0, atol=1e-14)
     assert tau @ (R @ omega_b) < 0.0
 
@@ -296,11 +296,11 @@ def test_pitch_rate_damping_is_minus_c_q(vehicle, inertia):
     with sim:
         mujoco.mj_forward(m, d)
         with_c = d.qfrc_passive.copy()
-        sim.callback.prm[K.P_PITCH_DAMPING] = 0.0
+        sim.callback.prm[L.P_PITCH_DAMPING] = 0.0
         try:
             mujoco.mj_forward(m, d)
         finally:
-            sim.callback.prm[K.P_PITCH_DAMPING] = C
+            sim.callback.prm[L.P_PITCH_DAMPING] = C
         without = d.qfrc_passive.copy()
     expect = np.zeros(m.nv)
     expect[fv + 3:fv + 6] = (0.0, -C * q, 0.0)

@@ -1,0 +1,104 @@
+"""Output paths checked before any work is done, and created exclusively.
+
+Every command checks its outputs (a log, a summary JSON, a plot or CSV
+folder) before it flies or reads anything, so that a bad path is a one-line
+:class:`~fwuav_mj.errors.InputError` at once and never a traceback after the
+work; an output that is one of the command's inputs is refused, so nothing
+already written is lost.
+"""
+from __future__ import annotations
+
+import errno
+import os
+from collections.abc import Iterable
+from pathlib import Path
+
+from fwuav_mj.errors import InputError
+
+
+def _reason(exc: OSError) -> str:
+    return exc.strerror or type(exc).__name__
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.exists() and b.exists() and os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def _refuse_inputs(path: Path, option: str, inputs: Iterable) -> None:
+    for given in inputs:
+        if given is not None and (_same_file(path, Path(given)) or path.resolve() == Path(given).resolve()):
+            raise InputError(f"{option}: {str(path)!r} is also an input of this command; choose another path")
+
+
+def _make_parent(path: Path, option: str) -> None:
+    parent = path.parent
+    for ancestor in (parent, *parent.parents):
+        if ancestor.exists():
+            if not ancestor.is_dir():
+                raise InputError(f"{option}: {str(ancestor)!r} is not a directory (in {str(path)!r})")
+            break
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"{option}: cannot create the directory {str(parent)!r} ({_reason(exc)})") from None
+
+
+def check_output_file(path: str | Path, option: str, inputs: Iterable = (), overwrite: bool = True) -> Path:
+    """``path`` as a file this command may write: its folder exists or is
+    made, it is not a directory, not one of ``inputs``, and (unless
+    ``overwrite``) does not exist yet. A probe file is created and removed, so
+    that an unwritable place (``/proc``, a read-only disk) is found now."""
+    p = Path(path)
+    if str(path) == "":
+        raise InputError(f"{option}: an empty path")
+    _refuse_inputs(p, option, inputs)
+    if p.is_dir():
+        raise InputError(f"{option}: {str(p)!r} is a directory, not a file")
+    _make_parent(p, option)
+    if p.exists():
+        if not overwrite:
+            raise InputError(f"{option}: {str(p)!r} exists; choose another path (or --force to overwrite)")
+        if not os.access(p, os.W_OK):
+            raise InputError(f"{option}: cannot write {str(p)!r} (permission denied)")
+        return p
+    try:
+        fd = os.open(p, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+    except OSError as exc:
+        raise InputError(f"{option}: cannot create {str(p)!r} ({_reason(exc)})") from None
+    os.close(fd)
+    p.unlink(missing_ok=True)
+    return p
+
+
+def check_output_dir(path: str | Path, option: str, inputs: Iterable = ()) -> Path:
+    """``path`` as a folder this command may write files into (made now)."""
+    p = Path(path)
+    if str(path) == "":
+        raise InputError(f"{option}: an empty path")
+    _refuse_inputs(p, option, inputs)
+    if p.exists() and not p.is_dir():
+        raise InputError(f"{option}: {str(p)!r} is a file, not a directory")
+    _make_parent(p / "probe", option)
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise InputError(f"{option}: cannot write in {str(p)!r} (permission denied)")
+    return p
+
+
+def create_exclusive(path: str | Path, option: str, overwrite: bool = False) -> Path:
+    """Create the file at ``path`` now (O_EXCL unless ``overwrite``), so that
+    two runs can never write one file; InputError if it exists or cannot be made."""
+    p = check_output_file(path, option, overwrite=overwrite)
+    flags = os.O_CREAT | os.O_WRONLY | (os.O_TRUNC if overwrite else os.O_EXCL)
+    try:
+        fd = os.open(p, flags, 0o644)
+    except FileExistsError:
+        raise InputError(f"{option}: {str(p)!r} exists; choose another path (or --force to overwrite)") from None
+    except OSError as exc:
+        if exc.errno == errno.EISDIR:
+            raise InputError(f"{option}: {str(p)!r} is a directory, not a file") from None
+        raise InputError(f"{option}: cannot create {str(p)!r} ({_reason(exc)})") from None
+    os.close(fd)
+    return p
