@@ -107,8 +107,6 @@ class LiftingLine:
             Minv = np.linalg.inv(M)
             G = 2.0 * span * S @ Minv
             W = (S * n[None, :] / np.sin(theta)[:, None]) @ Minv
-        self._Minv = Minv
-        self._S = S
         self.G = np.ascontiguousarray(G)
         self.W = np.ascontiguousarray(W)
         self.G_halves = mirror_halves(self.G)
@@ -134,10 +132,6 @@ class LiftingLine:
         """Lifting line on the strips of :class:`aero.geometry.StripGeometry`."""
         return cls(strips.semi_span_m, strips.edges_m, strips.chord_m, lift_slope_per_rad)
 
-    @property
-    def span_m(self) -> float:
-        return 2.0 * self.semi_span_m
-
     def solve(self, alpha_geo_rad: float | np.ndarray,
               speed_mps: float | np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Circulation and induced angle for geometric AoA and local speed.
@@ -154,11 +148,3 @@ class LiftingLine:
         with np.errstate(divide="ignore", invalid="ignore"):
             alpha_i = np.where(speed > 0.0, w / speed, 0.0)
         return gamma, alpha_i
-
-    def fourier_coefficients(self, alpha_geo_rad: float | np.ndarray, speed_mps: float | np.ndarray,
-                             reference_speed_mps: float) -> np.ndarray:
-        """The A_n of the circulation series for reference speed U, (2N,)."""
-        n2 = self.y_m.size
-        rhs = (np.broadcast_to(np.asarray(alpha_geo_rad, dtype=float), (n2,))
-               * np.broadcast_to(np.asarray(speed_mps, dtype=float), (n2,)) / reference_speed_mps)
-        return self._Minv @ rhs

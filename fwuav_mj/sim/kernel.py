@@ -152,7 +152,7 @@ def strip_air_velocity(pose: np.ndarray, stat: np.ndarray, wind: np.ndarray, u_x
         u_z[k] = R[2] * a0 + R[5] * a1 + R[8] * a2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def wing_wrenches(xmat: np.ndarray, xpos: np.ndarray, ids: np.ndarray, prm: np.ndarray, stat: np.ndarray, st: np.ndarray,
                   pose: np.ndarray, phi: float, phi_ddot: float, wrench: np.ndarray, sc: np.ndarray) -> None:
     """One wrench per wing about its hinge (the wing body's origin), world axes.
@@ -187,9 +187,9 @@ def wing_wrenches(xmat: np.ndarray, xpos: np.ndarray, ids: np.ndarray, prm: np.n
             _rigid_wing_terms(xmat[ids[L.I_FUS]], xpos[ids[L.I_FUS]], R, prm, phi, phi_ddot, wrench[row])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tail_wrench(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.ndarray, ids: np.ndarray, prm: np.ndarray,
-                wind: np.ndarray, wrench: np.ndarray, sc: np.ndarray) -> None:
+                wind: np.ndarray, wrench: np.ndarray, sc: np.ndarray, scratch: np.ndarray) -> None:
     """The tail's lift at its aerodynamic centre from its own local air
     velocity (thesis eqs 5.11-5.15, docs/model.md), and its angle, signed lift
     and speed in sc; zeros without a tail."""
@@ -202,8 +202,7 @@ def tail_wrench(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nd
     bt = ids[L.I_TAIL]
     if bt < 0:
         return
-    p = np.empty(3)
-    v = np.empty(3)
+    p, v, f = scratch[0:3], scratch[3:6], scratch[9:11]
     R = xmat[bt]
     for i in range(3):
         p[i] = xpos[bt, i] + R[3 * i] * prm[L.P_TAIL_AC_X]
@@ -211,7 +210,6 @@ def tail_wrench(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nd
     a0, a1, a2 = wind[0] - v[0], wind[1] - v[1], wind[2] - v[2]
     ux = R[0] * a0 + R[3] * a1 + R[6] * a2
     uz = R[2] * a0 + R[5] * a1 + R[8] * a2
-    f = np.empty(2)
     sc[L.C_TAIL_ANGLE] = tail_lift(ux, uz, prm[L.P_RHO], prm[L.P_TAIL_AREA], prm[L.P_TAIL_CL0],
                                  prm[L.P_TAIL_CLA], prm[L.P_TAIL_AV], f)
     vt = np.sqrt(ux * ux + uz * uz)
@@ -223,14 +221,12 @@ def tail_wrench(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nd
         wrench[L.W_TAIL, 6 + i] = p[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def fuselage_wrench(xpos: np.ndarray, cvel: np.ndarray, com: np.ndarray, ids: np.ndarray, prm: np.ndarray, wind: np.ndarray,
-                    wrench: np.ndarray) -> None:
+                    wrench: np.ndarray, scratch: np.ndarray) -> None:
     """Fuselage drag (thesis eq 5.1) at the fuselage body's origin."""
     bf = ids[L.I_FUS]
-    p = np.empty(3)
-    v = np.empty(3)
-    u = np.empty(3)
+    p, v, u = scratch[0:3], scratch[3:6], scratch[6:9]
     for i in range(3):
         p[i] = xpos[bf, i]
     _point_velocity(cvel, bf, com, p, v)
@@ -244,7 +240,7 @@ def fuselage_wrench(xpos: np.ndarray, cvel: np.ndarray, com: np.ndarray, ids: np
         wrench[L.W_FUS, 6 + i] = p[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def extra_moments(xmat: np.ndarray, cvel: np.ndarray, ids: np.ndarray, prm: np.ndarray, wrench: np.ndarray) -> None:
     """The named damping options, as moments on the fuselage row: the pitch
     rate damping -c q (thesis §5.1.3) and the gyroscopic correction of
@@ -267,7 +263,7 @@ def extra_moments(xmat: np.ndarray, cvel: np.ndarray, ids: np.ndarray, prm: np.n
         wrench[L.W_FUS, 5] += c * (w0 * y1 - w1 * y0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def strip_state(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.ndarray, ints: np.ndarray,
                 static: np.ndarray, st: np.ndarray, sc: np.ndarray, pose: np.ndarray) -> np.ndarray:
     """Flap state, wing poses, every strip's air velocity and twist, and the
@@ -323,10 +319,11 @@ def vehicle_loads(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray
     com = subtree_com[ids[L.I_ROOT]]
     wind = prm[L.P_WIND_X:L.P_WIND_Z + 1]
     pose = np.empty((2, 18))
+    scratch = np.empty(11)   # points, velocities, air velocity, tail force: no allocation per part
     stat = strip_state(t, xpos, xmat, cvel, com, ints, static, st, sc, pose)
     wing_wrenches(xmat, xpos, ids, prm, stat, st, pose, sc[L.C_PHI], sc[L.C_PHI_DDOT], wrench, sc)
-    tail_wrench(xpos, xmat, cvel, com, ids, prm, wind, wrench, sc)
-    fuselage_wrench(xpos, cvel, com, ids, prm, wind, wrench)
+    tail_wrench(xpos, xmat, cvel, com, ids, prm, wind, wrench, sc, scratch)
+    fuselage_wrench(xpos, cvel, com, ids, prm, wind, wrench, scratch)
     extra_moments(xmat, cvel, ids, prm, wrench)
     if prm[L.P_APPLY] != 0.0:
         for row in range(L.N_WRENCH):

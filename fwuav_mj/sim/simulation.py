@@ -90,6 +90,8 @@ class Simulation:
 
     def __init__(self, vehicle: Vehicle, config: FlightConfig) -> None:
         self.vehicle, self.config = vehicle, config
+        self.rigid = config.rigid              # the thesis' rigid-body model (wings posed, not driven)
+        self.has_tail = config.with_tail
         # The scene (floor, light, sky; no contacts) so the logged MJCF renders as it is.
         self.spec = build_spec(vehicle, ModelOptions(timestep_s=config.dt_s, with_tail=config.with_tail,
                                                      scene=True, inertia=config.inertia.value,
@@ -115,17 +117,9 @@ class Simulation:
         self._stop_request = None
         self._control_row = np.zeros(len(TERMS))
         self._actuator_ids = self.index.actuator_ids()
+        self._servo_ids = tuple(int(i) for i in self._actuator_ids)   # ACTUATOR_ORDER, -1 if absent
         self._model_xml: str | None = None
         self.reset()
-
-    @property
-    def rigid(self) -> bool:
-        """The thesis' rigid-body model (wings posed, not driven)."""
-        return self.config.rigid
-
-    @property
-    def has_tail(self) -> bool:
-        return self.config.with_tail
 
     @property
     def fuselage_id(self) -> int:
@@ -223,11 +217,12 @@ class Simulation:
             d.qpos[ix.flap_qpos] = phi
             d.qvel[ix.flap_qvel] = phi_dot
             return
-        ctrl, a = d.ctrl, ix.actuators
-        ctrl[a["flap_left"]] = ctrl[a["flap_right"]] = phi
-        ctrl[a["flap_left_rate"]] = ctrl[a["flap_right_rate"]] = phi_dot
-        if ix.tail_qpos is not None:
-            ctrl[a["tail_pitch"]] = self._tail_command()
+        ctrl = d.ctrl
+        left, left_rate, right, right_rate, tail = self._servo_ids
+        ctrl[left] = ctrl[right] = phi
+        ctrl[left_rate] = ctrl[right_rate] = phi_dot
+        if tail >= 0:
+            ctrl[tail] = self._tail_command()
 
     def _tail_command(self) -> float:
         """The tail setting now: fixed, or the altitude hold's command."""

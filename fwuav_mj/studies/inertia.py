@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 
 from fwuav_mj.sim.frames import rotation_from_quat
+from fwuav_mj.sim.index import VehicleIndex
 from fwuav_mj.sim.model import ModelOptions, build_model
 from fwuav_mj.vehicle.aero_model import flap_kinematics
 
@@ -46,18 +47,17 @@ def inertia_over_cycle(vehicle: Vehicle, freq_hz: float, samples: int = 121) -> 
     model = build_model(vehicle, ModelOptions())
     data = mujoco.MjData(model)
     kin = flap_kinematics(vehicle, freq_hz)
-    fus = model.body("fuselage").id
-    qadr = [model.joint(n).qposadr[0] for n in ("flap_left", "flap_right")]
-    tail = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "tail_pitch")
+    ix = VehicleIndex.from_model(model)
+    fus = ix.fuselage
     t = np.arange(samples) / (samples * freq_hz)
     phi = kin.angle_rad(t)
     inertia = np.empty((samples, 3, 3))
     cg = np.empty((samples, 3))
     for i, p in enumerate(phi):
         mujoco.mj_resetData(model, data)
-        data.qpos[qadr] = p
-        if tail >= 0:
-            data.qpos[model.jnt_qposadr[tail]] = math.radians(vehicle.tail.setting_deg)
+        data.qpos[ix.flap_qpos] = p
+        if ix.tail_qpos is not None:
+            data.qpos[ix.tail_qpos] = math.radians(vehicle.tail.setting_deg)
         mujoco.mj_kinematics(model, data)
         mujoco.mj_comPos(model, data)
         I_w, com = composite_inertia(model, data, fus)
