@@ -5,10 +5,13 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
+import re
 import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
+from fwuav_mj import __version__
 from fwuav_mj.errors import ParameterError
 
 # subcommand -> module in fwuav_mj.commands (imported lazily: MuJoCo and
@@ -29,16 +32,25 @@ COMMANDS = {
 
 
 class OneLineParser(argparse.ArgumentParser):
-    """argparse, but a usage error is a single line on stderr (exit 2)."""
+    """argparse, but a usage error is a single line on stderr (exit 2), and a
+    negative number in exponent form (``-1e6``) is a value, not an option."""
+
+    def __init__(self, *args: object, **kwargs: object) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|nan)$", re.IGNORECASE)
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="fwuav", description=(
         "Free-flight simulation of the flapping-wing UAV Cleo 1.1 in MuJoCo. "
         "Units: SI, angles in degrees, frequencies in Hz."))
+    parser.add_argument("--version", action="version", version=f"fwuav-mj {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
     sub.required = True
     for name, module in COMMANDS.items():
@@ -61,6 +73,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"fwuav {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader went away (``fwuav replay LOG | head``): nothing more to say.
+        # Point stdout at /dev/null so that Python's exit flush does not fail again.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":

@@ -29,12 +29,14 @@ class LogOptions:
     strip_rate_hz: /wings/strips, Hz; tf_rate_hz: /tf (3D view), Hz (each
     rounded to a whole number of steps). extra_config: stored in the log's
     run_start metadata (the command line puts its options there).
+    overwrite: replace an existing file at ``path`` (else it is refused).
     """
     path: str | Path | None = None
     rate_hz: float = 500.0
     strip_rate_hz: float = 100.0
     tf_rate_hz: float = 60.0
     extra_config: dict = field(default_factory=dict)
+    overwrite: bool = False
 
 
 def _log_options(log: bool | str | Path | LogOptions | None) -> LogOptions | None:
@@ -51,14 +53,16 @@ def _log_options(log: bool | str | Path | LogOptions | None) -> LogOptions | Non
 
 def fly(case: str = DEFAULT_CASE, vehicle: str | Path | Vehicle | None = None,
         log: bool | str | Path | LogOptions | None = None, progress: bool | None = False,
-        **overrides: object) -> FlightResult:
+        memory_budget_gib: float | None = None, **overrides: object) -> FlightResult:
     """Fly a case of the vehicle file headless and return its FlightResult.
 
     case: a flight case of the vehicle file (``tailless``, ``trim-3hz``,
     ``climb-3.5hz``, ``freeflight-4.7hz`` for Cleo 1.1). vehicle: a vehicle
     file path or a loaded Vehicle (default: the shipped Cleo 1.1). log: None
     (no log), True (the default path), a path, or LogOptions. progress: a
-    progress bar on stderr (None: when stderr is a terminal). overrides:
+    progress bar on stderr (None: when stderr is a terminal).
+    memory_budget_gib: refuse a run that would need more memory (default:
+    half of the available memory, fwuav_mj.sim.memory). overrides:
     FlightConfig fields, SI units and degrees as named (``freq_hz``,
     ``speed_mps``, ``aoa_deg``, ``duration_s``, ``dt_s``, ``inertia``,
     ``integrator``, ...); bad values raise InputError naming the field.
@@ -68,13 +72,19 @@ def fly(case: str = DEFAULT_CASE, vehicle: str | Path | Vehicle | None = None,
     it was, or if there was no log).
     """
     options = _log_options(log)
+    if options is not None and options.path is not None and not isinstance(vehicle, Vehicle) and vehicle is not None:
+        from fwuav_mj.outputs import check_output_file
+        check_output_file(options.path, "log", inputs=[vehicle], overwrite=options.overwrite)
     if options is not None:
         from fwuav_mj.logs.sink import prestart
         prestart()   # the writer process starts while the model is built
     if not isinstance(vehicle, Vehicle):
         vehicle = load_vehicle(vehicle)
     config = FlightConfig.from_case(vehicle, case, **overrides)
-    return fly_simulation(Simulation(vehicle, config), options, progress)
+    sim = Simulation(vehicle, config)
+    if memory_budget_gib is not None:
+        sim.memory_budget_bytes = int(memory_budget_gib * 1024 ** 3)
+    return fly_simulation(sim, options, progress)
 
 
 def fly_simulation(sim: Simulation, log: LogOptions | None = None, progress: bool | None = False) -> FlightResult:
@@ -84,11 +94,12 @@ def fly_simulation(sim: Simulation, log: LogOptions | None = None, progress: boo
     if log is None:
         return sim.run(progress=progress)
     from fwuav_mj.logs.sink import LogWriteError
-    from fwuav_mj.logs.writer import FlightLogger, default_log_path
+    from fwuav_mj.logs.writer import FlightLogger
 
-    path = Path(log.path) if log.path is not None else default_log_path(sim.config.case)
-    logger = FlightLogger(sim, path, rate_hz=log.rate_hz, strip_rate_hz=log.strip_rate_hz,
-                          rate_3d_hz=log.tf_rate_hz, extra_config=log.extra_config)
+    # Memory first: a refused run leaves no log file behind.
+    sim.check_memory(FlightLogger.memory_for(sim, log.strip_rate_hz))
+    logger = FlightLogger(sim, log.path, rate_hz=log.rate_hz, strip_rate_hz=log.strip_rate_hz,
+                          rate_3d_hz=log.tf_rate_hz, extra_config=log.extra_config, overwrite=log.overwrite)
     try:
         result = sim.run(progress=progress, observer=logger)
     except BaseException as exc:

@@ -2,6 +2,10 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from fwuav_mj.logs.reader import Run
 
 HELP = "compare two MCAP logs: summary metrics side by side with differences, overlaid plots"
 DESCRIPTION = """\
@@ -31,9 +35,17 @@ def compare_summaries(sa: dict, sb: dict) -> list[dict]:
 
 
 def run(args: argparse.Namespace) -> int:
+    import sys
+
     from fwuav_mj.commands.common import write_json
     from fwuav_mj.logs import load
+    from fwuav_mj.outputs import check_output_dir, check_output_file
 
+    inputs = [args.a, args.b]
+    if args.plots is not None:
+        check_output_dir(args.plots, "--plots", inputs)
+    if args.json is not None:
+        check_output_file(args.json, "--json", inputs)
     ra, rb = load(args.a), load(args.b)
     sa, sb = ra.summary or {}, rb.summary or {}
     print(f"A  {ra.path}  (case {ra.start.get('case')}, status {ra.status})")
@@ -45,8 +57,19 @@ def run(args: argparse.Namespace) -> int:
         print(f"{r['metric']:<24} {fmt(r['a']):>11} {fmt(r['b']):>11} {fmt(r['difference']):>11}  {r['unit']}")
     if args.plots:
         from fwuav_mj.logs.replay import plot_runs
-        paths = plot_runs([ra, rb], ["A", "B"], args.plots)
+        paths = plot_runs([ra, rb], [_label("A", ra), _label("B", rb)], args.plots)
         print(f"wrote {len(paths)} overlaid plots in {args.plots}")
     if args.json:
         write_json(args.json, dict(a=str(ra.path), b=str(rb.path), metrics=rows))
+    incomplete = [f"{name} ({r.path})" for name, r in (("A", ra), ("B", rb)) if not r.complete or not r.summary]
+    if incomplete:
+        print(f"fwuav compare: {' and '.join(incomplete)} incomplete: no summary to compare "
+              "(`fwuav recover` rewrites what was flushed)", file=sys.stderr)
+        return 3
     return 0
+
+
+def _label(name: str, run: Run) -> str:
+    """A legend label that names the run: A: trim-3hz (multibody)."""
+    cfg = run.config
+    return f"{name}: {run.start.get('case')} ({cfg.get('inertia', '?')}, {cfg.get('freq_hz', '?')} Hz)"

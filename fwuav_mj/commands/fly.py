@@ -70,7 +70,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--summary-json", metavar="PATH", help="write the summary as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no printed summary")
     p.add_argument("--no-log", action="store_true", help="write no MCAP log")
-    p.add_argument("--log", metavar="PATH", help="MCAP log file (default logs/<case>-<UTC time>.mcap)")
+    p.add_argument("--log", metavar="PATH", help="MCAP log file (default logs/<case>-<UTC time>-<pid>.mcap); "
+                                                 "an existing file is refused unless --force")
+    p.add_argument("--force", action="store_true", help="overwrite the --log file if it exists")
+    p.add_argument("--memory-budget", type=bounded("memory-budget", 0.0, 1e4, "GiB", low_open=True), metavar="GIB",
+                   help="refuse a run that would need more memory than this, GiB (default: half of the memory "
+                        "available)")
     add_log_rate_arguments(p)
 
 
@@ -84,11 +89,29 @@ def add_log_rate_arguments(p: argparse.ArgumentParser) -> None:
                    metavar="HZ", help="rate of /tf (3D view), Hz (default 60)")
 
 
-def format_summary(s: FlightSummary | dict) -> str:
-    """The summary (a FlightSummary, or its dict) as a few aligned lines a person can read."""
+# Summary keys and the case-table entries with the thesis' value of the same quantity.
+THESIS_KEYS = {"mean_airspeed_mps": "thesis_airspeed_mps", "mean_pitch_deg": "thesis_pitch_deg",
+               "mean_aoa_deg": "thesis_aoa_deg", "mean_tail_angle_deg": "thesis_tail_angle_deg"}
+
+
+def thesis_values(vehicle_path: str | None, case: str | None) -> dict:
+    """The thesis' results of a case (summary key -> value), where the vehicle file has them."""
+    from fwuav_mj.vehicle import load_vehicle
+    c = load_vehicle(vehicle_path).cases.get(case) if case else None
+    if c is None:
+        return {}
+    return {k: getattr(c, t) for k, t in THESIS_KEYS.items() if getattr(c, t) is not None}
+
+
+def format_summary(s: FlightSummary | dict, thesis: dict | None = None) -> str:
+    """The summary (a FlightSummary, or its dict) as a few aligned lines a
+    person can read; ``thesis``: the thesis' values to show beside ours."""
+    thesis = thesis or {}
+
     def f(key: str, unit: str, fmt: str = "{:.3f}") -> str:
         v = s.get(key)
-        return "n/a" if v is None else fmt.format(v) + (f" {unit}" if unit else "")
+        text = "n/a" if v is None else fmt.format(v) + (f" {unit}" if unit else "")
+        return text + (f" (thesis {thesis[key]:g})" if key in thesis else "")
     lines = [
         f"status      {s.get('status')}: {s.get('message', '')}",
         f"case        {s.get('case')}, {f('duration_s', 's', '{:.2f}')} simulated, "
@@ -112,20 +135,29 @@ def run(args: argparse.Namespace) -> int:
     import sys
 
     import fwuav_mj
+    from fwuav_mj.errors import InputError
+    from fwuav_mj.outputs import check_output_file
     from fwuav_mj.sim.result import STATUS_GROUND, STATUS_OK
 
+    if args.no_log and args.log is not None:
+        raise InputError("--log: cannot be given with --no-log (choose one)")
+    inputs = [args.vehicle] if args.vehicle else []
+    if args.summary_json:   # checked now, not after the flight
+        check_output_file(args.summary_json, "--summary-json", inputs + ([args.log] if args.log else []))
     log = None
     if not args.no_log:
+        if args.log is not None:
+            check_output_file(args.log, "--log", inputs, overwrite=args.force)
         given = {k: v for k, v in vars(args).items() if k not in ("_run", "command") and v not in (None, False)}
         log = fwuav_mj.LogOptions(path=args.log, rate_hz=args.log_rate, strip_rate_hz=args.strip_rate,
-                                  tf_rate_hz=args.tf_rate, extra_config=dict(overrides=given))
-    result = fwuav_mj.fly(case=args.case, vehicle=args.vehicle, log=log,
-                          progress=None if not args.quiet else False, **flight_overrides(args))
+                                  tf_rate_hz=args.tf_rate, extra_config=dict(overrides=given), overwrite=args.force)
+    result = fwuav_mj.fly(case=args.case, vehicle=args.vehicle, log=log, progress=None if not args.quiet else False,
+                          memory_budget_gib=args.memory_budget, **flight_overrides(args))
     summary = result.summary
     if args.summary_json:
         write_json(args.summary_json, summary.to_dict())
     if not args.quiet:
-        print(format_summary(summary))
+        print(format_summary(summary, thesis_values(args.vehicle, args.case)))
         if result.log_path is not None:
             print(f"log         {result.log_path}" + ("  (INCOMPLETE, see below)" if result.log_error else ""))
     elif summary.status != STATUS_OK:

@@ -2,6 +2,11 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from collections.abc import Callable
+from typing import TextIO
+
+from fwuav_mj.commands.common import bounded
 
 HELP = "replay a run's MCAP log: summary, thesis-style plots, headless video, CSV"
 DESCRIPTION = """\
@@ -16,15 +21,39 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("log", metavar="LOG", help="MCAP log file")
     p.add_argument("--plots", metavar="DIR", help="write PNG plots into DIR")
     p.add_argument("--video", metavar="FILE.mp4", help="render a headless video")
-    p.add_argument("--fps", type=int, default=30, help="video frame rate (default 30)")
+    p.add_argument("--fps", type=bounded("fps", 1, 120, "frames/s", integer=True), default=30, metavar="N",
+                   help="video frame rate, [1, 120] frames/s (default 30)")
     p.add_argument("--csv", metavar="DIR", help="write one CSV per topic into DIR")
     p.add_argument("--npz", metavar="FILE", help="write all topics into one .npz")
+
+
+def video_progress(stream: TextIO) -> Callable[[int, int], None] | None:
+    """A progress bar of rendered frames on a terminal, else None."""
+    if not stream.isatty():
+        return None
+    from tqdm import tqdm
+    bar = tqdm(unit="frame", desc="video", leave=False, file=stream)
+
+    def update(done: int, total: int) -> None:
+        bar.total = total
+        bar.update(done - bar.n)
+        if done == total:
+            bar.close()
+    return update
 
 
 def run(args: argparse.Namespace) -> int:
     from fwuav_mj.commands.fly import format_summary
     from fwuav_mj.logs import load
+    from fwuav_mj.outputs import check_output_dir, check_output_file
 
+    inputs = [args.log]
+    for option, path in (("--plots", args.plots), ("--csv", args.csv)):
+        if path is not None:
+            check_output_dir(path, option, inputs)
+    for option, path in (("--npz", args.npz), ("--video", args.video)):
+        if path is not None:
+            check_output_file(path, option, inputs)
     run_ = load(args.log)
     n = {k: len(v) for k, v in run_.topics.items()}
     span = run_["/state"].t_s if "/state" in run_.topics else None
@@ -50,6 +79,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {run_.to_npz(args.npz)}")
     if args.video:
         from fwuav_mj.logs.replay import render_video
-        frames = render_video(run_, args.video, fps=args.fps)
+        frames = render_video(run_, args.video, fps=args.fps, progress=video_progress(sys.stderr))
         print(f"wrote {args.video} ({frames} frames)")
     return 0 if run_.complete else 3

@@ -47,6 +47,7 @@ from fwuav_mj.logs.schema import schema_data
 from fwuav_mj.logs.sink import McapSink, ProcessSink
 from fwuav_mj.outputs import create_exclusive
 from fwuav_mj.sim import kernel as K
+from fwuav_mj.sim.memory import run_bytes
 from fwuav_mj.sim.recorder import WIDTH
 
 if TYPE_CHECKING:
@@ -107,6 +108,11 @@ def new_log_path(case: str | None, logs_dir: str | Path = "logs") -> Path:
     raise InputError(f"log: no free file name beside {str(base)!r}")
 
 
+def steps_per_sample(rate_hz: float, dt_s: float) -> int:
+    """Steps between two samples at rate_hz (a whole number, at least one)."""
+    return max(1, int(round(1.0 / (rate_hz * dt_s))))
+
+
 class FlightLogger:
     """Logs one Simulation run; a StepObserver. Use ``sim.run(observer=logger)``
     then ``logger.finish(result)``; or ``with FlightLogger(...) as log:`` (an
@@ -127,9 +133,9 @@ class FlightLogger:
         self.path = (new_log_path(sim.config.case) if path is None
                      else create_exclusive(path, "log", overwrite=overwrite))
         dt = sim.config.dt_s
-        self.every = max(1, int(round(1.0 / (rate_hz * dt))))
-        self.strip_every = max(1, int(round(1.0 / (strip_rate_hz * dt))))
-        self.every_3d = max(1, int(round(1.0 / (rate_3d_hz * dt))))
+        self.every = steps_per_sample(rate_hz, dt)
+        self.strip_every = steps_per_sample(strip_rate_hz, dt)
+        self.every_3d = steps_per_sample(rate_3d_hz, dt)
         self.flush_s = flush_s
         schemas = [(topic, f"fwuav.{msg}", schema_data()) for topic, msg in TOPICS.items()
                    if topic != "/control" or sim.controller is not None]
@@ -206,12 +212,28 @@ class FlightLogger:
         """Simulation.run calls on_step every this many steps (a strip sample)."""
         return self.strip_every
 
+    @staticmethod
+    def strip_samples(n_rows: int, strip_every: int) -> int:
+        """on_step's calls (strip samples) in a run of n_rows rows."""
+        return (n_rows - 1) // strip_every + 1
+
+    def memory_bytes(self, n_rows: int) -> int:
+        """The strip samples' memory of a run of n_rows rows, bytes (the rows
+        themselves are the run's recorder, counted by the Simulation)."""
+        return run_bytes(0, self.strip_samples(n_rows, self.strip_every), self.sim.wing.n_stations)
+
+    @classmethod
+    def memory_for(cls, sim: Simulation, strip_rate_hz: float) -> int:
+        """What logging a run of ``sim`` at strip_rate_hz adds, bytes (before a logger exists)."""
+        every = steps_per_sample(strip_rate_hz, sim.config.dt_s)
+        return run_bytes(0, cls.strip_samples(sim.steps() + 1, every), sim.wing.n_stations)
+
     def recorder_rows(self, n_rows: int) -> np.ndarray:
         """Simulation.run records its n_rows rows here: shared memory the
         writer process encodes from (one run per logger)."""
         if self.buffers is not None:
             raise RuntimeError("a FlightLogger logs one run; make a new one for the next")
-        n_samples = (n_rows - 1) // self.strip_every + 1   # on_step's calls
+        n_samples = self.strip_samples(n_rows, self.strip_every)
         self.buffers = RunBuffers.create(n_rows, WIDTH, n_samples, self.sim.wing.n_stations)
         self.sink.attach_buffers(self.buffers)
         return self.buffers.rows

@@ -15,10 +15,9 @@ import signal
 import sys
 import threading
 import time as _time
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 from types import FrameType
-from typing import TYPE_CHECKING, Protocol, runtime_checkable
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -29,7 +28,9 @@ from fwuav_mj.sim.config import FlightConfig, Integrator
 from fwuav_mj.sim.control import TERMS, AltitudeHold
 from fwuav_mj.sim.frames import pitch_from_quat, quat_from_euler
 from fwuav_mj.sim.index import VehicleIndex
+from fwuav_mj.sim.memory import check_run_memory, run_bytes
 from fwuav_mj.sim.model import ModelOptions, build_spec
+from fwuav_mj.sim.observer import EveryStep, StepObserver
 from fwuav_mj.sim.recorder import Recorder
 from fwuav_mj.sim.result import STATUS_DIVERGED, STATUS_GROUND, STATUS_INTERRUPTED, STATUS_OK, FlightResult
 from fwuav_mj.vehicle import Vehicle
@@ -50,34 +51,6 @@ _MJ_INTEGRATORS = {Integrator.IMPLICITFAST: mujoco.mjtIntegrator.mjINT_IMPLICITF
                    Integrator.RK4: mujoco.mjtIntegrator.mjINT_RK4}
 _CHECK_EVERY = 10        # steps between divergence / ground / stop checks
 _PROGRESS_EVERY = 200    # steps between progress-bar updates
-
-
-@runtime_checkable
-class StepObserver(Protocol):
-    """What Simulation.run calls while it flies (a logger, for example).
-
-    stride: on_step is called every this many steps, after the step's forward
-    pass and its row in ``sim.recorder``. recorder_rows(n_rows): float64
-    memory (n_rows, recorder.WIDTH) to record into, or None for the run's own.
-    """
-    stride: int
-
-    def recorder_rows(self, n_rows: int) -> np.ndarray | None: ...
-
-    def on_step(self, sim: Simulation) -> None: ...
-
-
-@dataclass
-class EveryStep:
-    """A StepObserver that calls ``fn(sim)`` every ``stride`` steps."""
-    fn: Callable[[Simulation], None]
-    stride: int = 1
-
-    def recorder_rows(self, n_rows: int) -> None:
-        return None
-
-    def on_step(self, sim: Simulation) -> None:
-        self.fn(sim)
 
 
 class Simulation:
@@ -119,6 +92,7 @@ class Simulation:
         self._actuator_ids = self.index.actuator_ids()
         self._servo_ids = tuple(int(i) for i in self._actuator_ids)   # ACTUATOR_ORDER, -1 if absent
         self._model_xml: str | None = None
+        self.memory_budget_bytes: int | None = None   # None: fwuav_mj.sim.memory's default
         self.reset()
 
     @property
@@ -314,9 +288,19 @@ class Simulation:
             old[sig] = signal.signal(sig, request_stop)
         return old
 
+    def steps(self, duration_s: float | None = None) -> int:
+        """Steps of a run of duration_s (default: the config's)."""
+        return int(round((self.config.duration_s if duration_s is None else duration_s) / self.config.dt_s))
+
+    def check_memory(self, extra_bytes: int = 0, duration_s: float | None = None) -> None:
+        """InputError if a run of duration_s (plus extra_bytes, a logger's)
+        would exceed the memory budget (fwuav_mj.sim.memory)."""
+        check_run_memory(run_bytes(self.steps(duration_s) + 1) + extra_bytes, self.memory_budget_bytes)
+
     def _fly(self, progress: bool | None, observer: StepObserver | None, duration_s: float) -> FlightResult:
         d, c, ix = self.data, self.config, self.index
-        n_steps = int(round(duration_s / c.dt_s))
+        n_steps = self.steps(duration_s)
+        self.check_memory(observer.memory_bytes(n_steps + 1) if observer is not None else 0, duration_s)
         rows = observer.recorder_rows(n_steps + 1) if observer is not None else None
         rec = self.recorder = Recorder(n_steps + 1, data=rows)
         bar = _progress_bar(n_steps, c.case or "flight", progress)

@@ -85,17 +85,32 @@ def _parse_section(sec_name: str, raw: object, cls: type[_T], params: dict,
 
 
 def load_vehicle(path: str | Path | None = None) -> Vehicle:
-    """Load and validate a vehicle file (default: the shipped Cleo 1.1)."""
+    """Load and validate a vehicle file (default: the shipped Cleo 1.1).
+
+    Any problem with the file (missing, not a regular file, not UTF-8 TOML,
+    or a value the schema refuses) is one InputError naming the file."""
+    if path is not None and str(path) == "":
+        raise InputError("vehicle file: an empty path")
     path = Path(path) if path is not None else default_vehicle_path()
-    if not path.is_file():
+    if not path.exists():
         raise InputError(f"vehicle file: no such file {str(path)!r}")
+    if not path.is_file():
+        raise InputError(f"vehicle file: {str(path)!r} is not a file")
     try:
-        with path.open("rb") as fh:
-            raw = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"vehicle file {path.name}: not valid TOML ({exc})") from None
+        data = path.read_bytes()
     except OSError as exc:
         raise InputError(f"vehicle file {path.name}: cannot read ({exc.strerror})") from None
+    if not data.strip():
+        raise InputError(f"vehicle file {path.name}: the file is empty")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"vehicle file {path.name}: not UTF-8 text (byte {exc.start}); "
+                         "a vehicle file is TOML in UTF-8") from None
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"vehicle file {path.name}: not valid TOML ({exc})") from None
     try:
         return _build(path, raw)
     except ParameterError as exc:

@@ -1,0 +1,46 @@
+"""What Simulation.run calls while it flies: the StepObserver protocol
+(a logger is one) and EveryStep, an observer made of a plain function."""
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from fwuav_mj.sim.simulation import Simulation
+
+
+@runtime_checkable
+class StepObserver(Protocol):
+    """What Simulation.run calls while it flies (a logger, for example).
+
+    stride: on_step is called every this many steps, after the step's forward
+    pass and its row in ``sim.recorder``. recorder_rows(n_rows): float64
+    memory (n_rows, recorder.WIDTH) to record into, or None for the run's own.
+    memory_bytes(n_rows): what it will allocate for a run of n_rows, bytes.
+    """
+    stride: int
+
+    def recorder_rows(self, n_rows: int) -> np.ndarray | None: ...
+
+    def memory_bytes(self, n_rows: int) -> int: ...
+
+    def on_step(self, sim: Simulation) -> None: ...
+
+
+@dataclass
+class EveryStep:
+    """A StepObserver that calls ``fn(sim)`` every ``stride`` steps."""
+    fn: Callable[[Simulation], None]
+    stride: int = 1
+
+    def recorder_rows(self, n_rows: int) -> None:
+        return None
+
+    def memory_bytes(self, n_rows: int) -> int:
+        return 0
+
+    def on_step(self, sim: Simulation) -> None:
+        self.fn(sim)
