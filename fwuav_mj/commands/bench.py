@@ -32,13 +32,25 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import sys
     import tempfile
 
-    from fwuav_mj.studies.bench import run_bench
+    from fwuav_mj.outputs import check_output_file
+    from fwuav_mj.studies.bench import BenchError, run_bench
     from fwuav_mj.vehicle import load_vehicle
+
+    if args.json:
+        check_output_file(args.json, "--json", [args.vehicle] if args.vehicle else [])
+    vehicle = load_vehicle(args.vehicle)
+    if args.log and sys.stderr.isatty():
+        print("timing 9 pairs of whole runs without and with the log (about 2 minutes)...", file=sys.stderr)
     with tempfile.TemporaryDirectory(prefix="fwuav-bench-") as tmp:
-        res = run_bench(load_vehicle(args.vehicle), dt_s=args.dt, steps=args.steps,
-                        log_dir=tmp if args.log else None, inertia=args.inertia)
+        try:
+            res = run_bench(vehicle, dt_s=args.dt, steps=args.steps, log_dir=tmp if args.log else None,
+                            inertia=args.inertia)
+        except BenchError as exc:
+            print(f"fwuav bench: no timing: {exc}", file=sys.stderr)
+            return 1
     print(f"MuJoCo {res['mujoco_version']}, {res['inertia']} model, dt {res['dt_s']:g} s, "
           f"{res['strips_per_wing']} strips per wing")
     print(f"step, aero off       {res['aero_off_step_us']:8.2f} us")

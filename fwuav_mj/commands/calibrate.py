@@ -28,9 +28,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from fwuav_mj.outputs import check_output_file
     from fwuav_mj.studies.calibration import TOLERANCES, calibrate
     from fwuav_mj.vehicle import default_vehicle_path, load_vehicle
     from fwuav_mj.vehicle.writer import write_calibrated
+
+    if args.json:
+        check_output_file(args.json, "--json", [args.vehicle or default_vehicle_path()])
 
     path = args.vehicle or default_vehicle_path()
     vehicle = load_vehicle(path)

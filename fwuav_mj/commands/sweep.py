@@ -37,8 +37,11 @@ def run(args: argparse.Namespace) -> int:
     import sys
     from pathlib import Path
 
+    from fwuav_mj.outputs import check_output_file
     from fwuav_mj.studies.sweep import run_sweep, sweep_points, trim_map, write_csv
 
+    check_output_file(args.csv, "--csv", [args.vehicle] if args.vehicle else [])
+    check_output_file(args.plot or Path(args.csv).with_suffix(".png"), "--plot", [args.vehicle, args.csv])
     points = sweep_points(args.freqs, args.tail_pitch or [None], args.speed or [None])
     bar = None
     if not args.quiet and sys.stderr.isatty():
@@ -57,6 +60,10 @@ def run(args: argparse.Namespace) -> int:
             continue
         tail = "" if r.get("tail_pitch_deg") is None else f"{r['tail_pitch_deg']:g}"
         print(f"{r['freq_hz']:>5g} {tail:>6} {r['mean_airspeed_mps']:7.3f} {r['mean_pitch_deg']:7.2f} "
-              f"{r['mean_climb_rate_mps']:7.3f} {r['mean_power_W']:8.2f} {str(r['stable']):>7}")
+              f"{r['mean_climb_rate_mps']:7.3f} {r['mean_power_W']:8.2f} {_verdict(r['stable']):>7}")
     print(f"wrote {csv_path} and {plot}")
     return 0 if all(r.get("converged") for r in rows) else 1
+
+
+def _verdict(stable: bool | None) -> str:
+    return "n/a" if stable is None else str(stable)

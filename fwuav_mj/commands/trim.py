@@ -36,8 +36,12 @@ def run(args: argparse.Namespace) -> int:
 
     import numpy as np
 
+    from fwuav_mj.outputs import check_output_file
     from fwuav_mj.studies.trim import find_trim
     from fwuav_mj.vehicle import load_vehicle
+
+    if args.json:
+        check_output_file(args.json, "--json", [args.vehicle] if args.vehicle else [])
 
     vehicle = load_vehicle(args.vehicle)
     x0 = None
@@ -51,7 +55,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"cycle means: V {d['mean_airspeed_mps']:.3f} m/s, pitch {d['mean_pitch_deg']:.2f} deg, AoA "
           f"{d['mean_aoa_deg']:.2f} deg, flight path {d['mean_flight_path_deg']:.2f} deg, climb "
           f"{d['mean_climb_rate_mps']:.3f} m/s, tail {d['mean_tail_angle_deg']:.2f} deg, power {d['mean_power_W']:.2f} W")
-    print(f"Floquet multipliers ({'stable' if res.stable else 'UNSTABLE'}):")
+    verdict = {True: "stable", False: "UNSTABLE", None: "no verdict: the trim did not converge"}[res.stable]
+    print(f"Floquet multipliers ({verdict}):")
     for m in res.modes:
         mu = complex(*m["multiplier"])
         extra = f", period {m['period_s']:.2f} s" if m["period_s"] else ""

@@ -26,17 +26,22 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from fwuav_mj.outputs import check_output_file
     from fwuav_mj.studies.verify_rigid import verify_rigid
     from fwuav_mj.vehicle import load_vehicle
+
+    if args.json:
+        check_output_file(args.json, "--json", [args.vehicle] if args.vehicle else [])
 
     res = verify_rigid(load_vehicle(args.vehicle), args.case, args.duration, args.dt)
     print(f"{args.case}, {args.duration:g} s at dt {args.dt:g} s, both RK4")
     print(f"max_rel_dev_airspeed   {res['max_rel_dev_airspeed']:.3e}   (target < 1e-3)")
-    print(f"max_abs_dev_pitch_deg  {res['max_abs_dev_pitch_deg']:.3e}   (target < 0.05)")
+    print(f"max_attitude_dev_deg   {res['max_attitude_dev_deg']:.3e}   (target < 0.05; rotation angle)")
+    print(f"max_abs_dev_pitch_deg  {res['max_abs_dev_pitch_deg']:.3e}   (Euler pitch; wraps past +-90 deg)")
     print(f"max_abs_dev_q_radps    {res['max_abs_dev_q_radps']:.3e}   (target < 0.01)")
     print(f"speed_ratio            {res['speed_ratio']:.1f}   (reference wall / MuJoCo wall)")
     if args.json:
         write_json(args.json, res)
-    ok = (res["max_rel_dev_airspeed"] < 1e-3 and res["max_abs_dev_pitch_deg"] < 0.05
+    ok = (res["max_rel_dev_airspeed"] < 1e-3 and res["max_attitude_dev_deg"] < 0.05
           and res["max_abs_dev_q_radps"] < 0.01)
     return 0 if ok else 1

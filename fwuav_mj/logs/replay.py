@@ -28,6 +28,9 @@ if TYPE_CHECKING:
 
 Panel = tuple[str, str, list[tuple[str, str, tuple[str, ...]]], str]
 
+# Panels of one cycle's shape: drawn over the last CYCLE_PLOT_CYCLES flap cycles only.
+CYCLE_PANELS = ("flap_angle.png", "flap_power.png", "tail.png")
+CYCLE_PLOT_CYCLES = 4
 PANELS = [
     # (file, title, [(topic, field, labels)], y label)
     ("fig5_forces.png", "Total force on the vehicle, body axes (Figs 5.4, 5.11)",
@@ -36,17 +39,19 @@ PANELS = [
      [("/state", "moment_b_Nm", ("Mx", "My", "Mz"))], "N m"),
     ("fig5_angular_velocity.png", "Angular velocity, body axes (Figs 5.4, 5.12)",
      [("/state", "omega_b_radps", ("p", "q (y left)", "r"))], "rad/s"),
-    ("fig5_euler.png", "Euler angles (Figs 5.4, 5.12)", [("/state", "euler_deg", ("roll", "pitch", "yaw"))], "deg"),
+    ("fig5_euler.png", "Euler angles, roll and yaw unwrapped (Figs 5.4, 5.12)",
+     [("/state", "euler_deg", ("roll", "pitch", "yaw"))], "deg"),
     ("fig5_inertial_velocity.png", "Velocity, world axes (x fwd, z up) (Figs 5.4, 5.12)",
      [("/state", "vel_w_mps", ("Vx", "Vy", "Vz"))], "m/s"),
     ("fig5_position.png", "Position of the CG, world axes (Figs 5.4, 5.12)",
-     [("/state", "position_w_m", ("x", "y", "z"))], "m"),
+     [("/state", "position_w_m", ("x", "y"))], "m"),
+    ("fig5_altitude.png", "Altitude of the CG (Figs 5.4, 5.12)", [("/state", "altitude_m", ("h",))], "m"),
     ("fig5_aoa.png", "Angle of attack (Fig 5.12)", [("/state", "aoa_deg", ("alpha",))], "deg"),
     ("fig5_airspeed.png", "Airspeed V (Fig 5.12)", [("/state", "airspeed_mps", ("V",))], "m/s"),
-    ("flap_angle.png", "Flap angle", [("/wings", "flap_angle_rad", ("left", "right")),
+    ("flap_angle.png", "Flap angle, last cycles", [("/wings", "flap_angle_rad", ("left", "right")),
                                       ("/wings", "phi_rad", ("commanded",))], "rad"),
-    ("flap_power.png", "Flapping power (both wings)", [("/wings", "power_W", ("power",))], "W"),
-    ("tail.png", "Tail angle (aero, eq 5.15) and setting", [("/tail", "angle_deg", ("theta_t",)),
+    ("flap_power.png", "Flapping power (both wings), last cycles", [("/wings", "power_W", ("power",))], "W"),
+    ("tail.png", "Tail angle (aero, eq 5.15) and setting, last cycles", [("/tail", "angle_deg", ("theta_t",)),
                                                            ("/tail", "joint_angle_deg", ("setting",))], "deg"),
 ]
 
@@ -75,6 +80,12 @@ def plot_runs(runs: list[Run], labels: list[str], out_dir: str | Path,
                 t = run[topic].t_s
                 y = run[topic][field]
                 y = y[:, None] if y.ndim == 1 else y
+                if field == "euler_deg":   # roll and yaw jump by 360 (and 180 past +-90 deg pitch)
+                    y = np.column_stack([np.degrees(np.unwrap(np.radians(y[:, 0]))), y[:, 1],
+                                         np.degrees(np.unwrap(np.radians(y[:, 2])))])
+                if fname in CYCLE_PANELS:
+                    keep = t >= t[-1] - CYCLE_PLOT_CYCLES / max(run.config.get("freq_hz", 1.0), 1e-9)
+                    t, y = t[keep], y[keep]
                 for k in range(min(y.shape[1], len(names))):
                     style = "-" if r_i == 0 else "--"
                     name = names[k] if len(runs) == 1 else f"{names[k]} ({label})"

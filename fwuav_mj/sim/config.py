@@ -38,6 +38,10 @@ class Integrator(StrEnum):
 # both flap servos (roll inertia ~3e-4 kg m^2, 2 x 1.2 N m s/rad) decays at
 # ~7600 /s, stable for dt < 2.8 / 7600 s.
 RK4_MAX_DT_S = 2.5e-4
+MAX_DT_S = 0.005
+MIN_STEPS_PER_CYCLE = 40   # fewer steps per flap cycle diverge (15 Hz at dt 4.9 ms, 20 Hz at 5 ms)
+MAX_FREQ_HZ = 20.0
+MAX_SPEED_MPS = 40.0
 
 
 def _spec(unit: str = "", low: float | None = None, high: float | None = None, *, option: str | None = None,
@@ -59,9 +63,11 @@ class FlightConfig:
     hold_altitude_m: altitude held through the tail (fwuav_mj.sim.control).
     """
     case: str | None = _spec(help="the vehicle file's case this run starts from")
-    freq_hz: float = _spec("Hz", 0.0, 50.0, low_open=True, option="--freq", metavar="HZ",
+    # The ranges are what the simulator flies: 20 Hz, 40 m/s and dt 5 ms still fly the
+    # cases; 40 Hz, dt 7 ms and 100 m/s (over the divergence limits) do not.
+    freq_hz: float = _spec("Hz", 0.0, MAX_FREQ_HZ, low_open=True, option="--freq", metavar="HZ",
                            help="flapping frequency")
-    speed_mps: float = _spec("m/s", 0.0, 100.0, option="--speed", metavar="MPS", help="initial airspeed V0")
+    speed_mps: float = _spec("m/s", 0.0, MAX_SPEED_MPS, option="--speed", metavar="MPS", help="initial airspeed V0")
     aoa_deg: float = _spec("deg", -90.0, 90.0, option="--aoa", metavar="DEG",
                            help="initial angle of attack alpha0")
     duration_s: float = _spec("s", 0.0, 3600.0, low_open=True, option="--duration", metavar="S",
@@ -71,8 +77,8 @@ class FlightConfig:
                                     help="initial pitch theta0 (default: equal to alpha0, as the thesis)")
     tail_pitch_deg: float | None = _spec("deg", -45.0, 45.0, option="--tail-pitch", metavar="DEG", default=None,
                                          help="tail setting angle theta_ti (default: the vehicle file's)")
-    dt_s: float = _spec("s", 0.0, 0.01, low_open=True, option="--dt", metavar="S", default=1e-3,
-                        help="MuJoCo timestep")
+    dt_s: float = _spec("s", 0.0, MAX_DT_S, low_open=True, option="--dt", metavar="S", default=1e-3,
+                        help=f"MuJoCo timestep (also at most 1/({MIN_STEPS_PER_CYCLE} f))")
     strips: int | None = _spec("", 4, 2000, integer=True, option="--strips", metavar="N", default=None,
                                help="strips per wing (default: the vehicle file's)")
     aero: bool = _spec(option="--no-aero", help="no aerodynamic forces (inertia and gravity only)", default=True)
@@ -107,6 +113,10 @@ class FlightConfig:
             raise InputError("hold-altitude: needs the tail servo (a tailed multibody case)")
         if self.pitch_damping_eq517 and not self.rigid:
             raise InputError("pitch-damping: eq 5.17 belongs to the rigid model (--inertia rigid)")
+        if self.dt_s * self.freq_hz * MIN_STEPS_PER_CYCLE > 1.0 + 1e-9:
+            raise InputError(f"dt: must be <= {1.0 / (MIN_STEPS_PER_CYCLE * self.freq_hz):.3g} s at "
+                             f"{self.freq_hz:g} Hz (at least {MIN_STEPS_PER_CYCLE} steps per flap cycle), "
+                             f"got {self.dt_s:g}")
         if self.integrator is Integrator.RK4 and not self.rigid and self.dt_s > RK4_MAX_DT_S:
             raise InputError(f"dt: must be <= {RK4_MAX_DT_S:g} s with --integrator rk4 (the fuselage's small "
                              f"roll inertia against the flap servos' damping is a stiff mode), got {self.dt_s:g}")

@@ -93,6 +93,7 @@ class Simulation:
         self._servo_ids = tuple(int(i) for i in self._actuator_ids)   # ACTUATOR_ORDER, -1 if absent
         self._model_xml: str | None = None
         self.memory_budget_bytes: int | None = None   # None: fwuav_mj.sim.memory's default
+        self.last_warning: str | None = None          # MuJoCo's last warning in a run
         self.reset()
 
     @property
@@ -264,13 +265,27 @@ class Simulation:
             self.callback.install()
         self._stop_request = None
         handlers = self._catch_signals()
+        warn = self._catch_warnings()
         try:
             return self._fly(progress, observer, self.config.duration_s if duration_s is None else duration_s)
         finally:
+            mujoco.set_mju_user_warning(warn)
             for sig, old in handlers.items():
                 signal.signal(sig, old)
             if own_callback:
                 self.callback.remove()
+
+    def _catch_warnings(self) -> object:
+        """MuJoCo's warnings (an unstable step) go into the run's message
+        instead of stderr; returns the handler to restore."""
+        old = mujoco.get_mju_user_warning()
+        self.last_warning = None
+
+        def keep(message: str) -> None:
+            self.last_warning = str(message).strip()
+
+        mujoco.set_mju_user_warning(keep)
+        return old
 
     def _catch_signals(self) -> dict:
         """Ctrl-C and SIGTERM end the run cleanly at the next step check
@@ -351,6 +366,8 @@ class Simulation:
         if warn > warn0 or not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
             self.status = STATUS_DIVERGED
             self.message = f"diverged at t = {t:.3f} s: MuJoCo state became non-finite (bad qacc/qpos/qvel)"
+            if self.last_warning:
+                self.message += f"; MuJoCo: {self.last_warning}"
             return True
         omega = d.qvel[self.index.angular_velocity()]
         rate = float(np.sqrt(omega @ omega))

@@ -16,6 +16,7 @@ import mujoco
 
 from fwuav_mj.flight import fly_simulation
 from fwuav_mj.sim.config import FlightConfig
+from fwuav_mj.sim.result import STATUS_OK
 from fwuav_mj.sim.simulation import Simulation
 from fwuav_mj.vehicle import Vehicle
 
@@ -46,6 +47,10 @@ def _stepping_us(sim: Simulation, steps: int, repeats: int) -> tuple[float, floa
         off = min(off, _block_us(sim, steps, with_aero=False))
         on = min(on, _block_us(sim, steps, with_aero=True))
     return off, on
+
+
+class BenchError(RuntimeError):
+    """The benchmark's flight did not complete, so its times mean nothing."""
 
 
 def overhead_fraction(plain_s: list[float], logged_s: list[float]) -> float:
@@ -86,7 +91,9 @@ def run_bench(vehicle: Vehicle, case: str = "trim-3hz", dt_s: float = 1e-3, step
     """Every speed measurement of the module docstring, in one run on one model."""
     cfg = FlightConfig.from_case(vehicle, case, dt_s=dt_s, inertia=inertia)
     sim = Simulation(vehicle, cfg)
-    sim.run(progress=False)          # warm-up: numba compilation and caches
+    warm = sim.run(progress=False)          # warm-up: numba compilation and caches
+    if warm.status != STATUS_OK:   # timing a diverged model would measure nothing
+        raise BenchError(f"the {case} run at dt {dt_s:g} s ended '{warm.status}': {warm.message}")
     off, on = _stepping_us(sim, steps, repeats)
     sim.reset()
     t0 = time.perf_counter()

@@ -9,11 +9,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
+    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
     from aero.held_fixed import HeldFixedResult
 
-GF_PER_N = 1000.0 / 9.80665  # the thesis plots forces in gram-force
 
 
 def write_forces_csv(res: HeldFixedResult, path: str | Path) -> None:
@@ -40,6 +40,16 @@ def _plt() -> ModuleType:
     return plt
 
 
+def _finish(ax: Axes, tT: np.ndarray, phi_deg: np.ndarray, fontsize: int = 9) -> None:
+    """Grid, legend, and the flap angle on a second axis of its own unit."""
+    ax.grid(alpha=0.3)
+    twin = ax.twinx()
+    twin.plot(tT, phi_deg, "k--", lw=0.8, label="phi_w")
+    twin.set_ylabel("flap angle phi_w (deg)")
+    lines = ax.get_lines() + twin.get_lines()
+    ax.legend(lines, [ln.get_label() for ln in lines], fontsize=fontsize, loc="best")
+
+
 def forces_plots(res: HeldFixedResult, out_dir: str | Path) -> list[Path]:
     """PNG plots corresponding to thesis Figs 3.11-3.18. Returns the paths."""
     plt = _plt()
@@ -56,40 +66,35 @@ def forces_plots(res: HeldFixedResult, out_dir: str | Path) -> list[Path]:
         plt.close(fig)
         paths.append(p)
 
-    # Fig 3.11 / 3.15: aerodynamic forces over one cycle, gram-force, with phi_w.
+    # Fig 3.11 / 3.15: aerodynamic forces over one cycle (N), phi_w on its own axis (deg).
     fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(tT, res.fz_aero_N[one] * GF_PER_N, label="Fz aero (gf)")
-    ax.plot(tT, res.fx_aero_N[one] * GF_PER_N, label="Fx aero (gf)")
-    ax.plot(tT, phi_deg, "k--", label="phi_w (deg)")
-    ax.set(xlabel="t/T", ylabel="force (gf) / angle (deg)",
+    ax.plot(tT, res.fz_aero_N[one], label="Fz aero")
+    ax.plot(tT, res.fx_aero_N[one], label="Fx aero")
+    ax.set(xlabel="t/T", ylabel="force (N)",
            title=f"Aerodynamic forces, {res.freq_hz:g} Hz, V {res.speed_mps:g} m/s (Fig 3.11, 3.15)")
-    ax.grid(alpha=0.3)
-    ax.legend()
+    _finish(ax, tT, phi_deg)
     save(fig, "fig3_11_aero_forces.png")
 
     # Fig 3.12 / 3.16: inertia forces and total forces.
     fig, axs = plt.subplots(1, 2, figsize=(11, 4))
-    axs[0].plot(tT, res.fz_inertia_N[one] * GF_PER_N, label="Fz inertia (gf)")
-    axs[0].plot(tT, res.fx_inertia_N[one] * GF_PER_N, label="Fx inertia (gf)")
-    axs[0].plot(tT, phi_deg, "k--", label="phi_w (deg)")
-    axs[0].set(title="Inertia forces (eq 3.18)", xlabel="t/T")
-    axs[1].plot(tT, res.fz_total_N[one] * GF_PER_N, label="Fz aero+inertia+added mass (gf)")
-    axs[1].plot(tT, res.fx_total_N[one] * GF_PER_N, label="Fx aero+inertia+added mass (gf)")
-    axs[1].plot(tT, phi_deg, "k--", label="phi_w (deg)")
-    axs[1].set(title="Total wing forces (Fig 3.12, 3.16)", xlabel="t/T")
+    axs[0].plot(tT, res.fz_inertia_N[one], label="Fz inertia")
+    axs[0].plot(tT, res.fx_inertia_N[one], label="Fx inertia")
+    axs[0].set(title="Inertia forces (eq 3.18)", xlabel="t/T", ylabel="force (N)")
+    axs[1].plot(tT, res.fz_total_N[one], label="Fz aero+inertia+added mass")
+    axs[1].plot(tT, res.fx_total_N[one], label="Fx aero+inertia+added mass")
+    axs[1].set(title="Total wing forces (Fig 3.12, 3.16)", xlabel="t/T", ylabel="force (N)")
     for a in axs:
-        a.grid(alpha=0.3)
-        a.legend(fontsize=8)
+        _finish(a, tT, phi_deg, fontsize=8)
     save(fig, "fig3_12_inertia_total_forces.png")
 
-    # Fig 3.13 / 3.17: power and torque.
-    fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(tT, res.power_W[one], label="power, both wings (W)")
-    ax.plot(tT, res.torque_Nm[one] * 100.0 / 9.80665, label="torque per wing (kg cm)")
-    ax.plot(tT, res.phi_rad[one], "k--", label="phi_w (rad)")
-    ax.set(xlabel="t/T", title="Estimated flapping power and torque (Fig 3.13, 3.17)")
-    ax.grid(alpha=0.3)
-    ax.legend()
+    # Fig 3.13 / 3.17: power and torque, each on its own axis.
+    fig, axs = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    axs[0].plot(tT, res.power_W[one], label="power, both wings")
+    axs[0].set(ylabel="power (W)", title="Estimated flapping power and torque (Fig 3.13, 3.17)")
+    axs[1].plot(tT, res.torque_Nm[one], label="torque per wing")
+    axs[1].set(xlabel="t/T", ylabel="torque (N m)")
+    for a in axs:
+        _finish(a, tT, phi_deg)
     save(fig, "fig3_13_power_torque.png")
 
     # Fig 3.14: spanwise FV and FT at several flap angles (one cycle).

@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import itertools
 import math
+import re
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
@@ -78,7 +79,7 @@ def run_sweep(points: Sequence[dict], vehicle_path: str | None = None, inertia: 
             raise InputError("--dask/--scheduler: needs the optional extra: pip install 'fwuav-mj[cluster]'") from None
         cluster = None
         if scheduler:
-            client = Client(scheduler)
+            client = connect(Client, scheduler)
         else:
             cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
                                    dashboard_address=None)
@@ -111,6 +112,23 @@ def run_sweep(points: Sequence[dict], vehicle_path: str | None = None, inertia: 
             rows[futs[f]] = f.result()
             tick()
     return rows
+
+
+SCHEDULER_TIMEOUT_S = 10.0
+_ADDRESS = re.compile(r"^(tcp|tls|inproc|ucx|ws|wss)://[^\s/:]+(:\d{1,5})?/?$")
+
+
+def connect(client_cls: type, address: str) -> object:
+    """A Dask client on the scheduler at address, or one InputError: a
+    malformed address at once, an unreachable one after SCHEDULER_TIMEOUT_S."""
+    from fwuav_mj.errors import InputError
+    if not _ADDRESS.match(address):
+        raise InputError(f"--scheduler: {address!r} is not a scheduler address (expected e.g. tcp://host:8786)")
+    try:
+        return client_cls(address, timeout=SCHEDULER_TIMEOUT_S)
+    except (OSError, TimeoutError) as exc:
+        raise InputError(f"--scheduler: no Dask scheduler answered at {address} within "
+                         f"{SCHEDULER_TIMEOUT_S:g} s ({type(exc).__name__})") from None
 
 
 def write_csv(rows: Iterable[dict], path: str | Path) -> Path:

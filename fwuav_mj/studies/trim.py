@@ -49,7 +49,10 @@ class TrimResult:
     converged: bool = True
 
     @property
-    def stable(self) -> bool:
+    def stable(self) -> bool | None:
+        """All |mu| < 1; None when Newton did not converge (no orbit, no verdict)."""
+        if not self.converged:
+            return None
         return bool(np.all(np.abs(self.multipliers) < 1.0))
 
     def to_dict(self) -> dict:

@@ -11,10 +11,26 @@ import time
 
 import numpy as np
 
-from fwuav_mj.reference.rigid_body import RigidBodyReference
+from fwuav_mj.reference.rigid_body import ReferenceResult, RigidBodyReference, r2_body_to_ned
 from fwuav_mj.sim.config import FlightConfig
+from fwuav_mj.sim.frames import rotations_from_quats
+from fwuav_mj.sim.recorder import SLICES
+from fwuav_mj.sim.result import FlightResult
 from fwuav_mj.sim.simulation import Simulation
 from fwuav_mj.vehicle import Vehicle
+
+_D = np.diag([1.0, -1.0, -1.0])   # z-up body/world axes <-> NED
+
+
+def attitude_deviation_rad(res: FlightResult, ref: ReferenceResult, n: int) -> np.ndarray:
+    """Angle of the rotation between the two attitudes at each of the first
+    n samples, rad: a distance of rotations, free of the Euler angles' wrap
+    and of their singularity at +-90 deg pitch."""
+    R_mj = _D @ rotations_from_quats(res.raw[:n, SLICES["quat_wxyz"]]) @ _D    # body -> world in NED
+    R_ref = np.stack([r2_body_to_ned(*row[6:9]) for row in ref.state[:n]])
+    # ||R1 - R2||_F = 2 sqrt(2) sin(angle / 2): accurate for small angles, unlike arccos of the trace
+    chord = np.linalg.norm(R_mj - R_ref, axis=(1, 2)) / (2.0 * np.sqrt(2.0))
+    return 2.0 * np.arcsin(np.clip(chord, 0.0, 1.0))
 
 
 def verify_rigid(vehicle: Vehicle, case: str = "trim-3hz", duration_s: float = 2.0, dt_s: float = 1e-3) -> dict:
@@ -35,6 +51,7 @@ def verify_rigid(vehicle: Vehicle, case: str = "trim-3hz", duration_s: float = 2
     q_mj = -res.omega_b_radps[:n, 1]            # nose-up pitch rate (body y is left)
     return dict(case=case, duration_s=duration_s, dt_s=dt_s,
                 max_rel_dev_airspeed=float(np.max(np.abs(res.airspeed_mps[:n] / rr.airspeed_mps[:n] - 1.0))),
+                max_attitude_dev_deg=float(np.degrees(np.max(attitude_deviation_rad(res, rr, n)))),
                 max_abs_dev_pitch_deg=float(np.degrees(np.max(np.abs(res.pitch_rad[:n] - rr.pitch_rad[:n])))),
                 max_abs_dev_q_radps=float(np.max(np.abs(q_mj - rr.q_radps[:n]))),
                 max_abs_dev_altitude_m=float(np.max(np.abs(res.altitude_m[:n] - rr.altitude_m[:n]))),

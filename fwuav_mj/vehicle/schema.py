@@ -122,8 +122,8 @@ class Actuators:
 @dataclass(frozen=True)
 class Case:
     """A flight case: inputs and, where the thesis gives them, its results."""
-    freq_hz: float = _p("Hz", 0.0, 50.0, low_open=True)
-    speed_mps: float = _p("m/s", 0.0, 100.0)
+    freq_hz: float = _p("Hz", 0.0, 20.0, low_open=True)     # what the simulator flies (fwuav_mj.sim.config)
+    speed_mps: float = _p("m/s", 0.0, 40.0)
     aoa_deg: float = _p("deg", -90.0, 90.0)
     duration_s: float = _p("s", 0.0, 3600.0, low_open=True)
     tail: bool = _p("", kind=bool)

@@ -1,5 +1,7 @@
-"""``fwuav forces`` through the real command line (subprocess), docs/calibration.md
-(held-fixed wing forces, thesis section 3.4: 2.8 Hz, 7 m/s, 4 deg by default)."""
+"""``fwuav forces``, docs/calibration.md (held-fixed wing forces, thesis
+section 3.4: 2.8 Hz, 7 m/s, 4 deg by default): its outputs and one-line errors
+through the real command line (subprocess), the physics of its CSV and means
+through the library calls it makes (aero.held_fixed, fwuav_mj.studies.reports)."""
 from __future__ import annotations
 
 import csv
@@ -12,6 +14,10 @@ import numpy as np
 import pytest
 from conftest import edit_field, thesis_phi_ddot
 
+from aero.held_fixed import held_fixed_forces
+from fwuav_mj.studies.reports import write_forces_csv
+from fwuav_mj.vehicle.aero_model import wing_pair
+
 PNGS = ("fig3_11_aero_forces.png", "fig3_12_inertia_total_forces.png", "fig3_13_power_torque.png",
         "fig3_14_spanwise_forces.png", "fig3_18_periodic_forces.png")
 
@@ -22,20 +28,27 @@ def fwuav(*args, cwd=None):
 
 
 @pytest.fixture(scope="module")
-def run_default(tmp_path_factory):
+def held_fixed_default(vehicle, tmp_path_factory):
+    """What ``fwuav forces --cycles 2 --no-plots`` computes: the vehicle's
+    'forces' case held fixed for 2 cycles of 200 samples, forces.csv in a
+    directory, and the per-cycle means (its --json 'cycles')."""
     out = tmp_path_factory.mktemp("forces")
-    r = fwuav("--out", out, "--json", out / "means.json", "--cycles", 2)
-    return r, out
+    case = vehicle.cases["forces"]
+    wing = wing_pair(vehicle, case.freq_hz)
+    res = held_fixed_forces(wing, case.speed_mps, np.radians(case.aoa_deg), 2, 200)
+    write_forces_csv(res, out / "forces.csv")
+    return dict(out=out, cycles=res.cycle_means())
 
 
-def test_forces_runs_and_writes_outputs(run_default):
+def test_forces_runs_and_writes_outputs(tmp_path):
     """Default run (thesis validation case, section 3.4.1: f = 2.8 Hz, V = 7 m/s,
     alpha = 4 deg, 50 strips) with --cycles 2: exit 0, nothing on stderr; JSON with
     the case and a `cycles` list of 2 entries with finite mean_lift_N,
     mean_thrust_N, mean_power_W; forces.csv with 2 x 200 rows; the 5 PNGs of
     Figs 3.11-3.18 (PNG signature). The weight printed is (0.270 + 2 * 0.033) kg
     * 9.81 = 3.296 N (thesis section 1.1 masses)."""
-    r, out = run_default
+    out = tmp_path / "forces"
+    r = fwuav("--out", out, "--json", out / "means.json", "--cycles", 2)
     assert r.returncode == 0, r.stderr
     assert r.stderr == ""
     data = json.loads((out / "means.json").read_text())
@@ -52,13 +65,13 @@ def test_forces_runs_and_writes_outputs(run_default):
     assert "weight 3.296 N" in r.stdout
 
 
-def test_csv_and_json_agree_with_physics(run_default):
+def test_csv_and_json_agree_with_physics(held_fixed_default):
     """The CSV rows: t/T = t f at f = 2.8 Hz; the inertia column is eq 3.18 for
     both wings, -2 * 0.033 kg * 0.212 m * phi_ddot(t) (phi_ddot by hand from eq 3.1);
     power = 2 torque phi_dot; each cycle's JSON means equal the CSV means of
     lift, thrust and power (CSV has 10 significant digits: 1e-8 of the peak);
     held fixed, cycle 2 repeats cycle 1 (Fig 3.18) to 1e-9 of the peak."""
-    _, out = run_default
+    out = held_fixed_default["out"]
     with (out / "forces.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     col = {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
@@ -68,7 +81,7 @@ def test_csv_and_json_agree_with_physics(run_default):
     np.testing.assert_allclose(col["fz_inertia_N"], ref, rtol=0, atol=1e-8 * np.abs(ref).max())
     np.testing.assert_allclose(col["power_W"], 2 * col["torque_per_wing_Nm"] * col["phi_w_dot_radps"],
                                rtol=0, atol=1e-8 * np.abs(col["power_W"]).max())
-    data = json.loads((out / "means.json").read_text())
+    data = dict(cycles=held_fixed_default["cycles"])
     for c in data["cycles"]:
         sl = slice(200 * c["cycle"], 200 * (c["cycle"] + 1))
         for key, csv_key in (("mean_lift_N", "lift_N"), ("mean_thrust_N", "thrust_N"), ("mean_power_W", "power_W")):

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import venv
@@ -25,7 +26,12 @@ def test_wheel_installs_and_flies_from_any_directory(tmp_path):
     fwuav_mj.fly(case='trim-3hz', duration_s=2) fly to status ok, the latter
     to the same mean airspeed, bit for bit, as the checkout's."""
     wheels = tmp_path / "wheels"
-    r = _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", wheels, ROOT], cwd=tmp_path)
+    # Build from a copy: setuptools leaves a build/ folder beside the sources.
+    src = tmp_path / "src"
+    skip_top = {".git", "build", "logs", "out", ".pytest_cache"}
+    shutil.copytree(ROOT, src, ignore=lambda d, names: [n for n in names if (Path(d) == ROOT and n in skip_top)
+                                                        or n == "__pycache__" or n.endswith(".egg-info")])
+    r = _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", wheels, src], cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     (wheel,) = wheels.glob("fwuav_mj-*.whl")
     env_dir = tmp_path / "venv"

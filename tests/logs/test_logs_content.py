@@ -17,8 +17,6 @@ import datetime as dt
 import importlib.metadata
 import json
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import mujoco
@@ -28,6 +26,7 @@ from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap.reader import make_reader
 
+import fwuav_mj
 from fwuav_mj.logs import load, transforms
 from fwuav_mj.logs.replay import model_from_run, repose
 from fwuav_mj.logs.schema import MESSAGES, message_class
@@ -35,7 +34,6 @@ from fwuav_mj.logs.writer import FlightLogger
 from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.simulation import Simulation
 
-ROOT = Path(__file__).resolve().parents[2]
 OWN_TOPICS = {"/state": "State", "/wings": "Wings", "/wings/strips": "WingStrips", "/tail": "Tail"}
 ALL_TOPICS = {"/state", "/wings", "/wings/strips", "/tail", "/tf", "/scene"}
 CHILDREN = ("wing_left", "wing_right", "tail")
@@ -64,11 +62,6 @@ def flown(vehicle, tmp_path_factory):
     path = tmp_path_factory.mktemp("logs") / "trim.mcap"
     sim, res = _fly_in_memory(vehicle, path, background=True)
     return dict(path=path, sim=sim, res=res, summary=res.summary.to_dict(), run=load(path))
-
-
-def _cli(*args, timeout=120):
-    return subprocess.run([sys.executable, "-m", "fwuav_mj.cli", *map(str, args)], capture_output=True,
-                          text=True, timeout=timeout, cwd=ROOT)
 
 
 def _raw_messages(path):
@@ -248,8 +241,8 @@ def test_run_start_metadata(flown):
 
 
 def test_run_end_metadata(flown):
-    """docs/logs.md ("a readable file that says how it ended") and issue
-    4 item 3: run_end holds the status and the summary."""
+    """docs/logs.md ("a readable file that says how it ended"): run_end
+    holds the status and the summary."""
     run = flown["run"]
     assert run.end["status"] == "ok"
     assert json.loads(run.end["summary"]) == flown["summary"]
@@ -297,15 +290,16 @@ def test_default_rates(flown):
         assert run[topic].t_s[0] == 0.0
 
 
-def test_cli_log_rates(tmp_path):
-    """(fly --log-rate, --strip-rate, --tf-rate): --log-rate 100
-    gives /state, /wings, /tail every 0.01 s, --strip-rate 50 the strips every
-    0.02 s, --tf-rate 20 /tf every 0.05 s, over a 1 s run (t = 0 ... 1 s);
+def test_log_rate_options(tmp_path):
+    """LogOptions rates (fly --log-rate, --strip-rate, --tf-rate): rate_hz 100
+    gives /state, /wings, /tail every 0.01 s, strip_rate_hz 50 the strips every
+    0.02 s, tf_rate_hz 20 /tf every 0.05 s, over a 1 s run (t = 0 ... 1 s);
     run_start records the rates."""
     log = tmp_path / "rates.mcap"
-    r = _cli("fly", "--case", "trim-3hz", "--duration", 1, "--log", log, "--quiet",
-             "--log-rate", 100, "--strip-rate", 50, "--tf-rate", 20)
-    assert r.returncode == 0, r.stderr
+    res = fwuav_mj.fly(case="trim-3hz", duration_s=1.0,
+                       log=fwuav_mj.LogOptions(path=log, rate_hz=100.0, strip_rate_hz=50.0, tf_rate_hz=20.0))
+    assert res.summary.status == "ok", res.summary.message
+    assert res.log_error is None, res.log_error
     run = load(log)
     for topic in ("/state", "/wings", "/tail"):
         t = run[topic].t_s
@@ -326,12 +320,10 @@ def test_identical_runs_give_identical_payloads(tmp_path):
     payloads and log times on /state, /wings, /wings/strips, /tail and /tf
     (only the metadata's wall-clock times may differ)."""
     logs = [tmp_path / "a.mcap", tmp_path / "b.mcap"]
-    procs = [subprocess.Popen([sys.executable, "-m", "fwuav_mj.cli", "fly", "--case", "trim-3hz",
-                               "--duration", "1", "--log", str(p), "--quiet"], cwd=ROOT,
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE) for p in logs]
-    for p in procs:
-        _out, err = p.communicate(timeout=120)
-        assert p.returncode == 0, err
+    for p in logs:
+        res = fwuav_mj.fly(case="trim-3hz", duration_s=1.0, log=p)
+        assert res.summary.status == "ok", res.summary.message
+        assert res.log_error is None, res.log_error
     a, b = (_raw_messages(p) for p in logs)
     for topic in ("/state", "/wings", "/wings/strips", "/tail", "/tf"):
         assert len(a[topic]) == len(b[topic]) > 0, topic

@@ -1,5 +1,7 @@
 """Replay and compare of logged runs: plots, video, exports, the comparison
-table, and the cost of logging.
+table, and the cost of logging. The logs are flown with fwuav_mj.fly and the
+plots drawn with fwuav_mj.logs.replay; the video (MUJOCO_GL must be set before
+mujoco is imported), the exports and compare go through the command line.
 
 References: docs/logs.md (logs readable by our own replay; 1. "MCAP
 log replay (Python and Foxglove)", "comparing" runs)
@@ -19,7 +21,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import fwuav_mj
 from fwuav_mj.logs import load
+from fwuav_mj.logs.replay import plot_runs
 
 ROOT = Path(__file__).resolve().parents[2]
 CLI = [sys.executable, "-m", "fwuav_mj.cli"]
@@ -36,27 +40,26 @@ def _cli(*args, env=None, timeout=180):
 
 @pytest.fixture(scope="module")
 def two_logs(tmp_path_factory):
-    """A: trim-3hz for 1 s; B: the same at 3.5 Hz. Each with fly's own summary JSON."""
+    """A: trim-3hz for 1 s; B: the same at 3.5 Hz. Each with fly's own summary
+    (FlightSummary.to_dict(), what --summary-json writes)."""
     d = tmp_path_factory.mktemp("replay")
-    runs = dict(a=[], b=["--freq", "3.5"])
-    procs = {}
+    runs = dict(a={}, b=dict(freq_hz=3.5))
+    summaries = {}
     for k, extra in runs.items():
-        procs[k] = subprocess.Popen([*CLI, "fly", "--case", "trim-3hz", "--duration", "1", "--log", str(d / f"{k}.mcap"),
-                                     "--summary-json", str(d / f"{k}.json"), "--quiet", *extra], cwd=ROOT,
-                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    for p in procs.values():
-        _out, err = p.communicate(timeout=180)
-        assert p.returncode == 0, err
-    return dict(dir=d, a=d / "a.mcap", b=d / "b.mcap",
-                sa=json.loads((d / "a.json").read_text()), sb=json.loads((d / "b.json").read_text()))
+        res = fwuav_mj.fly(case="trim-3hz", duration_s=1.0, log=d / f"{k}.mcap", **extra)
+        assert res.summary.status == "ok", res.summary.message
+        assert res.log_error is None, res.log_error
+        summaries[k] = res.summary.to_dict()
+    return dict(dir=d, a=d / "a.mcap", b=d / "b.mcap", sa=summaries["a"], sb=summaries["b"])
 
 
 def test_replay_plots(two_logs, tmp_path):
-    """replay --plots DIR of a complete log exits 0 and writes
-    at least the 8 thesis panels (Figs 5.4, 5.11, 5.12) as PNG files."""
+    """plot_runs of a complete log (replay --plots DIR) writes at least the 8
+    thesis panels (Figs 5.4, 5.11, 5.12) as PNG files."""
     out = tmp_path / "plots"
-    r = _cli("replay", two_logs["a"], "--plots", out)
-    assert r.returncode == 0, r.stderr
+    run = load(two_logs["a"])
+    assert run.complete
+    plot_runs([run], [run.path.stem], out)
     pngs = sorted(out.glob("*.png"))
     assert len(pngs) >= THESIS_PANELS, [p.name for p in pngs]
     for p in pngs:

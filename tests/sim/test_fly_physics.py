@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 import pytest
 
+import fwuav_mj
 from fwuav_mj.sim import layout as L
 from fwuav_mj.sim.callback import CallbackBusyError
 from fwuav_mj.sim.config import FlightConfig
@@ -115,18 +116,17 @@ def test_speed_zero_com_stays_put(vehicle, no_force_runs):
     assert np.abs(res.com_w_m - res.com_w_m[0]).max() < bound
 
 
-def test_speed_zero_com_stays_put_to_1e6_with_rk4(tmp_path):
-    """With --no-aero --no-gravity --speed 0 the flapping vehicle's
+def test_speed_zero_com_stays_put_to_1e6_with_rk4():
+    """With no aero, no gravity and speed 0 (fwuav fly --no-aero --no-gravity
+    --speed 0 --integrator rk4 --dt 1e-4) the flapping vehicle's
     centre of mass moves less than 1e-6 m in 2 s. Momentum conservation is
     exact in continuous time; the fourth-order integrator's error at
     dt = 1e-4 s is ~6e-8 m (1e-6 m at 2e-4 s: fourth order), where the
     default first-order implicitfast leaves ~6e-4 m (tests above)."""
-    out = tmp_path / "s.json"
-    r = subprocess.run([sys.executable, "-m", "fwuav_mj.cli", "fly", "--no-aero", "--no-gravity", "--speed", "0",
-                        "--duration", "2", "--integrator", "rk4", "--dt", "1e-4", "--no-log", "--quiet",
-                        "--summary-json", str(out)], capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
-    s = json.loads(out.read_text())
+    res = fwuav_mj.fly(case="trim-3hz", aero=False, gravity=False, speed_mps=0.0, duration_s=2.0,
+                       integrator="rk4", dt_s=1e-4)
+    s = res.summary.to_dict()
+    assert s["status"] == "ok", s["message"]
     moved = np.linalg.norm(np.subtract(s["cg_end_m"], s["cg_start_m"]))
     assert s["duration_s"] == pytest.approx(2.0, abs=1e-9)
     assert moved < 1e-6, f"CoM moved {moved:.3g} m in 2 s"
@@ -357,13 +357,14 @@ def _all_numbers_finite_or_null(x):
 
 
 def test_diverging_run_reports_diverged(tmp_path):
-    """A run that blows up (40 Hz flapping, far beyond Cleo 1.1's 3-5 Hz)
+    """A run that blows up (launched broadside, AoA 90 deg at 40 m/s: the
+    fuselage spins past the 60 rad/s divergence limit within centiseconds)
     ends with status 'diverged' and a message saying so, a non-zero exit, a
     summary JSON that is strict JSON (no NaN/Infinity tokens) with every
     number finite or null, and it stops early: simulated time below the case's
     20 s."""
     out = tmp_path / "summary.json"
-    p, _wall = _cli("--freq", "40", "--quiet", "--no-log", "--summary-json", str(out))
+    p, _wall = _cli("--speed", "40", "--aoa", "90", "--quiet", "--no-log", "--summary-json", str(out))
     assert p.returncode != 0
     assert "Traceback" not in p.stderr
     text = out.read_text()

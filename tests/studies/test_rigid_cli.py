@@ -1,5 +1,5 @@
-"""the command line of the inertia comparison (fwuav inertia) and
-the rigid-only options of fwuav fly.
+"""The inertia comparison (fwuav_mj.studies.inertia, fwuav inertia) and the
+rigid-only options of fly; the command line's --json and one-line errors.
 
 Physics fixed here: the multibody CG at phi_w is the wings' CGs
 (hinge + r (0, +-cos phi_w, sin phi_w)) averaged with the fixed fuselage and
@@ -19,6 +19,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import fwuav_mj
+from fwuav_mj.sim.config import FlightConfig
+from fwuav_mj.studies.inertia import inertia_over_cycle
 from fwuav_mj.vehicle.aero_model import chord_law
 from fwuav_mj.vehicle.mass import parallel_axis, vehicle_parts
 
@@ -65,21 +68,21 @@ def _composite_of_parts(vehicle, phi):
 
 
 @pytest.fixture(scope="module")
-def inertia_run(tmp_path_factory):
-    d = tmp_path_factory.mktemp("inertia")
-    js, out = d / "i.json", d / "plots"
-    p = _cli("inertia", "--case", "trim-3hz", "--duration", "2", "--json", str(js), "--out", str(out))
-    return p, js, out
+def inertia_cycle(vehicle):
+    """What ``fwuav inertia --case trim-3hz`` computes over one flap cycle:
+    inertia_over_cycle at the case's frequency."""
+    return inertia_over_cycle(vehicle, FlightConfig.from_case(vehicle, "trim-3hz").freq_hz)
 
 
-def test_inertia_cli_json_and_plots(inertia_run):
+def test_inertia_cli_json_and_plots(tmp_path):
     """``fwuav inertia --case trim-3hz --duration 2 --json P --out DIR``:
     exit 0; JSON keys inertia_variation_percent (xx, yy, zz),
     cg_shift_fit (slope_cm_per_deg, offset_cm), thesis_cg_line equal to eq
     5.7's [0.053, 0.9], modes with the multibody and rigid summaries of the
     2 s flights (status ok, duration 2 s); the PNG files are written (PNG
     signature, non-empty)."""
-    p, js, out = inertia_run
+    js, out = tmp_path / "i.json", tmp_path / "plots"
+    p = _cli("inertia", "--case", "trim-3hz", "--duration", "2", "--json", str(js), "--out", str(out))
     assert p.returncode == 0, p.stdout + p.stderr
     r = json.loads(js.read_text())
     assert r["case"] == "trim-3hz"
@@ -98,7 +101,7 @@ def test_inertia_cli_json_and_plots(inertia_run):
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 1000
 
 
-def test_inertia_cli_cg_fit_is_the_wings_sin_law(vehicle, inertia_run):
+def test_inertia_cg_fit_is_the_wings_sin_law(vehicle, inertia_cycle):
     """The fitted CG slope is the least-squares line of the exact multibody
     CG height z = 2 m_w r sin(phi) / m against phi_w (deg) over the cycle's
     121 samples (t = i / (121 f), i = 0..120), to 1e-9 cm/deg and 1e-9 cm;
@@ -106,8 +109,7 @@ def test_inertia_cli_cg_fit_is_the_wings_sin_law(vehicle, inertia_run):
     cm/deg times sin(phi_max)/phi_max (the chord of sin across the stroke) and
     the small-angle slope itself; the offset is ~0 (|b| < 0.01 cm: the model's
     origin is the CG at phi_w = 0, unlike the thesis' 0.9 cm)."""
-    _, js, _ = inertia_run
-    fit = json.loads(js.read_text())["cg_shift_fit"]
+    fit = inertia_cycle["cg_shift_fit"]
     w = vehicle.wing
     m = vehicle.total_mass_kg
     small = 2 * w.mass_kg * w.cg_from_hinge_m * math.radians(1.0) * 100.0 / m
@@ -124,15 +126,14 @@ def test_inertia_cli_cg_fit_is_the_wings_sin_law(vehicle, inertia_run):
     assert abs(fit["offset_cm"]) < 0.01
 
 
-def test_inertia_cli_variation_is_the_parts_composite(vehicle, inertia_run):
+def test_inertia_variation_is_the_parts_composite(vehicle, inertia_cycle):
     """inertia_variation_percent = (max - min) / mean x 100 of each diagonal
     element of the whole-vehicle inertia about its instantaneous CG over the
     cycle's samples, here from the vehicle file's parts with the wings turned
     about their hinges (no MuJoCo), to 1e-6 percentage points. At phi_w = 0
     that composite is the vehicle file's inertia (1e-12), and flapping must
     vary it (Fig 1.3): each variation > 1 %."""
-    _, js, _ = inertia_run
-    got = json.loads(js.read_text())["inertia_variation_percent"]
+    got = inertia_cycle["inertia_variation_percent"]
     I0, cg0 = _composite_of_parts(vehicle, 0.0)
     np.testing.assert_allclose(I0, np.diag([0.0049, 0.0039, 0.0083]), rtol=0, atol=1e-12)
     np.testing.assert_allclose(cg0, 0.0, rtol=0, atol=1e-12)
@@ -157,13 +158,10 @@ def test_pitch_damping_needs_rigid_inertia():
     assert "pitch-damping" in lines[0]
 
 
-def test_pitch_damping_with_rigid_runs(tmp_path):
-    """``fwuav fly --inertia rigid --pitch-damping`` is accepted: exit 0 and a
-    completed 0.2 s run (summary status ok, duration 0.2 s)."""
-    out = tmp_path / "s.json"
-    p = _cli("fly", "--inertia", "rigid", "--pitch-damping", "--duration", "0.2", "--no-log", "--quiet",
-             "--summary-json", str(out), timeout=120)
-    assert p.returncode == 0, p.stderr
-    s = json.loads(out.read_text())
+def test_pitch_damping_with_rigid_runs():
+    """Rigid inertia with the eq 5.17 pitch damping (``fwuav fly --inertia
+    rigid --pitch-damping``) is accepted: a completed 0.2 s run (summary
+    status ok, duration 0.2 s)."""
+    s = fwuav_mj.fly(case="trim-3hz", inertia="rigid", pitch_damping_eq517=True, duration_s=0.2).summary.to_dict()
     assert s["status"] == "ok"
     assert s["duration_s"] == pytest.approx(0.2, abs=1e-9)

@@ -5,8 +5,8 @@ The reference integrates thesis eqs 4.1, 4.2, 4.8 and 4.12 (NED frames, R2 of
 eq 3.8, 3-2-1 Euler angles) with fixed-step RK4. Its own physics is checked
 with the loads switched off: free fall (eq 4.8 with F = 0), torque-free
 rotation (eq 4.12 with M = 0) and the rotation matrix. Targets for the MuJoCo
-comparison are the issue's (trim-3hz, 2 s, dt 1e-3 s, both RK4):
-max_rel_dev_airspeed < 1e-3, max_abs_dev_pitch_deg < 0.05,
+comparison (trim-3hz, 2 s, dt 1e-3 s, both RK4; those of ``fwuav
+verify-rigid``): max_rel_dev_airspeed < 1e-3, max_abs_dev_pitch_deg < 0.05,
 max_abs_dev_q_radps < 0.01.
 """
 from __future__ import annotations
@@ -112,7 +112,7 @@ def test_r2_is_a_rotation_and_matches_the_mujoco_attitude():
 
 # ------------------------------------------------- MuJoCo rigid vs reference
 
-def test_verify_rigid_meets_the_issue_targets(vehicle):
+def test_verify_rigid_meets_its_targets(vehicle):
     """fwuav_mj.studies.verify_rigid.verify_rigid(vehicle, "trim-3hz", 2.0, 1e-3):
     the MuJoCo rigid model and the independent numpy RK4 of eqs 4.1-4.12
     agree: max_rel_dev_airspeed < 1e-3, max_abs_dev_pitch_deg < 0.05,

@@ -9,9 +9,10 @@ import sys
 import numpy as np
 import pytest
 
+import fwuav_mj
 from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.simulation import Simulation
-from fwuav_mj.studies.sweep import run_sweep, sweep_points
+from fwuav_mj.studies.sweep import run_sweep, sweep_points, trim_map, write_csv
 from fwuav_mj.studies.trim import find_trim
 from fwuav_mj.vehicle import load_vehicle
 
@@ -109,14 +110,16 @@ def test_altitude_hold_keeps_climb_case_level():
 
 def test_altitude_hold_logs_tail_and_terms(tmp_path):
     """The tail's motion and the controller's terms are logged (/tail
-    command and joint angle, /control): the tail follows its command (the
-    servo error stays below 0.5 deg) and the logged altitude error is the
-    reference minus the low-passed altitude (within the filter's lag)."""
+    command and joint angle, /control) on a 3 s `climb-3.5hz` flight holding
+    its start altitude (fwuav fly --hold-altitude): the tail follows its
+    command (the servo error stays below 0.5 deg) and the logged altitude
+    error is the reference minus the low-passed altitude (within the filter's
+    lag)."""
     from fwuav_mj.logs import load
     log = tmp_path / "h.mcap"
-    r = subprocess.run([sys.executable, "-m", "fwuav_mj.cli", "fly", "--case", "climb-3.5hz", "--duration", "3",
-                        "--hold-altitude", "--quiet", "--log", str(log)], capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
+    res = fwuav_mj.fly(case="climb-3.5hz", duration_s=3.0, hold_altitude_m=100.0, log=log)
+    assert res.summary.status == "ok", res.summary.message
+    assert res.log_error is None, res.log_error
     run = load(log)
     ctl, tail, state = run["/control"], run["/tail"], run["/state"]
     assert np.allclose(ctl["altitude_ref_m"], 100.0)
@@ -154,13 +157,16 @@ def test_sweep_trends(serial_sweep):
         assert all(b > a for a, b in zip(values, values[1:])), (key, values)
 
 
-def test_sweep_cli_writes_csv_and_map(tmp_path):
-    """`fwuav sweep` writes a CSV row per point with the columns of and a trim-map PNG."""
+def test_sweep_writes_csv_and_map(serial_sweep, tmp_path):
+    """A sweep's table (what `fwuav sweep --freqs 3 4 --csv` writes, here the
+    3 and 4 Hz points of the serial sweep): write_csv writes a CSV row per
+    point with the sweep columns, trim_map a trim-map PNG beside it."""
     import csv
     out = tmp_path / "s.csv"
-    r = subprocess.run([sys.executable, "-m", "fwuav_mj.cli", "sweep", "--freqs", "3", "4", "--workers", "2",
-                        "--csv", str(out), "--quiet"], capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
+    points = [r for r in serial_sweep if r["freq_hz"] in (3.0, 4.0)]
+    assert all(r["converged"] for r in points)
+    write_csv(points, out)
+    trim_map(points, out.with_suffix(".png"))
     rows = list(csv.DictReader(out.open()))
     assert len(rows) == 2
     for col in ("freq_hz", "mean_airspeed_mps", "mean_pitch_deg", "mean_climb_rate_mps", "mean_power_W", "stable"):
