@@ -107,6 +107,9 @@ class McapSink:
         self.writer.flush()
         self._last_flush = time.perf_counter()
 
+    def sync(self) -> None:
+        """In-process writing is synchronous: nothing to wait for."""
+
     def finish(self) -> None:
         if not self.closed:
             self.writer.close()
@@ -174,6 +177,9 @@ def serve(stream: BinaryIO, ack: BinaryIO, fd_socket: socket.socket) -> None:
                 # even if the parent has died since.
                 _msg, fds, _flags, _addr = socket.recv_fds(fd_socket, 1, 1)
                 sink.attach_buffers(RunBuffers.attach(*args, fds[0]))
+            elif name == "sync":   # all commands before this one are done: the rows may be reused
+                ack.write(b"S")
+                ack.flush()
             elif name == "finish":
                 sink.finish()
                 sink = None
@@ -258,13 +264,14 @@ class WriterProcess:
     def exit_code(self) -> int | None:
         return self._proc.poll()
 
-    def wait_finished(self, timeout_s: float) -> None:
-        """Block until the child acknowledges the end of the current file."""
+    def wait_finished(self, timeout_s: float, ack: bytes = b"F") -> None:
+        """Block until the child acknowledges the end of the current file
+        (or, with ack b"S", a sync)."""
         import select
         ready, _, _ = select.select([self._proc.stdout], [], [], timeout_s)
         if not ready:
             raise TimeoutError(f"no answer in {timeout_s:g} s")
-        if self._proc.stdout.read(1) != b"F":
+        if self._proc.stdout.read(1) != ack:
             raise EOFError("the writer process has exited")
 
 
@@ -320,6 +327,19 @@ class ProcessSink:
 
     def flush(self) -> None:
         self._w.send("flush")
+
+    def sync(self, timeout_s: float = 300.0) -> None:
+        """Wait until the writer has done every command sent so far (a long
+        run then reuses its shared rows). A writer that has died or does not
+        answer is stopped and noted; finish() reports it."""
+        w = self._w
+        if w.error is not None:
+            return
+        try:
+            w.send("sync")
+            w.wait_finished(timeout_s, ack=b"S")
+        except Exception as exc:
+            w.stop(exc)
 
     def finish(self, timeout_s: float = 300.0) -> None:
         """End the file and wait for the writer. Raises LogWriteError if the

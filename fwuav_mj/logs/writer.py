@@ -24,6 +24,7 @@ from __future__ import annotations
 import datetime as _dt
 import functools
 import json
+import math
 import os
 import platform
 import subprocess
@@ -47,6 +48,7 @@ from fwuav_mj.logs.schema import schema_data
 from fwuav_mj.logs.sink import McapSink, ProcessSink
 from fwuav_mj.outputs import create_exclusive
 from fwuav_mj.sim import kernel as K
+from fwuav_mj.sim import recorder as recording
 from fwuav_mj.sim.memory import run_bytes
 from fwuav_mj.sim.recorder import WIDTH
 
@@ -233,10 +235,28 @@ class FlightLogger:
         writer process encodes from (one run per logger)."""
         if self.buffers is not None:
             raise RuntimeError("a FlightLogger logs one run; make a new one for the next")
+        n_rows = self.segment_rows(n_rows)
         n_samples = self.strip_samples(n_rows, self.strip_every)
         self.buffers = RunBuffers.create(n_rows, WIDTH, n_samples, self.sim.wing.n_stations)
         self.sink.attach_buffers(self.buffers)
         return self.buffers.rows
+
+    def segment_rows(self, n_rows: int) -> int:
+        """Rows of the shared buffer: the whole run, or for a long run a
+        segment (fwuav_mj.sim.recorder.SEGMENT_ROWS at most) that is a whole
+        number of every sampling period, so that each segment samples at the
+        same phases as one buffer would."""
+        period = math.lcm(self.every, self.every_3d, self.strip_every)
+        if n_rows <= recording.SEGMENT_ROWS or period > recording.SEGMENT_ROWS:
+            return n_rows
+        return recording.SEGMENT_ROWS // period * period
+
+    def segment_end(self, sim: Simulation) -> None:
+        """The recorder is full: write its rows, wait until the writer has
+        encoded them, and start the next segment at row 0."""
+        self._write_pending()
+        self.sink.sync()
+        self._next_row = self._n_strips = self._sent_strips = 0
 
     def on_step(self, sim: Simulation) -> None:
         """Called on every strip sample (stride): keep the strips, and

@@ -61,6 +61,15 @@ def _drop_stale_cache() -> None:
 _drop_stale_cache()
 
 
+def needs_compiling() -> bool:
+    """True if the kernel is neither compiled in this process nor cached on
+    disk: its first call will compile it (several seconds)."""
+    if vehicle_loads.signatures:
+        return False
+    cache = Path(__file__).parent / "__pycache__"
+    return not any(cache.glob("kernel.vehicle_loads-*.nbi"))
+
+
 @njit(cache=True)
 def _point_velocity(cvel: np.ndarray, b: int, com: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
     w0, w1, w2 = cvel[b, 0], cvel[b, 1], cvel[b, 2]

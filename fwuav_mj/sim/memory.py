@@ -2,8 +2,9 @@
 
 A run records one row per step (fwuav_mj.sim.recorder.WIDTH float64) and its
 FlightResult keeps a copy with the derived series; a logged run also keeps a
-strip sample (4 x 2N float64) every strip period. A tiny timestep or a long
-duration multiplies all of it, so the estimate is compared with a budget
+strip sample (4 x 2N float64) every strip period. Long runs record in
+bounded segments, but many strips or a small budget can still exceed it, so
+the estimate is compared with a budget
 (by default half of the memory the system has available) and a run that
 would exceed it is refused with a one-line InputError that names the size
 and the options that set it, before a byte is reserved.
@@ -13,7 +14,7 @@ from __future__ import annotations
 import os
 
 from fwuav_mj.errors import InputError
-from fwuav_mj.sim.recorder import WIDTH
+from fwuav_mj.sim.recorder import HISTORY_ROWS, SEGMENT_ROWS, WIDTH
 
 DEFAULT_BUDGET_FRACTION = 0.5     # of the memory available when the run starts
 BUDGET_ENV = "FWUAV_MEMORY_BUDGET_GIB"
@@ -53,8 +54,12 @@ def budget_bytes(budget_gib: float | None = None) -> int:
 
 def run_bytes(n_rows: int, strip_samples: int = 0, n_stations: int = 0) -> int:
     """Estimated memory of a run of ``n_rows`` recorded steps and
-    ``strip_samples`` logged strip samples of ``n_stations`` stations, bytes."""
-    return n_rows * BYTES_PER_ROW + strip_samples * (4 * n_stations + 1) * 8
+    ``strip_samples`` logged strip samples of ``n_stations`` stations, bytes.
+    A long run records in segments (fwuav_mj.sim.recorder.SEGMENT_ROWS) and
+    keeps a bounded history, so this stops growing with the run's length."""
+    kept_rows = min(n_rows, 2 * SEGMENT_ROWS + HISTORY_ROWS)   # segment, the result's copy of it, the past
+    kept_samples = min(strip_samples, SEGMENT_ROWS)
+    return kept_rows * BYTES_PER_ROW + kept_samples * (4 * n_stations + 1) * 8
 
 
 def _size(n: float) -> str:

@@ -20,12 +20,17 @@ class StepObserver(Protocol):
     pass and its row in ``sim.recorder``. recorder_rows(n_rows): float64
     memory (n_rows, recorder.WIDTH) to record into, or None for the run's own.
     memory_bytes(n_rows): what it will allocate for a run of n_rows, bytes.
+    recorder_rows may give fewer rows than asked: a long run then records in
+    segments of that many rows, and segment_end(sim) is called when one is
+    full, before the recorder starts over at row 0.
     """
     stride: int
 
     def recorder_rows(self, n_rows: int) -> np.ndarray | None: ...
 
     def memory_bytes(self, n_rows: int) -> int: ...
+
+    def segment_end(self, sim: Simulation) -> None: ...
 
     def on_step(self, sim: Simulation) -> None: ...
 
@@ -41,6 +46,9 @@ class EveryStep:
 
     def memory_bytes(self, n_rows: int) -> int:
         return 0
+
+    def segment_end(self, sim: Simulation) -> None:
+        pass
 
     def on_step(self, sim: Simulation) -> None:
         self.fn(sim)

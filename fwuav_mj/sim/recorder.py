@@ -69,9 +69,17 @@ def _write_row(row: np.ndarray, t: float, com: np.ndarray, com_vel: np.ndarray, 
         j += 1
 
 
+# A run longer than this many rows records in segments of at most this
+# many (about 20 MB), and its result keeps at most HISTORY_ROWS rows of the
+# earlier segments (every k-th): memory stays bounded however long the run.
+SEGMENT_ROWS = 1 << 15
+HISTORY_ROWS = 1 << 15
+
+
 class Recorder:
-    """Rows of CHANNELS for up to ``capacity`` steps; ``data`` (capacity, WIDTH)
-    float64 to record into given memory (a logger's shared buffer)."""
+    """Rows of CHANNELS for up to ``capacity`` steps at a time; ``data``
+    (capacity, WIDTH) float64 to record into given memory (a logger's shared
+    buffer). ``first_row``: the run's index of data[0] (segments)."""
 
     def __init__(self, capacity: int, data: np.ndarray | None = None) -> None:
         if data is None:
@@ -80,7 +88,45 @@ class Recorder:
             raise ValueError(f"recorder data must be float64 ({capacity}, {WIDTH}), got {data.dtype} {data.shape}")
         self.data = data
         self.count = 0
+        self.first_row = 0
+
+    @property
+    def full(self) -> bool:
+        return self.count == self.data.shape[0]
+
+    def next_segment(self) -> None:
+        """Start over at data[0]: the rows so far have been taken."""
+        self.first_row += self.count
+        self.count = 0
 
     def write(self, *values: np.ndarray | float) -> None:
         _write_row(self.data[self.count], *values)
         self.count += 1
+
+
+class History:
+    """What a long run's result keeps of its earlier segments: their last
+    ``tail_rows`` rows in full (the summary's window) and every
+    ``keep_every``-th row (absolute row index % keep_every == 0) before them."""
+
+    def __init__(self, n_rows: int, tail_rows: int) -> None:
+        self.keep_every = max(1, -(-n_rows // HISTORY_ROWS))
+        self.tail_rows = tail_rows
+        self.sparse: list[np.ndarray] = []
+        self.recent = np.zeros((0, WIDTH))
+        self.recent_first = 0     # the run's row index of recent[0]
+
+    def take(self, rec: Recorder) -> None:
+        """Keep what the result needs of the recorder's full segment (before it starts over)."""
+        rows = np.concatenate([self.recent, rec.data[:rec.count]])
+        excess = rows.shape[0] - self.tail_rows
+        if excess > 0:
+            start = -(-self.recent_first // self.keep_every) * self.keep_every - self.recent_first
+            self.sparse.append(rows[start:excess:self.keep_every].copy())
+            rows = rows[excess:]
+            self.recent_first += excess
+        self.recent = rows.copy()
+
+    def rows(self) -> np.ndarray:
+        """The kept rows in order (the current segment's are not among them)."""
+        return np.concatenate([*self.sparse, self.recent])

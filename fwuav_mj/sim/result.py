@@ -19,7 +19,7 @@ from fwuav_mj.sim.derived import attitude_and_air_data, nose_up_pitch_rate
 from fwuav_mj.sim.recorder import SLICES
 
 if TYPE_CHECKING:
-    from fwuav_mj.sim.recorder import Recorder
+    from fwuav_mj.sim.recorder import History, Recorder
     from fwuav_mj.sim.simulation import Simulation
 
 STATUS_OK, STATUS_DIVERGED, STATUS_GROUND, STATUS_INTERRUPTED = "ok", "diverged", "ground", "interrupted"
@@ -124,9 +124,14 @@ class FlightResult:
         return self.com_w_m[:, 2]
 
     @classmethod
-    def from_recorder(cls, rec: Recorder, sim: Simulation, wall_time_s: float = 0.0) -> FlightResult:
-        """The result of ``sim``'s run from its recorder ``rec``."""
+    def from_recorder(cls, rec: Recorder, sim: Simulation, wall_time_s: float = 0.0,
+                      history: History | None = None) -> FlightResult:
+        """The result of ``sim``'s run from its recorder ``rec``. A long run
+        (recorded in segments) keeps every k-th row of its earlier segments
+        (``history``) and every row of its last one."""
         raw = rec.data[: rec.count].copy()
+        if history is not None:
+            raw = np.concatenate([history.rows(), raw])
         # Keep only the finite prefix: a diverged run's last rows may be NaN.
         finite = np.all(np.isfinite(raw), axis=1)
         if not finite.all():

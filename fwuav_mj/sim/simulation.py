@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 import signal
-import sys
 import threading
 import time as _time
 from collections.abc import Sequence
@@ -23,6 +22,7 @@ import mujoco
 import numpy as np
 
 from aero.kinematics import flap_state
+from fwuav_mj.sim import recorder as recording
 from fwuav_mj.sim.callback import AeroCallback
 from fwuav_mj.sim.config import FlightConfig, Integrator
 from fwuav_mj.sim.control import TERMS, AltitudeHold
@@ -31,13 +31,14 @@ from fwuav_mj.sim.index import VehicleIndex
 from fwuav_mj.sim.memory import check_run_memory, run_bytes
 from fwuav_mj.sim.model import ModelOptions, build_spec
 from fwuav_mj.sim.observer import EveryStep, StepObserver
-from fwuav_mj.sim.recorder import Recorder
+from fwuav_mj.sim.progress import FlightProgress
+from fwuav_mj.sim.recorder import History, Recorder
 from fwuav_mj.sim.result import STATUS_DIVERGED, STATUS_GROUND, STATUS_INTERRUPTED, STATUS_OK, FlightResult
 from fwuav_mj.vehicle import Vehicle
 from fwuav_mj.vehicle.aero_model import wing_pair
 
 if TYPE_CHECKING:
-    from tqdm import tqdm
+    pass
 
 __all__ = ["STATUS_DIVERGED", "STATUS_GROUND", "STATUS_INTERRUPTED", "STATUS_OK", "EveryStep", "Simulation",
            "StepObserver"]
@@ -307,6 +308,11 @@ class Simulation:
         """Steps of a run of duration_s (default: the config's)."""
         return int(round((self.config.duration_s if duration_s is None else duration_s) / self.config.dt_s))
 
+    def _window_rows(self) -> int:
+        """Rows in the summary's window (its last window_cycles flap cycles)."""
+        c = self.config
+        return int(c.window_cycles / (c.freq_hz * c.dt_s)) + 2
+
     def check_memory(self, extra_bytes: int = 0, duration_s: float | None = None) -> None:
         """InputError if a run of duration_s (plus extra_bytes, a logger's)
         would exceed the memory budget (fwuav_mj.sim.memory)."""
@@ -316,9 +322,12 @@ class Simulation:
         d, c, ix = self.data, self.config, self.index
         n_steps = self.steps(duration_s)
         self.check_memory(observer.memory_bytes(n_steps + 1) if observer is not None else 0, duration_s)
-        rows = observer.recorder_rows(n_steps + 1) if observer is not None else None
-        rec = self.recorder = Recorder(n_steps + 1, data=rows)
-        bar = _progress_bar(n_steps, c.case or "flight", progress)
+        n_rows = n_steps + 1
+        rows = observer.recorder_rows(n_rows) if observer is not None else None
+        capacity = rows.shape[0] if rows is not None else min(n_rows, recording.SEGMENT_ROWS)
+        rec = self.recorder = Recorder(capacity, data=rows)
+        history = History(n_rows, self._window_rows()) if capacity < n_rows else None
+        bar = FlightProgress(duration_s, c.dt_s, c.case or "flight", progress, every=_PROGRESS_EVERY)
         fid = ix.fuselage
         com, com_vel = d.subtree_com[fid], d.subtree_linvel[fid]
         fus_pos, quat = d.xpos[fid], d.xquat[fid]
@@ -333,6 +342,11 @@ class Simulation:
         try:
             for i in range(n_steps + 1):
                 self._begin_step()
+                if rec.full:   # a long run: hand the segment on, start over
+                    if observer is not None:
+                        observer.segment_end(self)
+                    history.take(rec)
+                    rec.next_segment()
                 if self.controller is not None:
                     ctl[:] = self.controller.terms
                 rec.write(d.time, com, com_vel, fus_pos, quat, omega, d.qpos[ix.flap_qpos], d.qvel[ix.flap_qvel],
@@ -340,19 +354,19 @@ class Simulation:
                           act_ids, ctl)
                 if observer is not None and i % stride == 0:
                     observer.on_step(self)
+                if i == 0:   # the clock starts after the first step, which compiles what numba has not cached
+                    wall0 = _time.perf_counter()
                 if i % _CHECK_EVERY == 0 and self._check(warn0):
                     break
                 if i == n_steps:
                     break
                 self._end_step()
-                if bar is not None and i % _PROGRESS_EVERY == 0:
-                    bar.update(min(_PROGRESS_EVERY, n_steps - bar.n))
+                bar.step(i)
         except KeyboardInterrupt:
             self.status, self.message = STATUS_INTERRUPTED, f"interrupted by the user at t = {d.time:.3f} s"
         finally:
-            if bar is not None:
-                bar.close()
-        return FlightResult.from_recorder(rec, self, wall_time_s=_time.perf_counter() - wall0)
+            bar.close()
+        return FlightResult.from_recorder(rec, self, wall_time_s=_time.perf_counter() - wall0, history=history)
 
     def _check(self, warn0: int) -> bool:
         """Set status on divergence or ground contact; True to stop."""
@@ -383,12 +397,3 @@ class Simulation:
             self.message = f"reached the ground at t = {t:.3f} s"
             return True
         return False
-
-
-def _progress_bar(total: int, label: str, enabled: bool | None) -> tqdm | None:
-    if enabled is None:
-        enabled = sys.stderr.isatty()
-    if not enabled:
-        return None
-    from tqdm import tqdm
-    return tqdm(total=total, desc=label, unit="step", unit_scale=True, leave=False, file=sys.stderr)
