@@ -24,7 +24,7 @@ from fwuav_mj.errors import InputError
 if TYPE_CHECKING:
     import mujoco
 
-    from fwuav_mj.logs.reader import Run
+    from fwuav_mj.logs.reader import Run, Topic
 
 Panel = tuple[str, str, list[tuple[str, str, tuple[str, ...]]], str]
 
@@ -152,6 +152,42 @@ def _renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer
         raise _gl_error(exc) from None
 
 
+MARK_SPACING_M = 2.0    # the video's world-fixed marks: spacing, reach and drop below the start
+MARK_REACH = 6
+MARK_DROP_M = 1.5
+
+
+def add_ground_marks(scene: mujoco.MjvScene, centre_w_m: np.ndarray, z_m: float) -> None:
+    """Small spheres on a world-fixed grid around the vehicle (at height
+    z_m), so that its motion shows in a video whose camera follows it."""
+    import mujoco
+    base = np.round(np.asarray(centre_w_m[:2]) / MARK_SPACING_M) * MARK_SPACING_M
+    size, rgba, eye = np.array([0.03, 0.0, 0.0]), np.array([0.2, 0.25, 0.3, 1.0]), np.eye(3).ravel()
+    for i in range(-MARK_REACH, MARK_REACH + 1):
+        for j in range(-MARK_REACH, MARK_REACH + 1):
+            if scene.ngeom >= scene.maxgeom:
+                return
+            pos = np.array([base[0] + i * MARK_SPACING_M, base[1] + j * MARK_SPACING_M, z_m])
+            mujoco.mjv_initGeom(scene.geoms[scene.ngeom], mujoco.mjtGeom.mjGEOM_SPHERE, size, pos, eye, rgba)
+            scene.ngeom += 1
+
+
+def _overlay_lines(state: Topic, i: int) -> list[str]:
+    return [f"t {state.t_s[i]:6.2f} s", f"V {state['airspeed_mps'][i]:5.2f} m/s",
+            f"h {state['altitude_m'][i]:6.1f} m", f"pitch {state['euler_deg'][i, 1]:+5.1f} deg"]
+
+
+def overlay(frame: np.ndarray, lines: list[str]) -> np.ndarray:
+    """The frame (h, w, 3) uint8 with a few lines of text in its top-left corner."""
+    from PIL import Image, ImageDraw
+    img = Image.fromarray(frame)
+    draw = ImageDraw.Draw(img)
+    draw.rectangle((4, 4, 150, 8 + 14 * len(lines)), fill=(255, 255, 255))
+    for k, text in enumerate(lines):
+        draw.text((8, 6 + 14 * k), text, fill=(0, 0, 0))
+    return np.asarray(img)
+
+
 def render_video(run: Run, path: str | Path, fps: int = 30, width: int = 640, height: int = 480, camera: str = "track",
                  progress: Callable[[int, int], None] | None = None) -> int:
     """Render the logged flight to an mp4; returns the number of frames."""
@@ -169,6 +205,7 @@ def render_video(run: Run, path: str | Path, fps: int = 30, width: int = 640, he
     frames_t = np.arange(t[0], t[-1] + 1e-9, 1.0 / fps)
     idx = np.clip(np.searchsorted(t, frames_t), 0, t.size - 1)
     Path(path).parent.mkdir(parents=True, exist_ok=True)
+    marks_z_m = float(state["altitude_m"][0]) - MARK_DROP_M   # a world-fixed grid below the start
     with _renderer(model, width, height) as renderer:
         writer = imageio_ffmpeg.write_frames(str(path), (width, height), fps=fps, macro_block_size=8,
                                              quality=7)
@@ -177,7 +214,9 @@ def render_video(run: Run, path: str | Path, fps: int = 30, width: int = 640, he
             for n, i in enumerate(idx):
                 repose(model, data, qpos[i])
                 renderer.update_scene(data, camera=camera)
-                writer.send(np.ascontiguousarray(renderer.render()))
+                add_ground_marks(renderer.scene, state["position_w_m"][i], marks_z_m)
+                frame = overlay(renderer.render(), _overlay_lines(state, i))
+                writer.send(np.ascontiguousarray(frame))
                 if progress is not None:
                     progress(n + 1, idx.size)
         finally:
