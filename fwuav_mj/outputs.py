@@ -102,3 +102,16 @@ def create_exclusive(path: str | Path, option: str, overwrite: bool = False) -> 
         raise InputError(f"{option}: cannot create {str(p)!r} ({_reason(exc)})") from None
     os.close(fd)
     return p
+
+
+def check_outputs(inputs: Iterable = (), files: dict | None = None, dirs: dict | None = None) -> None:
+    """Check every output of a command at once: ``files`` and ``dirs`` map an
+    option to its path (None: not asked for); ``inputs`` are the command's
+    input paths (None entries ignored), which no output may be."""
+    inputs = [i for i in inputs if i is not None]
+    for option, path in (dirs or {}).items():
+        if path is not None:
+            check_output_dir(path, option, inputs)
+    for option, path in (files or {}).items():
+        if path is not None:
+            check_output_file(path, option, inputs)

@@ -42,8 +42,6 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         check_output_file(args.json, "--json", [args.vehicle] if args.vehicle else [])
     vehicle = load_vehicle(args.vehicle)
-    if args.log and sys.stderr.isatty():
-        print("timing 9 pairs of whole runs without and with the log (about 2 minutes)...", file=sys.stderr)
     with tempfile.TemporaryDirectory(prefix="fwuav-bench-") as tmp:
         try:
             res = run_bench(vehicle, dt_s=args.dt, steps=args.steps, log_dir=tmp if args.log else None,

@@ -39,13 +39,9 @@ def run(args: argparse.Namespace) -> int:
 
     from fwuav_mj.commands.common import write_json
     from fwuav_mj.logs import load
-    from fwuav_mj.outputs import check_output_dir, check_output_file
+    from fwuav_mj.outputs import check_outputs
 
-    inputs = [args.a, args.b]
-    if args.plots is not None:
-        check_output_dir(args.plots, "--plots", inputs)
-    if args.json is not None:
-        check_output_file(args.json, "--json", inputs)
+    check_outputs([args.a, args.b], files={"--json": args.json}, dirs={"--plots": args.plots})
     ra, rb = load(args.a), load(args.b)
     sa, sb = ra.summary or {}, rb.summary or {}
     print(f"A  {ra.path}  (case {ra.start.get('case')}, status {ra.status})")

@@ -43,15 +43,12 @@ def run(args: argparse.Namespace) -> int:
 
     from aero.held_fixed import held_fixed_forces
     from fwuav_mj.errors import InputError
-    from fwuav_mj.outputs import check_output_dir, check_output_file
+    from fwuav_mj.outputs import check_outputs
     from fwuav_mj.studies.reports import forces_plots, write_forces_csv
     from fwuav_mj.vehicle import load_vehicle
     from fwuav_mj.vehicle.aero_model import wing_pair
 
-    inputs = [args.vehicle] if args.vehicle else []
-    check_output_dir(args.out, "--out", inputs)
-    if args.json:
-        check_output_file(args.json, "--json", inputs)
+    check_outputs([args.vehicle], files={"--json": args.json}, dirs={"--out": args.out})
 
     vehicle = load_vehicle(args.vehicle)
     case = vehicle.cases.get("forces")

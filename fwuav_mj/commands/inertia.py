@@ -27,15 +27,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from fwuav_mj.outputs import check_output_dir, check_output_file
+    from fwuav_mj.outputs import check_outputs
     from fwuav_mj.sim.config import FlightConfig
     from fwuav_mj.studies.inertia import fly_both, inertia_over_cycle, plots
     from fwuav_mj.vehicle import load_vehicle
 
-    inputs = [args.vehicle] if args.vehicle else []
-    check_output_dir(args.out, "--out", inputs)
-    if args.json:
-        check_output_file(args.json, "--json", inputs)
+    check_outputs([args.vehicle], files={"--json": args.json}, dirs={"--out": args.out})
 
     vehicle = load_vehicle(args.vehicle)
     cfg = FlightConfig.from_case(vehicle, args.case)

@@ -45,15 +45,10 @@ def video_progress(stream: TextIO) -> Callable[[int, int], None] | None:
 def run(args: argparse.Namespace) -> int:
     from fwuav_mj.commands.fly import format_summary
     from fwuav_mj.logs import load
-    from fwuav_mj.outputs import check_output_dir, check_output_file
+    from fwuav_mj.outputs import check_outputs
 
-    inputs = [args.log]
-    for option, path in (("--plots", args.plots), ("--csv", args.csv)):
-        if path is not None:
-            check_output_dir(path, option, inputs)
-    for option, path in (("--npz", args.npz), ("--video", args.video)):
-        if path is not None:
-            check_output_file(path, option, inputs)
+    check_outputs([args.log], files={"--npz": args.npz, "--video": args.video},
+                  dirs={"--plots": args.plots, "--csv": args.csv})
     run_ = load(args.log)
     n = {k: len(v) for k, v in run_.topics.items()}
     span = run_["/state"].t_s if "/state" in run_.topics else None

@@ -8,6 +8,7 @@ aero_step_ratio is their ratio. realtime_factor: simulated seconds per wall seco
 """
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 from statistics import median
@@ -75,12 +76,20 @@ def logging_overhead(sim: Simulation, log_dir: str | Path, pairs: int = 9) -> di
 
     prestart()   # as fwuav fly does, before the model is built
     plain, logged = [], []
+    bar = None
+    if sys.stderr.isatty():
+        from tqdm import tqdm
+        bar = tqdm(total=pairs, desc="logging overhead", unit="pair", leave=False, file=sys.stderr)
     for k in range(pairs):
         for runs, log in ((plain, None), (logged, LogOptions(path=Path(log_dir) / f"bench-{k}.mcap"))):
             sim.reset()
             t0 = time.perf_counter()
             fly_simulation(sim, log)
             runs.append(time.perf_counter() - t0)
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
     return dict(run_wall_s=median(plain), logged_run_wall_s=median(logged),
                 logging_overhead_fraction=overhead_fraction(plain, logged),
                 plain_runs_wall_s=plain, logged_runs_wall_s=logged)
