@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from fwuav_mj import __version__
-from fwuav_mj.errors import ParameterError
+from fwuav_mj.errors import InputError, ParameterError
 
 # subcommand -> module in fwuav_mj.commands (imported lazily: MuJoCo and
 # matplotlib load only for the commands that need them)
@@ -62,13 +62,31 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+# The positional arguments of the commands that have them (dest -> metavar).
+POSITIONAL = {"replay": {"log": "LOG"}, "compare": {"a": "A.mcap", "b": "B.mcap"}, "recover": {"src": "IN", "dst": "OUT"}}
+
+
+def _refuse_empty(args: argparse.Namespace) -> None:
+    """An option or argument given as "" is an error, not 'not given'."""
+    positional = POSITIONAL.get(args.command, {})
+    for name, value in vars(args).items():
+        if value == "" or (isinstance(value, list) and "" in value):
+            option = positional.get(name, "--" + name.replace("_", "-"))
+            raise InputError(f"{option}: an empty value")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        _refuse_empty(args)
         return int(args._run(args) or 0)
     except ParameterError as exc:
         print(f"fwuav {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:   # a file that could be opened but not written (a full disk): one line, not a trace
+        where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
+        print(f"fwuav {args.command}: error:{where} {exc.strerror or exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"fwuav {args.command}: interrupted", file=sys.stderr)

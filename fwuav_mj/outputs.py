@@ -4,7 +4,8 @@ Every command checks its outputs (a log, a summary JSON, a plot or CSV
 folder) before it flies or reads anything, so that a bad path is a one-line
 :class:`~fwuav_mj.errors.InputError` at once and never a traceback after the
 work; an output that is one of the command's inputs is refused, so nothing
-already written is lost.
+already written is lost. Checking creates nothing (another process may be
+watching the path); only create_exclusive makes a file.
 """
 from __future__ import annotations
 
@@ -33,57 +34,62 @@ def _refuse_inputs(path: Path, option: str, inputs: Iterable) -> None:
             raise InputError(f"{option}: {str(path)!r} is also an input of this command; choose another path")
 
 
-def _make_parent(path: Path, option: str) -> None:
-    parent = path.parent
-    for ancestor in (parent, *parent.parents):
+SYSTEM_DIRS = ("/proc", "/sys", "/dev")   # pseudo-files: never a place for outputs
+
+
+def _refuse_system(path: Path, option: str) -> None:
+    resolved = path.resolve()
+    for d in map(Path, SYSTEM_DIRS):
+        if resolved == d or d in resolved.parents:
+            raise InputError(f"{option}: {str(path)!r} is a system path ({d}), not a place for outputs")
+
+
+def _writable_folder(folder: Path, option: str, target: Path) -> None:
+    """The nearest existing folder at or above ``folder`` is a folder we may write in."""
+    for ancestor in (folder, *folder.parents):
         if ancestor.exists():
             if not ancestor.is_dir():
-                raise InputError(f"{option}: {str(ancestor)!r} is not a directory (in {str(path)!r})")
-            break
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"{option}: cannot create the directory {str(parent)!r} ({_reason(exc)})") from None
+                raise InputError(f"{option}: {str(ancestor)!r} is not a directory (in {str(target)!r})")
+            if not os.access(ancestor, os.W_OK | os.X_OK):
+                raise InputError(f"{option}: cannot write in {str(ancestor)!r} (permission denied)")
+            return
+
+
+def _common(path: str | Path, option: str, inputs: Iterable) -> Path:
+    if str(path) == "":
+        raise InputError(f"{option}: an empty path")
+    p = Path(path)
+    _refuse_inputs(p, option, inputs)
+    _refuse_system(p, option)
+    return p
 
 
 def check_output_file(path: str | Path, option: str, inputs: Iterable = (), overwrite: bool = True) -> Path:
-    """``path`` as a file this command may write: its folder exists or is
-    made, it is not a directory, not one of ``inputs``, and (unless
-    ``overwrite``) does not exist yet. A probe file is created and removed, so
-    that an unwritable place (``/proc``, a read-only disk) is found now."""
-    p = Path(path)
-    if str(path) == "":
-        raise InputError(f"{option}: an empty path")
-    _refuse_inputs(p, option, inputs)
-    if p.is_dir():
-        raise InputError(f"{option}: {str(p)!r} is a directory, not a file")
-    _make_parent(p, option)
+    """``path`` as a file this command may write: not empty, not one of
+    ``inputs``, not a system path, not a directory or device, writable where
+    it is (its folders are made when it is written), and, unless ``overwrite``,
+    not there yet. Nothing is created."""
+    p = _common(path, option, inputs)
     if p.exists():
+        if p.is_dir():
+            raise InputError(f"{option}: {str(p)!r} is a directory, not a file")
+        if not p.is_file():
+            raise InputError(f"{option}: {str(p)!r} is not a regular file")
         if not overwrite:
             raise InputError(f"{option}: {str(p)!r} exists; choose another path (or --force to overwrite)")
         if not os.access(p, os.W_OK):
             raise InputError(f"{option}: cannot write {str(p)!r} (permission denied)")
         return p
-    try:
-        fd = os.open(p, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-    except OSError as exc:
-        raise InputError(f"{option}: cannot create {str(p)!r} ({_reason(exc)})") from None
-    os.close(fd)
-    p.unlink(missing_ok=True)
+    _writable_folder(p.parent, option, p)
     return p
 
 
 def check_output_dir(path: str | Path, option: str, inputs: Iterable = ()) -> Path:
-    """``path`` as a folder this command may write files into (made now)."""
-    p = Path(path)
-    if str(path) == "":
-        raise InputError(f"{option}: an empty path")
-    _refuse_inputs(p, option, inputs)
+    """``path`` as a folder this command may write files into (made when written)."""
+    p = _common(path, option, inputs)
     if p.exists() and not p.is_dir():
         raise InputError(f"{option}: {str(p)!r} is a file, not a directory")
-    _make_parent(p / "probe", option)
-    if not os.access(p, os.W_OK | os.X_OK):
-        raise InputError(f"{option}: cannot write in {str(p)!r} (permission denied)")
+    _writable_folder(p, option, p)
     return p
 
 
@@ -91,6 +97,10 @@ def create_exclusive(path: str | Path, option: str, overwrite: bool = False) -> 
     """Create the file at ``path`` now (O_EXCL unless ``overwrite``), so that
     two runs can never write one file; InputError if it exists or cannot be made."""
     p = check_output_file(path, option, overwrite=overwrite)
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"{option}: cannot create the directory {str(p.parent)!r} ({_reason(exc)})") from None
     flags = os.O_CREAT | os.O_WRONLY | (os.O_TRUNC if overwrite else os.O_EXCL)
     try:
         fd = os.open(p, flags, 0o644)

@@ -100,7 +100,8 @@ class Run:
                 arrays[f"{key}/{f}"] = a
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(path, **arrays)
+        with path.open("wb") as fh:   # a file object: numpy would add .npz to a name without it
+            np.savez_compressed(fh, **arrays)
         return path
 
     def to_csv(self, directory: str | Path) -> list[Path]:

@@ -24,7 +24,6 @@ from __future__ import annotations
 import datetime as _dt
 import functools
 import json
-import math
 import os
 import platform
 import subprocess
@@ -108,6 +107,10 @@ def new_log_path(case: str | None, logs_dir: str | Path = "logs") -> Path:
             if not path.exists():
                 raise
     raise InputError(f"log: no free file name beside {str(base)!r}")
+
+
+def _next_multiple(n: int, k: int) -> int:
+    return -(-n // k) * k
 
 
 def steps_per_sample(rate_hz: float, dt_s: float) -> int:
@@ -243,13 +246,9 @@ class FlightLogger:
 
     def segment_rows(self, n_rows: int) -> int:
         """Rows of the shared buffer: the whole run, or for a long run a
-        segment (fwuav_mj.sim.recorder.SEGMENT_ROWS at most) that is a whole
-        number of every sampling period, so that each segment samples at the
-        same phases as one buffer would."""
-        period = math.lcm(self.every, self.every_3d, self.strip_every)
-        if n_rows <= recording.SEGMENT_ROWS or period > recording.SEGMENT_ROWS:
-            return n_rows
-        return recording.SEGMENT_ROWS // period * period
+        segment of fwuav_mj.sim.recorder.SEGMENT_ROWS (samples are taken at
+        the run's row indices, so a segment may end anywhere)."""
+        return min(n_rows, recording.SEGMENT_ROWS)
 
     def segment_end(self, sim: Simulation) -> None:
         """The recorder is full: write its rows, wait until the writer has
@@ -287,12 +286,13 @@ class FlightLogger:
         it encodes them from the shared buffers."""
         if self.buffers is None:
             return
-        end = self.sim.recorder.count
-        start = self._next_row
+        rec = self.sim.recorder
+        end, start = rec.count, self._next_row
         if end <= start:
             return
-        first_num = -(-start // self.every) * self.every
-        first_tf = -(-start // self.every_3d) * self.every_3d
+        # The first row at or after start whose run index (first_row + row) is a sample.
+        first_num = _next_multiple(rec.first_row + start, self.every) - rec.first_row
+        first_tf = _next_multiple(rec.first_row + start, self.every_3d) - rec.first_row
         strips = (self._sent_strips, self._n_strips)
         # Marked sent first: an interrupt in the send must not send them twice.
         self._next_row, self._sent_strips = end, self._n_strips

@@ -39,6 +39,7 @@ class Integrator(StrEnum):
 # ~7600 /s, stable for dt < 2.8 / 7600 s.
 RK4_MAX_DT_S = 2.5e-4
 MAX_DT_S = 0.005
+MIN_DT_S = 1e-5            # 3600 s at 1e-5 s is 3.6e8 steps, over an hour of wall time; finer is no use
 MIN_STEPS_PER_CYCLE = 40   # fewer steps per flap cycle diverge (15 Hz at dt 4.9 ms, 20 Hz at 5 ms)
 MAX_FREQ_HZ = 20.0
 MAX_SPEED_MPS = 40.0
@@ -77,7 +78,7 @@ class FlightConfig:
                                     help="initial pitch theta0 (default: equal to alpha0, as the thesis)")
     tail_pitch_deg: float | None = _spec("deg", -45.0, 45.0, option="--tail-pitch", metavar="DEG", default=None,
                                          help="tail setting angle theta_ti (default: the vehicle file's)")
-    dt_s: float = _spec("s", 0.0, MAX_DT_S, low_open=True, option="--dt", metavar="S", default=1e-3,
+    dt_s: float = _spec("s", MIN_DT_S, MAX_DT_S, option="--dt", metavar="S", default=1e-3,
                         help=f"MuJoCo timestep (also at most 1/({MIN_STEPS_PER_CYCLE} f))")
     strips: int | None = _spec("", 4, 2000, integer=True, option="--strips", metavar="N", default=None,
                                help="strips per wing (default: the vehicle file's)")

@@ -21,8 +21,8 @@ def whole(tmp_path_factory):
 
 @pytest.fixture()
 def small_segments(monkeypatch):
-    """Segments of 1000 rows (850 when logged: a whole number of the 2-, 10-
-    and 17-step sampling periods) and a history of at most 500 rows."""
+    """Segments of 1000 rows (not a multiple of the logs' 2-, 10- and
+    17-step sampling periods) and a history of at most 500 rows."""
     monkeypatch.setattr(recorder, "SEGMENT_ROWS", 1000)
     monkeypatch.setattr(recorder, "HISTORY_ROWS", 500)
 
@@ -49,7 +49,7 @@ def test_segmented_run_flies_the_same_flight(whole, small_segments):
 
 
 def test_segmented_log_has_every_message_of_the_whole_one(whole, small_segments, tmp_path):
-    """Logged in 850-row segments (the writer syncs before a segment's rows
+    """Logged in 1000-row segments (the writer syncs before a segment's rows
     are reused), the log holds exactly the unsegmented log's samples: the same
     times and values on /state, /wings, /tail, /wings/strips and /tf."""
     _, ref_path = whole
