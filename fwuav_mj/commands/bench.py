@@ -28,6 +28,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="model to time")
     p.add_argument("--log", action="store_true",
                    help="also time the trim-3hz run with its MCAP log: logging_overhead_fraction (target <= 0.15)")
+    p.add_argument("--memory", action="store_true",
+                   help="also measure the peak memory of a 600 s flight against a 20 s one, each in its own "
+                        "process (memory_growth_ratio, target <= 1.5; about 20 s)")
     p.add_argument("--json", metavar="PATH", help="write the results as JSON")
 
 
@@ -61,6 +64,12 @@ def run(args: argparse.Namespace) -> int:
               f"logged {res['logged_run_wall_s']:.3f} s; target <= 0.15)")
         pairs = [b / a - 1.0 for a, b in zip(res["plain_runs_wall_s"], res["logged_runs_wall_s"])]
         print(f"  {len(pairs)} run pairs: logged / plain - 1 from {min(pairs):.3f} to {max(pairs):.3f}")
+    if args.memory:
+        from fwuav_mj.studies.bench import memory_growth
+        res.update(memory_growth())
+        print(f"memory_growth_ratio  {res['memory_growth_ratio']:8.2f}   (peak RSS {res['long_peak_rss_mib']:.0f} MiB "
+              f"for {res['long_flight_s']:g} s against {res['short_peak_rss_mib']:.0f} MiB for "
+              f"{res['short_flight_s']:g} s; target <= 1.5)")
     if args.json:
         write_json(args.json, res)
     return 0

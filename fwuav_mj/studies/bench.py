@@ -50,6 +50,35 @@ def _stepping_us(sim: Simulation, steps: int, repeats: int) -> tuple[float, floa
     return off, on
 
 
+# Peak resident memory of a flight in its own process, KiB (a fresh helper
+# process, so that RUSAGE_CHILDREN's maximum is this flight's alone).
+_PEAK_RSS = """
+import resource, subprocess, sys
+r = subprocess.run([sys.executable, "-m", "fwuav_mj.cli", "fly", *sys.argv[1:]], stdout=subprocess.DEVNULL)
+print(r.returncode, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+"""
+
+
+def peak_rss_mib(fly_args: list[str]) -> float:
+    """Peak resident memory of ``fwuav fly *fly_args`` in a process of its own, MiB."""
+    import subprocess
+    out = subprocess.run([sys.executable, "-c", _PEAK_RSS, *fly_args], capture_output=True, text=True, check=True)
+    rc, kib = out.stdout.split()
+    if int(rc) != 0:
+        raise BenchError(f"fwuav fly {' '.join(fly_args)} exited {rc}")
+    return int(kib) / 1024.0
+
+
+def memory_growth(short_s: float = 20.0, long_s: float = 600.0) -> dict:
+    """Peak memory of a long flight against a short one (flapping in place:
+    no gravity, no airspeed, so that it lasts). Long runs record in bounded
+    segments, so the ratio stays near 1 (target <= 1.5)."""
+    args = ["--no-gravity", "--speed", "0", "--no-log", "--quiet", "--duration"]
+    short, long_ = peak_rss_mib([*args, f"{short_s:g}"]), peak_rss_mib([*args, f"{long_s:g}"])
+    return dict(short_flight_s=short_s, long_flight_s=long_s, short_peak_rss_mib=short, long_peak_rss_mib=long_,
+                memory_growth_ratio=long_ / short)
+
+
 class BenchError(RuntimeError):
     """The benchmark's flight did not complete, so its times mean nothing."""
 
