@@ -17,6 +17,8 @@ import datetime as dt
 import importlib.metadata
 import json
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import mujoco
@@ -316,14 +318,17 @@ def test_log_rate_options(tmp_path):
 # ----------------------------------------------------------- 7. determinism
 
 def test_identical_runs_give_identical_payloads(tmp_path):
-    """two identical 1 s runs give byte-identical message
-    payloads and log times on /state, /wings, /wings/strips, /tail and /tf
-    (only the metadata's wall-clock times may differ)."""
+    """Two identical 1 s runs, one in this process and one in a fresh
+    process, give byte-identical message payloads and log times on /state,
+    /wings, /wings/strips, /tail and /tf (only the metadata's wall-clock
+    times may differ): results do not depend on the process."""
     logs = [tmp_path / "a.mcap", tmp_path / "b.mcap"]
-    for p in logs:
-        res = fwuav_mj.fly(case="trim-3hz", duration_s=1.0, log=p)
-        assert res.summary.status == "ok", res.summary.message
-        assert res.log_error is None, res.log_error
+    res = fwuav_mj.fly(case="trim-3hz", duration_s=1.0, log=logs[0])
+    assert res.summary.status == "ok" and res.log_error is None, res.summary.message
+    code = (f"import fwuav_mj; r = fwuav_mj.fly(case='trim-3hz', duration_s=1.0, log={str(logs[1])!r}); "
+            "assert r.summary.status == 'ok' and r.log_error is None")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=180)
+    assert r.returncode == 0, r.stderr
     a, b = (_raw_messages(p) for p in logs)
     for topic in ("/state", "/wings", "/wings/strips", "/tail", "/tf"):
         assert len(a[topic]) == len(b[topic]) > 0, topic
