@@ -84,10 +84,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ParameterError as exc:
         print(f"fwuav {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except OSError as exc:   # a file that could be opened but not written (a full disk): one line, not a trace
-        where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
-        print(f"fwuav {args.command}: error:{where} {exc.strerror or exc}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
         print(f"fwuav {args.command}: interrupted", file=sys.stderr)
         return 130
@@ -97,6 +93,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 141
+    except OSError as exc:   # a file that could be opened but not written (a full disk): one line, not a trace
+        where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
+        print(f"fwuav {args.command}: error:{where} {exc.strerror or exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

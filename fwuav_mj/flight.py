@@ -15,7 +15,7 @@ from fwuav_mj.errors import InputError
 from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.result import FlightResult
 from fwuav_mj.sim.simulation import Simulation
-from fwuav_mj.vehicle import Vehicle, load_vehicle
+from fwuav_mj.vehicle import Vehicle, default_vehicle_path, load_vehicle
 
 DEFAULT_CASE = "trim-3hz"
 
@@ -72,9 +72,10 @@ def fly(case: str = DEFAULT_CASE, vehicle: str | Path | Vehicle | None = None,
     it was, or if there was no log).
     """
     options = _log_options(log)
-    if options is not None and options.path is not None and not isinstance(vehicle, Vehicle) and vehicle is not None:
+    if options is not None and options.path is not None:
         from fwuav_mj.outputs import check_output_file
-        check_output_file(options.path, "log", inputs=[vehicle], overwrite=options.overwrite)
+        source = vehicle.path if isinstance(vehicle, Vehicle) else (vehicle or default_vehicle_path())
+        check_output_file(options.path, "log", inputs=[source], overwrite=options.overwrite)
     if options is not None:
         from fwuav_mj.logs.sink import prestart
         prestart()   # the writer process starts while the model is built

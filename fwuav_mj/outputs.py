@@ -70,6 +70,8 @@ def check_output_file(path: str | Path, option: str, inputs: Iterable = (), over
     it is (its folders are made when it is written), and, unless ``overwrite``,
     not there yet. Nothing is created."""
     p = _common(path, option, inputs)
+    if str(path).endswith(("/", os.sep)):
+        raise InputError(f"{option}: {str(path)!r} names a directory, not a file")
     if p.exists():
         if p.is_dir():
             raise InputError(f"{option}: {str(p)!r} is a directory, not a file")
@@ -93,10 +95,13 @@ def check_output_dir(path: str | Path, option: str, inputs: Iterable = ()) -> Pa
     return p
 
 
-def create_exclusive(path: str | Path, option: str, overwrite: bool = False) -> Path:
+def create_exclusive(path: str | Path, option: str, overwrite: bool = False, inputs: Iterable = ()) -> Path:
     """Create the file at ``path`` now (O_EXCL unless ``overwrite``), so that
-    two runs can never write one file; InputError if it exists or cannot be made."""
-    p = check_output_file(path, option, overwrite=overwrite)
+    two runs can never write one file; InputError if it exists, is one of
+    ``inputs`` or cannot be made."""
+    if str(path).endswith(("/", os.sep)):
+        raise InputError(f"{option}: {str(path)!r} names a directory, not a file")
+    p = check_output_file(path, option, inputs=inputs, overwrite=overwrite)
     try:
         p.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

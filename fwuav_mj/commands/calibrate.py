@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from fwuav_mj.commands.common import bounded, write_json
+from fwuav_mj.commands.common import bounded, vehicle_input, write_json
 
 HELP = "calibrate the estimated parameters on the thesis' 3 Hz trim (writes the vehicle file with --write)"
 DESCRIPTION = """\
@@ -30,13 +30,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from fwuav_mj.outputs import check_output_file
     from fwuav_mj.studies.calibration import TOLERANCES, calibrate
-    from fwuav_mj.vehicle import default_vehicle_path, load_vehicle
+    from fwuav_mj.vehicle import load_vehicle
     from fwuav_mj.vehicle.writer import write_calibrated
 
     if args.json:
-        check_output_file(args.json, "--json", [args.vehicle or default_vehicle_path()])
+        check_output_file(args.json, "--json", [vehicle_input(args)])
 
-    path = args.vehicle or default_vehicle_path()
+    path = vehicle_input(args)
     vehicle = load_vehicle(path)
     res = calibrate(vehicle, args.max_flights, log=(lambda *a: None) if args.quiet else print)
     print(f"\n{'parameter':<28} {'estimate':>10} {'calibrated':>11}  bounds")

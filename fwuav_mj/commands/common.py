@@ -25,6 +25,13 @@ def bounded(name: str, low: float, high: float, unit: str = "", low_open: bool =
     return parse
 
 
+def vehicle_input(args: argparse.Namespace) -> Path:
+    """The vehicle file a command reads (--vehicle, or the shipped one): an
+    input that no output may be."""
+    from fwuav_mj.vehicle import default_vehicle_path
+    return Path(args.vehicle) if getattr(args, "vehicle", None) else default_vehicle_path()
+
+
 def write_json(path: str | Path, data: object) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

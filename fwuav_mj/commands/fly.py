@@ -5,7 +5,7 @@ import argparse
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
-from fwuav_mj.commands.common import bounded, config_option, config_overrides, field_default, write_json
+from fwuav_mj.commands.common import bounded, config_option, config_overrides, field_default, vehicle_input, write_json
 
 if TYPE_CHECKING:
     from fwuav_mj.sim.result import FlightSummary
@@ -141,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.no_log and args.log is not None:
         raise InputError("--log: cannot be given with --no-log (choose one)")
-    inputs = [args.vehicle] if args.vehicle else []
+    inputs = [vehicle_input(args)]
     if args.summary_json:   # checked now, not after the flight
         check_output_file(args.summary_json, "--summary-json", inputs + ([args.log] if args.log else []))
     log = None

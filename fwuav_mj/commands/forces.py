@@ -5,7 +5,7 @@ import argparse
 
 import numpy as np
 
-from fwuav_mj.commands.common import bounded, config_option, write_json
+from fwuav_mj.commands.common import bounded, config_option, vehicle_input, write_json
 
 HELP = "wing forces over flap cycles at fixed airspeed, AoA and frequency (thesis 3.4)"
 DESCRIPTION = """\
@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     from fwuav_mj.vehicle import load_vehicle
     from fwuav_mj.vehicle.aero_model import wing_pair
 
-    check_outputs([args.vehicle], files={"--json": args.json}, dirs={"--out": args.out})
+    check_outputs([vehicle_input(args)], files={"--json": args.json}, dirs={"--out": args.out})
 
     vehicle = load_vehicle(args.vehicle)
     case = vehicle.cases.get("forces")

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from fwuav_mj.commands.common import config_option, write_json
+from fwuav_mj.commands.common import config_option, vehicle_input, write_json
 
 HELP = "multibody vs rigid-body inertia: inertia and CG over a flap cycle, and the case flown both ways"
 DESCRIPTION = """\
@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     from fwuav_mj.studies.inertia import fly_both, inertia_over_cycle, plots
     from fwuav_mj.vehicle import load_vehicle
 
-    check_outputs([args.vehicle], files={"--json": args.json}, dirs={"--out": args.out})
+    check_outputs([vehicle_input(args)], files={"--json": args.json}, dirs={"--out": args.out})
 
     vehicle = load_vehicle(args.vehicle)
     cfg = FlightConfig.from_case(vehicle, args.case)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import os
 
-from fwuav_mj.commands.common import bounded, config_option
+from fwuav_mj.commands.common import bounded, config_option, vehicle_input
 
 HELP = "trim sweep over flap frequency (tail setting, initial speed): CSV table and trim-map PNG"
 DESCRIPTION = """\
@@ -40,8 +40,8 @@ def run(args: argparse.Namespace) -> int:
     from fwuav_mj.outputs import check_output_file
     from fwuav_mj.studies.sweep import run_sweep, sweep_points, trim_map, write_csv
 
-    check_output_file(args.csv, "--csv", [args.vehicle] if args.vehicle else [])
-    check_output_file(args.plot or Path(args.csv).with_suffix(".png"), "--plot", [args.vehicle, args.csv])
+    check_output_file(args.csv, "--csv", [vehicle_input(args)])
+    check_output_file(args.plot or Path(args.csv).with_suffix(".png"), "--plot", [vehicle_input(args), args.csv])
     points = sweep_points(args.freqs, args.tail_pitch or [None], args.speed or [None])
     bar = None
     if not args.quiet and sys.stderr.isatty():

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from fwuav_mj.commands.common import config_option, write_json
+from fwuav_mj.commands.common import config_option, vehicle_input, write_json
 
 HELP = "periodic trim (shooting over one flap cycle) and Floquet multipliers"
 DESCRIPTION = """\
@@ -41,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
     from fwuav_mj.vehicle import load_vehicle
 
     if args.json:
-        check_output_file(args.json, "--json", [args.vehicle] if args.vehicle else [])
+        check_output_file(args.json, "--json", [vehicle_input(args)])
 
     vehicle = load_vehicle(args.vehicle)
     x0 = None

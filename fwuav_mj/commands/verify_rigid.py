@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from fwuav_mj.commands.common import bounded, config_option, write_json
+from fwuav_mj.commands.common import bounded, config_option, vehicle_input, write_json
 
 HELP = "check the MuJoCo rigid model against an independent numpy RK4 of thesis eqs 4.1, 4.2, 4.8, 4.12"
 DESCRIPTION = """\
@@ -31,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
     from fwuav_mj.vehicle import load_vehicle
 
     if args.json:
-        check_output_file(args.json, "--json", [args.vehicle] if args.vehicle else [])
+        check_output_file(args.json, "--json", [vehicle_input(args)])
 
     res = verify_rigid(load_vehicle(args.vehicle), args.case, args.duration, args.dt)
     print(f"{args.case}, {args.duration:g} s at dt {args.dt:g} s, both RK4")

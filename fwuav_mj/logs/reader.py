@@ -143,8 +143,10 @@ def read_records(path: str | Path, skip_damaged: bool = False) -> Iterator[McapR
     path = Path(path)
     if path.is_dir():
         raise InputError(f"log: {str(path)!r} is a directory, not a log file")
-    if not path.is_file():
+    if not path.exists():
         raise InputError(f"log: no such file {str(path)!r}")
+    if not path.is_file():
+        raise InputError(f"log: {str(path)!r} is not a regular file")
     size = path.stat().st_size
     if size == 0:
         raise InputError(f"log {path.name}: the file is empty")
@@ -282,6 +284,9 @@ def recover(src: str | Path, dst: str | Path) -> dict:
     had_end = False
     records = list(read_records(src, skip_damaged=True))
     if not any(isinstance(r, Metadata) and r.name == "run_start" for r in records):
+        end = next((r[1] for r in records if isinstance(r, tuple) and r[0] == "end"), None)
+        if end is not None and not any(isinstance(r, Channel) for r in records):
+            raise InputError(f"log {src.name}: truncated before its start metadata ({end})")
         raise InputError(f"log {src.name}: not an fwuav-mj log (no run_start metadata)")
     damaged = [r[1] for r in records if isinstance(r, tuple) and r[0] == "damaged"]
     dst.parent.mkdir(parents=True, exist_ok=True)

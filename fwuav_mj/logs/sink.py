@@ -304,10 +304,10 @@ class ProcessSink:
         self._w = shared()
         if self._w.busy:
             raise RuntimeError("another log is being written in this process")
-        self._w.busy = True
         self.path = str(path)
         self.closed = False
         self._w.send("open", self.path, library, schemas, flush_s, context)
+        self._w.busy = True   # only once the file is open: finish() clears it
 
     def attach_buffers(self, buffers: RunBuffers) -> None:
         self._w.send("attach_buffers", buffers.spec, fd=buffers.fd)
@@ -338,8 +338,10 @@ class ProcessSink:
         try:
             w.send("sync")
             w.wait_finished(timeout_s, ack=b"S")
-        except Exception as exc:
+        except BaseException as exc:   # also a second Ctrl-C: its unread ack would confuse finish()
             w.stop(exc)
+            if not isinstance(exc, Exception):
+                raise
 
     def finish(self, timeout_s: float = 300.0) -> None:
         """End the file and wait for the writer. Raises LogWriteError if the

@@ -136,7 +136,7 @@ class FlightLogger:
         # The file is created here, exclusively unless overwrite: a path that
         # cannot be written, or a log that exists, is refused before the run.
         self.path = (new_log_path(sim.config.case) if path is None
-                     else create_exclusive(path, "log", overwrite=overwrite))
+                     else create_exclusive(path, "log", overwrite=overwrite, inputs=[sim.vehicle.path]))
         dt = sim.config.dt_s
         self.every = steps_per_sample(rate_hz, dt)
         self.strip_every = steps_per_sample(strip_rate_hz, dt)
@@ -148,9 +148,20 @@ class FlightLogger:
                     for topic, cls in FOXGLOVE_TOPICS.items()]
         sink_cls = ProcessSink if background and ProcessSink.supported() else McapSink
         self.context = LogContext.from_sim(sim)
-        self.sink = sink_cls(str(self.path), LIBRARY, schemas, flush_s, self.context)
-        self._write_start_metadata(extra_config or {})
-        self._write_scene()
+        self.sink = None
+        try:
+            self.sink = sink_cls(str(self.path), LIBRARY, schemas, flush_s, self.context)
+            self._write_start_metadata(extra_config or {})
+            self._write_scene()
+        except BaseException:
+            # Nothing was logged: end the writer's file and remove the one made here.
+            if self.sink is not None:
+                try:
+                    self.sink.finish()
+                except Exception:
+                    pass
+            self.path.unlink(missing_ok=True)
+            raise
         self.buffers: RunBuffers | None = None   # made when the run starts (recorder_rows)
         self._n_strips = 0      # samples taken
         self._sent_strips = 0   # samples handed to the sink

@@ -16,7 +16,7 @@ from typing import Any
 
 from aero.errors import check_range
 from fwuav_mj.errors import InputError
-from fwuav_mj.vehicle import Vehicle
+from fwuav_mj.vehicle import Vehicle, limits
 
 
 class Inertia(StrEnum):
@@ -41,8 +41,6 @@ RK4_MAX_DT_S = 2.5e-4
 MAX_DT_S = 0.005
 MIN_DT_S = 1e-5            # 3600 s at 1e-5 s is 3.6e8 steps, over an hour of wall time; finer is no use
 MIN_STEPS_PER_CYCLE = 40   # fewer steps per flap cycle diverge (15 Hz at dt 4.9 ms, 20 Hz at 5 ms)
-MAX_FREQ_HZ = 20.0
-MAX_SPEED_MPS = 40.0
 
 
 def _spec(unit: str = "", low: float | None = None, high: float | None = None, *, option: str | None = None,
@@ -64,17 +62,16 @@ class FlightConfig:
     hold_altitude_m: altitude held through the tail (fwuav_mj.sim.control).
     """
     case: str | None = _spec(help="the vehicle file's case this run starts from")
-    # The ranges are what the simulator flies: 20 Hz, 40 m/s and dt 5 ms still fly the
-    # cases; 40 Hz, dt 7 ms and 100 m/s (over the divergence limits) do not.
-    freq_hz: float = _spec("Hz", 0.0, MAX_FREQ_HZ, low_open=True, option="--freq", metavar="HZ",
+    # The ranges are what the simulator flies (fwuav_mj.vehicle.limits).
+    freq_hz: float = _spec("Hz", *limits.FREQ_HZ, low_open=True, option="--freq", metavar="HZ",
                            help="flapping frequency")
-    speed_mps: float = _spec("m/s", 0.0, MAX_SPEED_MPS, option="--speed", metavar="MPS", help="initial airspeed V0")
-    aoa_deg: float = _spec("deg", -90.0, 90.0, option="--aoa", metavar="DEG",
+    speed_mps: float = _spec("m/s", *limits.SPEED_MPS, option="--speed", metavar="MPS", help="initial airspeed V0")
+    aoa_deg: float = _spec("deg", *limits.ANGLE_DEG, option="--aoa", metavar="DEG",
                            help="initial angle of attack alpha0")
-    duration_s: float = _spec("s", 0.0, 3600.0, low_open=True, option="--duration", metavar="S",
+    duration_s: float = _spec("s", *limits.DURATION_S, low_open=True, option="--duration", metavar="S",
                               help="simulated time")
     with_tail: bool = _spec(option="--no-tail", help="fly without the tail", default=True)
-    pitch_deg: float | None = _spec("deg", -90.0, 90.0, option="--pitch", metavar="DEG", default=None,
+    pitch_deg: float | None = _spec("deg", *limits.ANGLE_DEG, option="--pitch", metavar="DEG", default=None,
                                     help="initial pitch theta0 (default: equal to alpha0, as the thesis)")
     tail_pitch_deg: float | None = _spec("deg", -45.0, 45.0, option="--tail-pitch", metavar="DEG", default=None,
                                          help="tail setting angle theta_ti (default: the vehicle file's)")

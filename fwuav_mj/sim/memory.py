@@ -52,12 +52,14 @@ def budget_bytes(budget_gib: float | None = None) -> int:
     return int(DEFAULT_BUDGET_FRACTION * available_bytes())
 
 
-def run_bytes(n_rows: int, strip_samples: int = 0, n_stations: int = 0) -> int:
+def run_bytes(n_rows: int, strip_samples: int = 0, n_stations: int = 0, window_rows: int = 0) -> int:
     """Estimated memory of a run of ``n_rows`` recorded steps and
     ``strip_samples`` logged strip samples of ``n_stations`` stations, bytes.
     A long run records in segments (fwuav_mj.sim.recorder.SEGMENT_ROWS) and
-    keeps a bounded history, so this stops growing with the run's length."""
-    kept_rows = min(n_rows, 2 * SEGMENT_ROWS + HISTORY_ROWS)   # segment, the result's copy of it, the past
+    keeps a bounded history plus the summary's window of ``window_rows``
+    rows, so this stops growing with the run's length."""
+    # the segment and the result's copy of it, the sparse past, the window's ring and its copy
+    kept_rows = min(n_rows, 2 * SEGMENT_ROWS + HISTORY_ROWS + 2 * window_rows)
     kept_samples = min(strip_samples, SEGMENT_ROWS)
     return kept_rows * BYTES_PER_ROW + kept_samples * (4 * n_stations + 1) * 8
 
@@ -75,5 +77,5 @@ def check_run_memory(needed_bytes: int, budget: int | None = None) -> None:
     if needed_bytes > budget:
         raise InputError(
             f"memory: this run would need about {_size(needed_bytes)}, more than its budget of {_size(budget)} "
-            f"(set by --duration and --dt, and --strip-rate when logging); fly shorter, with a larger --dt, "
+            f"(set by --duration, --dt and --freq, and --strip-rate when logging); fly shorter, with a larger --dt, "
             f"or raise the budget with --memory-budget GIB")

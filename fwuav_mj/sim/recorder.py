@@ -1,4 +1,4 @@
-"""Per-step recording of a run into one preallocated array.
+"""Per-step recording of a run into a preallocated array (in segments for a long run).
 
 Channels are named column ranges; a numba function writes a whole row per
 step in one call, so recording costs about a microsecond a step.
@@ -106,27 +106,49 @@ class Recorder:
 
 class History:
     """What a long run's result keeps of its earlier segments: their last
-    ``tail_rows`` rows in full (the summary's window) and every
-    ``keep_every``-th row (absolute row index % keep_every == 0) before them."""
+    ``tail_rows`` rows in full (the summary's window), in a ring of that many
+    rows, and every ``keep_every``-th row (absolute row index % keep_every ==
+    0) of those before. Each segment's rows are copied once."""
 
     def __init__(self, n_rows: int, tail_rows: int) -> None:
         self.keep_every = max(1, -(-n_rows // HISTORY_ROWS))
-        self.tail_rows = tail_rows
         self.sparse: list[np.ndarray] = []
-        self.recent = np.zeros((0, WIDTH))
-        self.recent_first = 0     # the run's row index of recent[0]
+        self.ring = np.zeros((max(1, tail_rows), WIDTH))
+        self.filled = 0          # rows in the ring
+        self.start = 0           # ring index of its oldest row
+        self.first = 0           # the run's row index of its oldest row
+
+    def _evict(self, rows: np.ndarray, first: int) -> None:
+        """Rows leaving the window (run index of rows[0] = first) go to the sparse past."""
+        offset = -(-first // self.keep_every) * self.keep_every - first
+        if offset < rows.shape[0]:
+            self.sparse.append(rows[offset::self.keep_every].copy())
+
+    def _ordered(self, n: int) -> np.ndarray:
+        """The ring's oldest n rows, in order (a copy only where it wraps)."""
+        idx = (self.start + np.arange(n)) % self.ring.shape[0]
+        return self.ring[idx]
 
     def take(self, rec: Recorder) -> None:
         """Keep what the result needs of the recorder's full segment (before it starts over)."""
-        rows = np.concatenate([self.recent, rec.data[:rec.count]])
-        excess = rows.shape[0] - self.tail_rows
-        if excess > 0:
-            start = -(-self.recent_first // self.keep_every) * self.keep_every - self.recent_first
-            self.sparse.append(rows[start:excess:self.keep_every].copy())
-            rows = rows[excess:]
-            self.recent_first += excess
-        self.recent = rows.copy()
+        size = self.ring.shape[0]
+        rows = rec.data[:rec.count]
+        m = rows.shape[0]
+        out_of_ring = min(self.filled, max(0, self.filled + m - size))
+        if out_of_ring:
+            self._evict(self._ordered(out_of_ring), self.first)
+            self.start = (self.start + out_of_ring) % size
+            self.filled -= out_of_ring
+            self.first += out_of_ring
+        if m > size:               # a segment longer than the window: its head leaves at once
+            self._evict(rows[:m - size], rec.first_row)
+            rows = rows[m - size:]
+            self.first = rec.first_row + m - size
+        elif self.filled == 0:
+            self.first = rec.first_row
+        self.ring[(self.start + self.filled + np.arange(rows.shape[0])) % size] = rows
+        self.filled += rows.shape[0]
 
     def rows(self) -> np.ndarray:
         """The kept rows in order (the current segment's are not among them)."""
-        return np.concatenate([*self.sparse, self.recent])
+        return np.concatenate([*self.sparse, self._ordered(self.filled)])

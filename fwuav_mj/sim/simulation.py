@@ -16,7 +16,6 @@ import threading
 import time as _time
 from collections.abc import Sequence
 from types import FrameType
-from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -36,9 +35,6 @@ from fwuav_mj.sim.recorder import History, Recorder
 from fwuav_mj.sim.result import STATUS_DIVERGED, STATUS_GROUND, STATUS_INTERRUPTED, STATUS_OK, FlightResult
 from fwuav_mj.vehicle import Vehicle
 from fwuav_mj.vehicle.aero_model import wing_pair
-
-if TYPE_CHECKING:
-    pass
 
 __all__ = ["STATUS_DIVERGED", "STATUS_GROUND", "STATUS_INTERRUPTED", "STATUS_OK", "EveryStep", "Simulation",
            "StepObserver"]
@@ -316,7 +312,8 @@ class Simulation:
     def check_memory(self, extra_bytes: int = 0, duration_s: float | None = None) -> None:
         """InputError if a run of duration_s (plus extra_bytes, a logger's)
         would exceed the memory budget (fwuav_mj.sim.memory)."""
-        check_run_memory(run_bytes(self.steps(duration_s) + 1) + extra_bytes, self.memory_budget_bytes)
+        needed = run_bytes(self.steps(duration_s) + 1, window_rows=self._window_rows())
+        check_run_memory(needed + extra_bytes, self.memory_budget_bytes)
 
     def _fly(self, progress: bool | None, observer: StepObserver | None, duration_s: float) -> FlightResult:
         d, c, ix = self.data, self.config, self.index

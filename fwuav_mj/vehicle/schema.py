@@ -17,6 +17,7 @@ from typing import Any
 
 from aero.errors import ParameterError, check_range
 from fwuav_mj.errors import InputError
+from fwuav_mj.vehicle import limits
 
 INF = math.inf
 
@@ -122,13 +123,13 @@ class Actuators:
 @dataclass(frozen=True)
 class Case:
     """A flight case: inputs and, where the thesis gives them, its results."""
-    freq_hz: float = _p("Hz", 0.0, 20.0, low_open=True)     # what the simulator flies (fwuav_mj.sim.config)
-    speed_mps: float = _p("m/s", 0.0, 40.0)
-    aoa_deg: float = _p("deg", -90.0, 90.0)
-    duration_s: float = _p("s", 0.0, 3600.0, low_open=True)
+    freq_hz: float = _p("Hz", *limits.FREQ_HZ, low_open=True)
+    speed_mps: float = _p("m/s", *limits.SPEED_MPS)
+    aoa_deg: float = _p("deg", *limits.ANGLE_DEG)
+    duration_s: float = _p("s", *limits.DURATION_S, low_open=True)
     tail: bool = _p("", kind=bool)
     # Optional entries (None when the file does not give them).
-    pitch_deg: float | None = _p("deg", -90.0, 90.0)
+    pitch_deg: float | None = _p("deg", *limits.ANGLE_DEG)
     expected: str | None = _p("", kind=str)
     thesis_airspeed_mps: float | None = _p("m/s", 0.0, 100.0)
     thesis_pitch_deg: float | None = _p("deg", -90.0, 90.0)

@@ -533,3 +533,28 @@ def test_workspace_files_are_what_the_rows_need(workspace_files):
     assert unknown.replace('bogus_key = { value = 1.0, unit = "1", source = "estimate: x" }\n', "") \
         == workspace_files["v.toml"].decode()
     assert "[wing]\nbogus_key" in unknown
+
+
+SHIPPED_VEHICLE = Path(__file__).resolve().parents[2] / "models" / "cleo11" / "cleo11.toml"
+
+
+@pytest.mark.parametrize("args", [
+    ("fly", "--duration", "0.1", "--no-log", "--summary-json", "{v}"),
+    ("fly", "--duration", "0.1", "--log", "{v}", "--force"),
+    ("trim", "--freq", "3", "--json", "{v}"),
+    ("bench", "--steps", "100", "--json", "{v}"),
+    ("verify-rigid", "--duration", "0.1", "--json", "{v}"),
+    ("sweep", "--freqs", "3", "--csv", "{v}"),
+    ("forces", "--no-plots", "--json", "{v}"),
+    ("inertia", "--json", "{v}"),
+], ids=lambda a: "-".join(a[:1] + tuple(x for x in a if x.startswith("--") and x != "--force")))
+def test_the_shipped_vehicle_file_is_never_an_output(args, tmp_path):
+    """Without --vehicle, a command still reads the shipped vehicle file, so
+    it may not write over it: exit 2, one line naming the option, and
+    models/cleo11/cleo11.toml byte-identical."""
+    before = SHIPPED_VEHICLE.read_bytes()
+    cmd = [sys.executable, "-m", "fwuav_mj.cli", *(a.format(v=SHIPPED_VEHICLE) for a in args)]
+    r = subprocess.run(cmd, cwd=tmp_path, env=cli_env(), capture_output=True, text=True, timeout=ROW_TIMEOUT_S)
+    assert SHIPPED_VEHICLE.read_bytes() == before
+    assert r.returncode == 2, r.stderr
+    assert "also an input" in r.stderr and "Traceback" not in r.stderr and len(r.stderr.splitlines()) == 1

@@ -73,3 +73,27 @@ def test_memory_estimate_stops_growing_with_the_run():
     assert run_bytes(n_1h) == run_bytes(2 * recorder.SEGMENT_ROWS + recorder.HISTORY_ROWS)
     assert run_bytes(n_1h) < 1024 ** 3
     assert run_bytes(20_001) < run_bytes(n_1h)
+
+
+@pytest.mark.parametrize("n_rows,segment,tail,history", [(3001, 1000, 1668, 500), (10_000, 300, 1000, 700),
+                                                         (10_000, 2500, 400, 900), (5000, 1000, 1000, 5000)])
+def test_history_keeps_the_window_and_every_kth_row_before(n_rows, segment, tail, history, monkeypatch):
+    """Rows numbered by their run index, recorded in segments: the kept rows
+    are the last `tail` rows before the current segment in full and, before
+    them, exactly the rows whose index is a multiple of k = ceil(n / history),
+    whether the window is shorter or longer than a segment (the ring wraps)."""
+    monkeypatch.setattr(recorder, "HISTORY_ROWS", history)
+    hist = recorder.History(n_rows, tail)
+    rec = recorder.Recorder(segment)
+    for i in range(n_rows):
+        if rec.full:
+            hist.take(rec)
+            rec.next_segment()
+        rec.data[rec.count, 0] = i
+        rec.count += 1
+    kept = np.concatenate([hist.rows()[:, 0], rec.data[:rec.count, 0]]).astype(int)
+    spilled = rec.first_row
+    k = -(-n_rows // history)
+    window_start = max(0, spilled - tail)
+    expected = np.concatenate([np.arange(0, window_start, k), np.arange(window_start, n_rows)])
+    np.testing.assert_array_equal(kept, expected)
