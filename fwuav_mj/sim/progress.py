@@ -10,16 +10,17 @@ from fwuav_mj.sim import kernel
 
 class FlightProgress:
     """A tqdm bar of simulated seconds with the real-time factor, updated
-    every ``every`` steps; does nothing when disabled (not a terminal)."""
+    every ``every`` steps, when enabled (None: when stderr is a terminal);
+    the compile note unless progress is off (False)."""
 
     def __init__(self, duration_s: float, dt_s: float, label: str, enabled: bool | None, every: int = 200):
         self.enabled = sys.stderr.isatty() if enabled is None else enabled
         self.bar = None
         self.dt_s, self.every = dt_s, every
+        if enabled is not False and kernel.needs_compiling():   # also when stderr is not a terminal
+            print("compiling the aerodynamics kernel (first run only, about 10 s)...", file=sys.stderr, flush=True)
         if not self.enabled:
             return
-        if kernel.needs_compiling():
-            print("compiling the aerodynamics kernel (first run only, about 10 s)...", file=sys.stderr, flush=True)
         from tqdm import tqdm
         self.bar = tqdm(total=round(duration_s, 6), desc=label, unit="s", leave=False, file=sys.stderr,
                         bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s simulated "
