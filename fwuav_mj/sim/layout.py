@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fwuav_mj.vehicle.limits import MAX_FLAP_HARMONICS
+
 # -- the float parameter vector ``prm`` (static block "prm") -------------------
 P_RHO, P_CD0, P_OMEGA, P_TOP, P_BOT, P_BLEND = 0, 1, 2, 3, 4, 5
 P_TAIL_AC_X, P_TAIL_AREA, P_TAIL_CL0, P_TAIL_CLA, P_TAIL_AV = 6, 7, 8, 9, 10
@@ -35,7 +37,7 @@ P_AXIS = 27               # hinge axes in the fuselage frame (left 3, right 3)
 P_AERO = 33               # 0: no aerodynamic loads (strips, added mass, tail, fuselage)
 P_EQ517_IYY = 34          # eq 5.17 on: the I_yy added to the rigid body (else 0)
 P_FOURIER = 35            # a0, a1..an, b1..bn follow
-MAX_HARMONICS = 8
+MAX_HARMONICS = MAX_FLAP_HARMONICS
 N_PRM = P_FOURIER + 1 + 2 * MAX_HARMONICS
 
 # -- static station rows ``stat`` (N_STAT, 2N) -------------------------------

@@ -134,6 +134,10 @@ def _build(path: Path, raw: dict) -> Vehicle:
         raise InputError("cases: expected a table of [cases.<name>] tables")
     for case_name, case_raw in raw_cases.items():
         cases[case_name] = _parse_section(f"cases.{case_name}", case_raw, Case, params, CASE_OPTIONAL)
+    k = sections["kinematics"]
+    if len(k.fourier_a_rad) != len(k.fourier_b_rad) + 1:
+        raise InputError(f"kinematics.fourier_b_rad: needs one entry fewer than fourier_a_rad (a0 has no sine "
+                         f"term), got {len(k.fourier_b_rad)} and {len(k.fourier_a_rad)}")
     tw = sections["twist"]
     if tw.source not in ("prescribed", "table"):
         raise InputError(f"twist.source: must be 'prescribed' or 'table', got {tw.source!r}")

@@ -12,3 +12,7 @@ FREQ_HZ = (0.0, 20.0)
 SPEED_MPS = (0.0, 40.0)
 ANGLE_DEG = (-90.0, 90.0)       # initial AoA and pitch
 DURATION_S = (0.0, 3600.0)
+
+# Harmonics of the eq 3.1 flap law a vehicle file may give (the kernel's
+# parameter vector has room for this many).
+MAX_FLAP_HARMONICS = 8

@@ -22,9 +22,10 @@ from fwuav_mj.vehicle import limits
 INF = math.inf
 
 
-def _p(unit: str, low: float = -INF, high: float = INF, kind: type = float, length: int | None = None,
-       low_open: bool = False) -> Any:
-    """Schema entry for one parameter: unit, physical range, type."""
+def _p(unit: str, low: float = -INF, high: float = INF, kind: type = float,
+       length: int | tuple[int, int] | None = None, low_open: bool = False) -> Any:
+    """Schema entry for one parameter: unit, physical range, type; a list's
+    length, exact or (fewest, most)."""
     return field(metadata=dict(unit=unit, low=low, high=high, kind=kind,
                                length=length, low_open=low_open))
 
@@ -37,8 +38,9 @@ class Environment:
 
 @dataclass(frozen=True)
 class Kinematics:
-    fourier_a_rad: tuple = _p("rad", -1.5, 1.5, length=4)
-    fourier_b_rad: tuple = _p("rad", -1.5, 1.5, length=3)
+    # eq 3.1 with 1 ... MAX_FLAP_HARMONICS harmonics: a0 ... an and b1 ... bn
+    fourier_a_rad: tuple = _p("rad", -1.5, 1.5, length=(2, limits.MAX_FLAP_HARMONICS + 1))
+    fourier_b_rad: tuple = _p("rad", -1.5, 1.5, length=(1, limits.MAX_FLAP_HARMONICS))
 
 
 @dataclass(frozen=True)
@@ -221,8 +223,10 @@ def check_value(name: str, value: object, meta: dict) -> bool | str | int | floa
             raise InputError(f"{name}: expected a string, got {value!r}")
         return value
     if length is not None:
-        if not isinstance(value, list) or len(value) != length:
-            raise InputError(f"{name}: expected a list of {length} numbers, got {value!r}")
+        fewest, most = length if isinstance(length, tuple) else (length, length)
+        if not isinstance(value, list) or not fewest <= len(value) <= most:
+            count = f"{fewest}" if fewest == most else f"{fewest} to {most}"
+            raise InputError(f"{name}: expected a list of {count} numbers, got {value!r}")
         return tuple(_check_number(f"{name}[{i}]", v, meta) for i, v in enumerate(value))
     if kind is int:
         if isinstance(value, bool) or not isinstance(value, int):
