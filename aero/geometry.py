@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aero.errors import check_range
+from aero.errors import ParameterError, check_range
 
 
 @dataclass(frozen=True)
@@ -100,3 +100,33 @@ class ChordLaw:
         y = self.A * np.cos(theta_mid)
         return StripGeometry(edges_m=edges, y_m=y, width_m=np.diff(edges),
                              chord_m=self.chord_of_y(y), semi_span_m=self.A)
+
+
+class TableChordLaw(ChordLaw):
+    """A wing given by a table of chord against span, y_m (K,) from 0 (the
+    root) to the tip, strictly increasing, and chord_m (K,) > 0, m.
+
+    Sections are cosine-spaced like eq 3.3 (its form with A the table's last
+    y, B = pi / (2 M), C = -B), so that the strips are the lifting line's
+    Glauert stations as for the thesis wing; the chord is interpolated
+    linearly in y. The quarter-chord line is straight (no sweep).
+    """
+
+    def __init__(self, y_m: Sequence[float] | np.ndarray, chord_m: Sequence[float] | np.ndarray,
+                 fit_strip_count: int = 50):
+        y, c = np.asarray(y_m, dtype=float), np.asarray(chord_m, dtype=float)
+        if y.ndim != 1 or y.shape != c.shape or y.size < 2:
+            raise ParameterError("planform table: needs at least two (y, chord) rows")
+        if y[0] != 0.0 or not np.all(np.diff(y) > 0.0):
+            raise ParameterError("planform table: y must start at 0 (the root) and increase strictly")
+        if not (np.all(np.isfinite(c)) and np.all(c > 0.0)):
+            raise ParameterError("planform table: every chord must be a positive number")
+        b = np.pi / (2.0 * int(fit_strip_count))
+        super().__init__(float(y[-1]), b, -b, [0.0], fit_strip_count)
+        self.table_y_m, self.table_chord_m = y, c
+
+    def chord_of_section(self, s: float | np.ndarray) -> float | np.ndarray:
+        return self.chord_of_y(self.y_of_section(s))
+
+    def chord_of_y(self, y_m: float | np.ndarray) -> float | np.ndarray:
+        return np.interp(np.asarray(y_m, dtype=float), self.table_y_m, self.table_chord_m)

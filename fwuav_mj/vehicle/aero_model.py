@@ -9,16 +9,21 @@ from pathlib import Path
 
 import numpy as np
 
-from aero.geometry import ChordLaw
+from aero.geometry import ChordLaw, TableChordLaw
 from aero.kinematics import FlapKinematics
 from aero.twist import TwistTable, prescribed_twist, read_twist_csv
 from aero.wing import WingPair
+from fwuav_mj.vehicle.planform import read_planform_csv
 from fwuav_mj.vehicle.schema import Vehicle
 
 
 def chord_law(vehicle: Vehicle) -> ChordLaw:
-    """Eqs 3.3 and 3.4 of the vehicle's wing."""
+    """The vehicle's wing planform: eqs 3.3 and 3.4, or its planform table."""
     w = vehicle.wing
+    if w.planform_csv:
+        path = Path(w.planform_csv)
+        y, chord = read_planform_csv(path if path.is_absolute() else Path(vehicle.path).parent / path)
+        return TableChordLaw(y, chord, w.fit_strip_count)
     return ChordLaw(w.span_fit_A_m, w.span_fit_B, w.span_fit_C, w.chord_poly_m, w.fit_strip_count)
 
 

@@ -50,6 +50,7 @@ class Wing:
     span_fit_C: float = _p("rad", -1.0, 1.0)
     fit_strip_count: int = _p("1", 1, 10000, kind=int)
     chord_poly_m: tuple = _p("m", -INF, INF, length=6)
+    planform_csv: str = _p("", kind=str)    # "" : the fits above; else a (y_m, chord_m) table
     strips_per_wing: int = _p("1", 4, 2000, kind=int)
     mass_kg: float = _p("kg", 0.0, 1.0, low_open=True)
     cg_from_hinge_m: float = _p("m", 0.0, 5.0, low_open=True)
