@@ -35,6 +35,9 @@ class HeldFixedResult:
         chordwise (FT) strip force per span, root to tip, N/m.
     strip_y_m: (N,) left wing stations from the root, m.
     torque_Nm: flap torque per wing, N m; power_W: both wings, W.
+    section_cl_max, section_cl_min: largest and smallest section lift
+        coefficient c_l = 2 Gamma / (V c) over both wings at each sample.
+    alpha_e_max_rad, alpha_e_min_rad: the same of the effective angle, rad.
     """
     t_s: np.ndarray
     phi_rad: np.ndarray
@@ -52,6 +55,10 @@ class HeldFixedResult:
     strip_y_m: np.ndarray
     torque_Nm: np.ndarray
     power_W: np.ndarray
+    section_cl_max: np.ndarray
+    section_cl_min: np.ndarray
+    alpha_e_max_rad: np.ndarray
+    alpha_e_min_rad: np.ndarray
     freq_hz: float
     speed_mps: float
     aoa_rad: float
@@ -64,6 +71,13 @@ class HeldFixedResult:
     @property
     def fx_total_N(self) -> np.ndarray:
         return self.fx_aero_N + self.fx_am_N + self.fx_inertia_N
+
+    def section_extremes(self) -> dict:
+        """Over the whole run: max |c_l| of any strip and max |alpha_e| (deg),
+        the numbers to hold against a section's stall (a physical check)."""
+        return dict(max_section_cl=float(max(self.section_cl_max.max(), -self.section_cl_min.min())),
+                    max_effective_aoa_deg=float(np.degrees(max(self.alpha_e_max_rad.max(),
+                                                               -self.alpha_e_min_rad.min()))))
 
     def cycle_means(self) -> list[dict]:
         """Per-cycle means of lift, thrust and power (one dict per cycle)."""
@@ -97,7 +111,8 @@ def held_fixed_forces(wing: WingPair, speed_mps: float, aoa_rad: float, cycles: 
     n = wing.n_per_wing
     left = wing.line.left_root_to_tip
     hinge_inertia = wing.hinge_inertia_kgm2
-    res = {k: np.empty(nt) for k in ("fz_aero", "fz_am", "fx_aero", "fx_am", "torque")}
+    res = {k: np.empty(nt) for k in ("fz_aero", "fz_am", "fx_aero", "fx_am", "torque", "cl_max", "cl_min",
+                                     "ae_max", "ae_min")}
     fv = np.empty((nt, n))
     ft = np.empty((nt, n))
     y = wing.span_y_m
@@ -113,6 +128,9 @@ def held_fixed_forces(wing: WingPair, speed_mps: float, aoa_rad: float, cycles: 
         # Hinge moment of one wing (left), about its flap axis: sum y * f_z.
         m_hinge = np.sum(y[left] * (fa[left, 1] + fm[left, 1]))
         res["torque"][i] = hinge_inertia * phi_ddot[i] - m_hinge
+        cl = 2.0 * loads["gamma"] / (loads["speed"] * wing.chord_m)    # L' = rho V Gamma = q c c_l
+        res["cl_max"][i], res["cl_min"][i] = cl.max(), cl.min()
+        res["ae_max"][i], res["ae_min"][i] = loads["alpha_e"].max(), loads["alpha_e"].min()
         fv[i] = fa[left, 1] / wing.width_m[left]
         ft[i] = fa[left, 0] / wing.width_m[left]
     fz_wi = 2.0 * wing_inertia_force_n(wing.mass_kg, wing.cg_from_hinge_m, phi_ddot)
@@ -126,5 +144,7 @@ def held_fixed_forces(wing: WingPair, speed_mps: float, aoa_rad: float, cycles: 
         lift_N=fz * ca + fx * sa, thrust_N=fx * ca - fz * sa,
         fv_per_span_Npm=fv, ft_per_span_Npm=ft, strip_y_m=y[left].copy(),
         torque_Nm=res["torque"], power_W=2.0 * res["torque"] * phi_dot,
+        section_cl_max=res["cl_max"], section_cl_min=res["cl_min"],
+        alpha_e_max_rad=res["ae_max"], alpha_e_min_rad=res["ae_min"],
         freq_hz=kin.freq_hz, speed_mps=speed, aoa_rad=float(aoa_rad),
         samples_per_cycle=samples_per_cycle)

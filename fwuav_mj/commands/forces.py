@@ -71,8 +71,11 @@ def run(args: argparse.Namespace) -> int:
         print(f"{c['cycle']:>5} {c['mean_lift_N']:9.4f} {c['mean_thrust_N']:9.4f} {c['mean_power_W']:9.4f}")
     weight = vehicle.total_mass_kg * vehicle.environment.gravity_mps2
     print(f"weight {weight:.3f} N; mean lift / weight = {cycles[-1]['mean_lift_N'] / weight:.3f}")
+    extremes = res.section_extremes()
+    print(f"sections: max |c_l| {extremes['max_section_cl']:.2f}, max |effective AoA| "
+          f"{extremes['max_effective_aoa_deg']:.1f} deg (the thesis model has no stall)")
     print(f"wrote {out / 'forces.csv'}" + (f" and {len(pngs)} plots in {out}" if pngs else ""))
     if args.json:
         write_json(args.json, dict(freq_hz=freq, speed_mps=speed, aoa_deg=aoa,
-                                   strips_per_wing=wing.n_per_wing, cycles=cycles))
+                                   strips_per_wing=wing.n_per_wing, cycles=cycles, **extremes))
     return 0

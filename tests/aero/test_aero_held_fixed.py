@@ -136,3 +136,18 @@ def test_aero_does_not_import_mujoco():
             "assert 'mujoco' not in sys.modules, 'mujoco imported'")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
+
+
+def test_section_extremes_are_the_linear_section(vehicle):
+    """The thesis section is linear: c_l = 2 Gamma / (V c) = a0 alpha_e on
+    every strip, so at every sample the largest c_l is a0 times the largest
+    effective angle (and the smallest likewise), to 1e-9, and the run's
+    extremes that section_extremes reports keep that ratio (held at the
+    thesis trim point, 3 Hz, 7.36 m/s, 5.42 deg)."""
+    wing = wing_pair(vehicle, 3.0)
+    res = held_fixed_forces(wing, 7.36, np.radians(5.42))
+    a0 = vehicle.wing.lift_slope_per_rad
+    np.testing.assert_allclose(res.section_cl_max, a0 * res.alpha_e_max_rad, rtol=1e-9)
+    np.testing.assert_allclose(res.section_cl_min, a0 * res.alpha_e_min_rad, rtol=1e-9)
+    ext = res.section_extremes()
+    assert ext["max_section_cl"] == pytest.approx(a0 * np.radians(ext["max_effective_aoa_deg"]), rel=1e-9)

@@ -57,6 +57,9 @@ def test_forces_runs_and_writes_outputs(tmp_path):
     for c in data["cycles"]:
         for key in ("mean_lift_N", "mean_thrust_N", "mean_power_W"):
             assert isinstance(c[key], float) and math.isfinite(c[key]), key
+    # the linear thesis section: the largest c_l is a0 (2 pi) times the largest effective angle
+    assert data["max_section_cl"] == pytest.approx(2 * math.pi * math.radians(data["max_effective_aoa_deg"]),
+                                                   rel=1e-9)
     with (out / "forces.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 2 * 200
