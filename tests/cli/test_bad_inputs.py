@@ -162,6 +162,21 @@ MISBEHAVING: dict[str, str] = {}
 
 ROWS: list = []
 
+# Bad places for an output file or folder: kind -> (path, what the error must name besides the option).
+BAD_FILE = {"proc": ("/proc/x.out", "/proc/x.out"), "dir": ("adir", "adir"),
+            "under-file": ("afile/x.out", "afile"), "empty": ("", None)}
+BAD_DIR = {"proc": ("/proc/x", "/proc/x"), "file": ("afile", "afile"), "under-file": ("afile/sub", "afile"),
+           "empty": ("", None)}
+
+
+def output_rows(name: str, cmd: tuple, option: str | None, kinds: tuple, bad: dict, label: str | None = None) -> None:
+    """One row per kind of bad path for an output ``option`` of ``cmd`` (a
+    positional output when option is None, named ``label`` in the error)."""
+    for kind in kinds:
+        path, named = bad[kind]
+        args = (*cmd, path) if option is None else (*cmd, option, path)
+        row(f"{name}-{kind}", *args, expect=(label or option,) + ((named,) if named else ()))
+
 
 def row(rid: str, *args: str, status: int = 2, expect: str | tuple[str, ...] = (), stream: str = "stderr",
         creates: tuple[str, ...] = (), env: dict | None = None) -> None:
@@ -256,90 +271,45 @@ def build_rows() -> None:
 
     # --- output paths: unwritable (/proc, /dev/full), a directory for a file,
     # a file for a directory, a path under a regular file, an empty path
+    files = ("proc", "dir", "under-file", "empty")
+    folders = ("proc", "file", "under-file", "empty")
     fly = ("fly", "--duration", "0.1")
-    row("fly-summary-json-proc", *fly, "--summary-json", "/proc/x/s.json", expect=("--summary-json", "/proc/x"))
+    output_rows("fly-summary-json", fly, "--summary-json", files, BAD_FILE)
+    output_rows("fly-log", fly, "--log", files, BAD_FILE)
     row("fly-summary-json-proc-self", *fly, "--no-log", "--summary-json", "/proc/self/status",
         expect="--summary-json")
     row("fly-summary-json-dev-full", *fly, "--no-log", "--summary-json", "/dev/full", expect="--summary-json")
-    row("fly-summary-json-dir", *fly, "--summary-json", "adir", expect=("--summary-json", "adir"))
-    row("fly-summary-json-under-file", *fly, "--summary-json", "afile/s.json", expect=("--summary-json", "afile"))
-    row("fly-summary-json-empty", *fly, "--summary-json", "", expect="--summary-json")
-    row("fly-log-proc", *fly, "--log", "/proc/x.mcap", expect=("--log", "/proc/x.mcap"))
     row("fly-log-proc-self-force", *fly, "--log", "/proc/self/status", "--force", expect="--log")
     row("fly-log-dev-full-force", *fly, "--log", "/dev/full", "--force", expect="--log")
-    row("fly-log-dir", *fly, "--log", "adir", expect=("--log", "adir"))
-    row("fly-log-under-file", *fly, "--log", "afile/x.mcap", expect=("--log", "afile"))
-    row("fly-log-empty", *fly, "--log", "", expect="--log")
     replay = ("replay", "a.mcap")
-    row("replay-plots-proc", *replay, "--plots", "/proc/x", expect=("--plots", "/proc/x"))
-    row("replay-plots-file", *replay, "--plots", "afile", expect=("--plots", "afile"))
-    row("replay-plots-under-file", *replay, "--plots", "afile/sub", expect=("--plots", "afile"))
-    row("replay-plots-empty", *replay, "--plots", "", expect="--plots")
-    row("replay-csv-file", *replay, "--csv", "afile", expect=("--csv", "afile"))
-    row("replay-csv-proc", *replay, "--csv", "/proc/x", expect=("--csv", "/proc/x"))
-    row("replay-csv-under-file", *replay, "--csv", "afile/csv", expect=("--csv", "afile"))
-    row("replay-npz-dir", *replay, "--npz", "adir", expect=("--npz", "adir"))
-    row("replay-npz-proc", *replay, "--npz", "/proc/x.npz", expect=("--npz", "/proc/x.npz"))
+    output_rows("replay-plots", replay, "--plots", folders, BAD_DIR)
+    output_rows("replay-csv", replay, "--csv", folders[:3], BAD_DIR)
+    output_rows("replay-npz", replay, "--npz", files[:3], BAD_FILE)
+    output_rows("replay-video", replay, "--video", files[:3], BAD_FILE)
     row("replay-npz-proc-self", *replay, "--npz", "/proc/self/status", expect="--npz")
-    row("replay-npz-under-file", *replay, "--npz", "afile/x.npz", expect=("--npz", "afile"))
-    row("replay-video-dir", *replay, "--video", "adir", expect=("--video", "adir"))
-    row("replay-video-proc", *replay, "--video", "/proc/x.mp4", expect=("--video", "/proc/x.mp4"))
     row("replay-video-dev-full", *replay, "--video", "/dev/full", expect="--video")
-    row("replay-video-under-file", *replay, "--video", "afile/v.mp4", expect=("--video", "afile"))
-    row("recover-out-dir", "recover", "a.mcap", "adir", expect=("OUT", "adir"))
-    row("recover-out-proc", "recover", "a.mcap", "/proc/x.mcap", expect=("OUT", "/proc/x.mcap"))
+    output_rows("recover-out", ("recover", "a.mcap"), None, files, BAD_FILE, label="OUT")
     row("recover-out-dev-full-force", "recover", "a.mcap", "/dev/full", "--force", expect=("OUT", "/dev/full"))
-    row("recover-out-under-file", "recover", "a.mcap", "afile/x.mcap", expect=("OUT", "afile"))
     row("recover-out-exists", "recover", "a.mcap", "afile", expect=("OUT", "afile", "exists"))
-    row("recover-out-empty", "recover", "a.mcap", "", expect="OUT")
     compare = ("compare", "a.mcap", "b.mcap")
-    row("compare-json-dir", *compare, "--json", "adir", expect=("--json", "adir"))
-    row("compare-json-proc", *compare, "--json", "/proc/x.json", expect=("--json", "/proc/x.json"))
+    output_rows("compare-json", compare, "--json", files[:3], BAD_FILE)
+    output_rows("compare-plots", compare, "--plots", folders[:3], BAD_DIR)
     row("compare-json-dev-full", *compare, "--json", "/dev/full", expect="--json")
-    row("compare-json-under-file", *compare, "--json", "afile/c.json", expect=("--json", "afile"))
-    row("compare-plots-file", *compare, "--plots", "afile", expect=("--plots", "afile"))
-    row("compare-plots-proc", *compare, "--plots", "/proc/x", expect=("--plots", "/proc/x"))
-    row("compare-plots-under-file", *compare, "--plots", "afile/p", expect=("--plots", "afile"))
     forces = ("forces", "--no-plots")
-    row("forces-out-file", *forces, "--out", "afile", expect=("--out", "afile"))
-    row("forces-out-proc", *forces, "--out", "/proc/x", expect=("--out", "/proc/x"))
-    row("forces-out-under-file", *forces, "--out", "afile/f", expect=("--out", "afile"))
-    row("forces-out-empty", *forces, "--out", "", expect="--out")
-    row("forces-json-dir", *forces, "--json", "adir", expect=("--json", "adir"))
-    row("forces-json-under-file", *forces, "--json", "afile/x.json", expect=("--json", "afile"))
+    output_rows("forces-out", forces, "--out", folders, BAD_DIR)
+    output_rows("forces-json", (*forces, "--out", "fo"), "--json", files, BAD_FILE)
     row("forces-json-dev-full", *forces, "--out", "fo", "--json", "/dev/full", expect="--json")
-    row("forces-json-empty", *forces, "--out", "fo", "--json", "", expect="--json")
-    trim = ("trim", "--freq", "3")
-    row("trim-json-dir", *trim, "--json", "adir", expect=("--json", "adir"))
-    row("trim-json-proc", *trim, "--json", "/proc/x.json", expect=("--json", "/proc/x.json"))
-    row("trim-json-under-file", *trim, "--json", "afile/t.json", expect=("--json", "afile"))
-    row("trim-json-empty", *trim, "--json", "", expect="--json")
+    output_rows("trim-json", ("trim", "--freq", "3"), "--json", files, BAD_FILE)
     sweep = ("sweep", "--freqs", "3", "--workers", "1")
-    row("sweep-csv-dir", *sweep, "--csv", "adir", expect=("--csv", "adir"))
-    row("sweep-csv-proc", *sweep, "--csv", "/proc/x.csv", expect=("--csv", "/proc/x.csv"))
-    row("sweep-csv-under-file", *sweep, "--csv", "afile/s.csv", expect=("--csv", "afile"))
-    row("sweep-csv-empty", *sweep, "--csv", "", expect="--csv")
-    row("sweep-plot-dir", *sweep, "--csv", "s.csv", "--plot", "adir", expect=("--plot", "adir"))
-    row("sweep-plot-under-file", *sweep, "--csv", "s.csv", "--plot", "afile/p.png", expect=("--plot", "afile"))
-    row("sweep-plot-empty", *sweep, "--csv", "s.csv", "--plot", "", expect="--plot")
+    output_rows("sweep-csv", sweep, "--csv", files, BAD_FILE)
+    output_rows("sweep-plot", (*sweep, "--csv", "s.csv"), "--plot", ("dir", "under-file", "empty"), BAD_FILE)
     inertia = ("inertia", "--duration", "0.1")
-    row("inertia-out-file", *inertia, "--out", "afile", expect=("--out", "afile"))
-    row("inertia-out-proc", *inertia, "--out", "/proc/x", expect=("--out", "/proc/x"))
-    row("inertia-out-under-file", *inertia, "--out", "afile/i", expect=("--out", "afile"))
-    row("inertia-json-proc", *inertia, "--out", "io", "--json", "/proc/x.json", expect=("--json", "/proc/x.json"))
-    row("inertia-json-dir", *inertia, "--out", "io", "--json", "adir", expect=("--json", "adir"))
-    row("bench-json-dir", "bench", "--steps", "100", "--json", "adir", expect=("--json", "adir"))
-    row("bench-json-proc", "bench", "--steps", "100", "--json", "/proc/x.json", expect=("--json", "/proc/x.json"))
-    row("bench-json-under-file", "bench", "--steps", "100", "--json", "afile/b.json", expect=("--json", "afile"))
-    row("bench-json-empty", "bench", "--steps", "100", "--json", "", expect="--json")
-    row("verify-rigid-json-dir", "verify-rigid", "--duration", "0.1", "--json", "adir", expect=("--json", "adir"))
-    row("verify-rigid-json-proc", "verify-rigid", "--duration", "0.1", "--json", "/proc/x.json",
-        expect=("--json", "/proc/x.json"))
-    row("verify-rigid-json-under-file", "verify-rigid", "--duration", "0.1", "--json", "afile/x.json",
-        expect=("--json", "afile"))
-    row("verify-rigid-json-empty", "verify-rigid", "--duration", "0.1", "--json", "", expect="--json")
-    row("calibrate-json-dir", "calibrate", "--max-flights", "1", "--quiet", "--json", "adir", expect=("--json", "adir"))
-    row("calibrate-json-empty", "calibrate", "--max-flights", "1", "--quiet", "--json", "", expect="--json")
+    output_rows("inertia-out", inertia, "--out", folders[:3], BAD_DIR)
+    output_rows("inertia-json", (*inertia, "--out", "io"), "--json", ("proc", "dir"), BAD_FILE)
+    output_rows("bench-json", ("bench", "--steps", "100"), "--json", files, BAD_FILE)
+    output_rows("verify-rigid-json", ("verify-rigid", "--duration", "0.1"), "--json", files, BAD_FILE)
+    output_rows("calibrate-json", ("calibrate", "--max-flights", "1", "--quiet"), "--json", ("dir", "empty"),
+                BAD_FILE)
 
     # --- outputs equal to inputs (the input must be unchanged)
     row("fly-log-is-vehicle", *fly, "--vehicle", "v.toml", "--log", "v.toml", expect=("--log", "v.toml"))
