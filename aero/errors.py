@@ -10,6 +10,12 @@ class ParameterError(ValueError):
     """A parameter or table outside what the aerodynamic model can use."""
 
 
+def range_text(low: float, high: float, unit: str = "", low_open: bool = False, high_open: bool = False) -> str:
+    """An interval as the messages and --help show it: "(0, 20] Hz"."""
+    u = f" {unit}" if unit else ""
+    return f"{'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}{u}"
+
+
 def check_range(name: str, value: object, low: float, high: float, unit: str = "",
                 low_open: bool = False, high_open: bool = False) -> float:
     """Return ``value`` as a float if it is finite and inside [low, high].
@@ -25,8 +31,5 @@ def check_range(name: str, value: object, low: float, high: float, unit: str = "
     lo_ok = x > low if low_open else x >= low
     hi_ok = x < high if high_open else x <= high
     if not (x == x) or not lo_ok or not hi_ok:  # x != x is NaN
-        lb = "(" if low_open else "["
-        hb = ")" if high_open else "]"
-        u = f" {unit}" if unit else ""
-        raise ParameterError(f"{name}: must be in {lb}{low:g}, {high:g}{hb}{u}, got {value!r}")
+        raise ParameterError(f"{name}: must be in {range_text(low, high, unit, low_open, high_open)}, got {value!r}")
     return x

@@ -99,8 +99,6 @@ def create_exclusive(path: str | Path, option: str, overwrite: bool = False, inp
     """Create the file at ``path`` now (O_EXCL unless ``overwrite``), so that
     two runs can never write one file; InputError if it exists, is one of
     ``inputs`` or cannot be made."""
-    if str(path).endswith(("/", os.sep)):
-        raise InputError(f"{option}: {str(path)!r} names a directory, not a file")
     p = check_output_file(path, option, inputs=inputs, overwrite=overwrite)
     try:
         p.parent.mkdir(parents=True, exist_ok=True)

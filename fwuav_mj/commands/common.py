@@ -7,6 +7,7 @@ import math
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
+from aero.errors import range_text
 from fwuav_mj.errors import InputError, ParameterError, check_range
 
 
@@ -40,13 +41,6 @@ def write_json(path: str | Path, data: object) -> None:
 
 # -- options generated from FlightConfig (fwuav_mj.sim.config) ---------------
 
-def _range_text(meta: dict) -> str:
-    lo, hi = meta["low"], meta["high"]
-    lb = "(" if meta["low_open"] else "["
-    unit = f" {meta['unit']}" if meta["unit"] else ""
-    return f"{lb}{lo:g}, {hi:g}]{unit}"
-
-
 def config_option(p: argparse.ArgumentParser, name: str, *, required: bool = False, default: object = None,
                   nargs: str | None = None, const: object = None, help_default: str | None = None,
                   dest: str | None = None, option: str | None = None, help: str | None = None) -> None:
@@ -56,25 +50,23 @@ def config_option(p: argparse.ArgumentParser, name: str, *, required: bool = Fal
     means 'not given' (the case's or the vehicle file's value)."""
     from enum import Enum
 
-    from fwuav_mj.sim.config import FlightConfig, field_spec
+    from fwuav_mj.sim.config import field_spec
 
     m = field_spec(name)
     option, text = option or m["option"], help or m["help"]
     dest = dest or name
-    if isinstance(FlightConfig.__dataclass_fields__[name].default, Enum):
-        enum = type(FlightConfig.__dataclass_fields__[name].default)
-        p.add_argument(option, dest=dest, choices=[e.value for e in enum], default=default,
-                       help=f"{text} (default {FlightConfig.__dataclass_fields__[name].default.value})")
+    fd = field_default(name)
+    if isinstance(fd, Enum):
+        p.add_argument(option, dest=dest, choices=[e.value for e in type(fd)], default=default,
+                       help=f"{text} (default {fd.value})")
         return
     if m["low"] is None:   # a switch: --no-X sets a True default to False, --X sets a False one to True
-        on = FlightConfig.__dataclass_fields__[name].default is not True
-        p.add_argument(option, dest=dest, action="store_const", const=on, default=None, help=text)
+        p.add_argument(option, dest=dest, action="store_const", const=fd is not True, default=None, help=text)
         return
-    fd = FlightConfig.__dataclass_fields__[name].default
     shown = default if default is not None else fd
     numeric = isinstance(shown, (int, float)) and not isinstance(shown, bool)
     default_text = help_default or (f"default {shown:g}" if numeric else "")
-    rng = _range_text(m)
+    rng = range_text(m["low"], m["high"], m["unit"], m["low_open"])
     extra = dict(nargs=nargs, const=const) if nargs is not None else {}
     p.add_argument(option, dest=dest, metavar=m["metavar"], required=required, default=default, **extra,
                    type=bounded(option.lstrip("-"), m["low"], m["high"], m["unit"], low_open=m["low_open"],

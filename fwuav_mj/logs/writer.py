@@ -259,7 +259,7 @@ class FlightLogger:
         """Rows of the shared buffer: the whole run, or for a long run a
         segment of fwuav_mj.sim.recorder.SEGMENT_ROWS (samples are taken at
         the run's row indices, so a segment may end anywhere)."""
-        return min(n_rows, recording.SEGMENT_ROWS)
+        return recording.segment_rows(n_rows)
 
     def segment_end(self, sim: Simulation) -> None:
         """The recorder is full: write its rows, wait until the writer has

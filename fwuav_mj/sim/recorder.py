@@ -76,6 +76,11 @@ SEGMENT_ROWS = 1 << 15
 HISTORY_ROWS = 1 << 15
 
 
+def segment_rows(n_rows: int) -> int:
+    """Rows a run of n_rows records at a time: all of them, or SEGMENT_ROWS."""
+    return min(n_rows, SEGMENT_ROWS)
+
+
 class Recorder:
     """Rows of CHANNELS for up to ``capacity`` steps at a time; ``data``
     (capacity, WIDTH) float64 to record into given memory (a logger's shared

@@ -321,7 +321,7 @@ class Simulation:
         self.check_memory(observer.memory_bytes(n_steps + 1) if observer is not None else 0, duration_s)
         n_rows = n_steps + 1
         rows = observer.recorder_rows(n_rows) if observer is not None else None
-        capacity = rows.shape[0] if rows is not None else min(n_rows, recording.SEGMENT_ROWS)
+        capacity = rows.shape[0] if rows is not None else recording.segment_rows(n_rows)
         rec = self.recorder = Recorder(capacity, data=rows)
         history = History(n_rows, self._window_rows()) if capacity < n_rows else None
         bar = FlightProgress(duration_s, c.dt_s, c.case or "flight", progress, every=_PROGRESS_EVERY)
