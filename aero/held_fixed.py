@@ -15,7 +15,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from aero.errors import check_range
-from aero.flow import held_fixed_strip_air_velocity
 from aero.loads import wing_inertia_force_n
 
 if TYPE_CHECKING:
@@ -116,9 +115,9 @@ def held_fixed_forces(wing: WingPair, speed_mps: float, aoa_rad: float, cycles: 
     fv = np.empty((nt, n))
     ft = np.empty((nt, n))
     y = wing.span_y_m
+    wing.reset()
     for i in range(nt):
-        u_x, u_z = held_fixed_strip_air_velocity(speed, aoa_rad, phi[i], phi_dot[i], y)
-        loads = wing.evaluate(u_x, u_z, wing.twist_rad(t[i]), phi_ddot[i])
+        loads = wing.held_loads(float(t[i]), speed, aoa_rad)
         fa, fm = loads["f_aero"], loads["f_am"]
         c = np.cos(phi[i])
         res["fz_aero"][i] = fa[:, 1].sum() * c
@@ -128,7 +127,7 @@ def held_fixed_forces(wing: WingPair, speed_mps: float, aoa_rad: float, cycles: 
         # Hinge moment of one wing (left), about its flap axis: sum y * f_z.
         m_hinge = np.sum(y[left] * (fa[left, 1] + fm[left, 1]))
         res["torque"][i] = hinge_inertia * phi_ddot[i] - m_hinge
-        cl = 2.0 * loads["gamma"] / (loads["speed"] * wing.chord_m)    # L' = rho V Gamma = q c c_l
+        cl = loads["section_cl"]
         res["cl_max"][i], res["cl_min"][i] = cl.max(), cl.min()
         res["ae_max"][i], res["ae_min"][i] = loads["alpha_e"].max(), loads["alpha_e"].min()
         fv[i] = fa[left, 1] / wing.width_m[left]

@@ -25,8 +25,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-JONES_A = (0.165, 0.335)
-JONES_B = (0.0455, 0.3)
+from aero.lag import JONES_A, JONES_B
+
 N_STATES = 2
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from aero import loads
+from aero.flow import held_fixed_strip_air_velocity
 from aero.geometry import ChordLaw
 from aero.kinematics import FlapKinematics
 from aero.lifting_line import LiftingLine
@@ -80,4 +81,14 @@ class WingPair:
                           f_x, f_z, am_z, out["gamma"], out["alpha_i"], out["alpha_e"], out["speed"])
         out["f_aero"] = np.column_stack([f_x, f_z])
         out["f_am"] = np.column_stack([np.zeros(n), am_z])
+        out["section_cl"] = 2.0 * out["gamma"] / (out["speed"] * self.chord_m)   # L' = rho V Gamma = q c c_l
         return out
+
+    def reset(self) -> None:
+        """Forget the history of held-fixed samples (none: quasi-steady)."""
+
+    def held_loads(self, t_s: float, speed_mps: float, aoa_rad: float) -> dict[str, np.ndarray]:
+        """evaluate() with the body held at speed and AoA, at time t_s (s)."""
+        phi, phi_dot, phi_ddot = self.kinematics.state(t_s)
+        u_x, u_z = held_fixed_strip_air_velocity(speed_mps, aoa_rad, phi, phi_dot, self.span_y_m)
+        return self.evaluate(u_x, u_z, self.twist_rad(t_s), phi_ddot)

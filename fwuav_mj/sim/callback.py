@@ -15,6 +15,9 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
+from aero.polar import PL_ALPHA0, static_fraction
+from aero.unsteady import N_STATES, X_ATTACHED, X_LAG1, X_LAG2
+from aero.unsteady_wing import UnsteadyWingPair
 from aero.wing import WingPair
 from fwuav_mj.sim import kernel as K
 from fwuav_mj.sim import layout as L
@@ -48,7 +51,17 @@ class AeroCallback:
         kin = wing.kinematics
         self.layout = L.KernelLayout(wing.n_stations, wing.phi_down.size, wing.phi_up.size,
                                      len(kin.fourier_b_rad), model.nv)
-        self.ints = self.layout.new_ints(body_ids, chains)
+        self.unsteady = isinstance(wing, UnsteadyWingPair)
+        self._act_slice = slice(0, 0)
+        if self.unsteady:
+            a = ix.aero_states
+            if a is None:
+                raise ValueError("the unsteady model needs the aero_states actuator (ModelOptions.aero_states)")
+            adr, num = int(model.actuator_actadr[a]), int(model.actuator_actnum[a])
+            if num != N_STATES * wing.n_stations:
+                raise ValueError(f"aero_states: {num} activations for {N_STATES * wing.n_stations} states")
+            self._act_slice = slice(adr, adr + num)
+        self.ints = self.layout.new_ints(body_ids, chains, self._act_slice.start if self.unsteady else -1)
         self.static, sv = self.layout.new_static()
         _fill_stations(sv["stat"], wing)
         sv["g_halves"][:] = wing.G_halves
@@ -60,11 +73,18 @@ class AeroCallback:
         _fill_parameters(self.prm, vehicle, wing, wind_w, apply, rigid, pitch_rate_damping_nms,
                          eq517_extra_iyy_kgm2)
         _fill_hinges(self.prm, model, (ix.wing_left, ix.wing_right))
+        if self.unsteady:
+            self.prm[L.P_MODEL] = L.MODEL_UNSTEADY
+            u = sv["unsteady"]
+            u[L.U_POLAR:L.U_LAG], u[L.U_LAG:L.U_SOLVER], u[L.U_SOLVER:] = wing.polar_vec, wing.lag, wing.solver
         self.out, ov = self.layout.new_out()
         self.wrench, self.stations, self.scalars = ov["wrench"], ov["stations"], ov["scalars"]
+        self.rates = ov["rates"]
         # Views into MjData stay valid for the data's lifetime: take them once.
         self._args = (data.xpos, data.xmat, data.cvel, data.subtree_com, data.cdof, data.qfrc_passive,
-                      self.ints, self.static, self.out)
+                      data.act, self.ints, self.static, self.out)
+        self._act_dot = data.act_dot[self._act_slice]
+        self._rates_flat = self.rates.reshape(-1)
         self._kernel = K.vehicle_loads
         self.installed = False
 
@@ -86,13 +106,44 @@ class AeroCallback:
         if d is self.data:  # another model's step is not ours to load
             self._kernel(d.time, *self._args)
 
+    def act_dyn(self, m: mujoco.MjModel, d: mujoco.MjData, actuator_id: int) -> float:
+        """MuJoCo's act_dyn callback: the aero states' rates into act_dot.
+
+        mj_forward computes the passive forces (our kernel, which leaves the
+        rates in ``rates``) before the actuation, so the rates belong to the
+        same state; with actdim > 1 the callback writes act_dot itself."""
+        if d is self.data:
+            self._act_dot[:] = self._rates_flat
+        return 0.0
+
+    def settle_states(self, passes: int = 20) -> None:
+        """The unsteady states at rest for the data's current flow: lag states
+        A_i alpha_qs and the attached fraction f_static (fixed-point passes),
+        then mj_forward at them. Nothing for the thesis model."""
+        if not self.unsteady:
+            return
+        n = self.wing.n_stations
+        states = self.data.act[self._act_slice].reshape(N_STATES, n)
+        lag, polar = self.wing.lag, self.wing.polar_vec
+        for _ in range(passes):
+            self.compute()
+            aqs = self.stations[L.S_AQS]
+            states[X_LAG1] = lag[0] * aqs
+            states[X_LAG2] = lag[1] * aqs
+            states[X_ATTACHED] = [static_fraction(a - polar[PL_ALPHA0], polar) for a in self.stations[L.S_AE]]
+        self.data.act[self._act_slice] = states.reshape(-1)
+        mujoco.mj_forward(self.model, self.data)
+
     def install(self) -> None:
-        """Become MuJoCo's passive callback (after the model is compiled)."""
-        if mujoco.get_mjcb_passive() is not None:
+        """Become MuJoCo's passive (and, for the unsteady model, act_dyn)
+        callback, after the model is compiled."""
+        if mujoco.get_mjcb_passive() is not None or mujoco.get_mjcb_act_dyn() is not None:
             raise CallbackBusyError(
                 "another simulation is running in this process (MuJoCo's passive callback is "
                 "process-global); run simulations one after another or in separate processes")
         mujoco.set_mjcb_passive(self)
+        if self.unsteady:
+            mujoco.set_mjcb_act_dyn(self.act_dyn)
         self.installed = True
 
     def remove(self) -> None:
@@ -100,6 +151,8 @@ class AeroCallback:
         if self.installed:
             if mujoco.get_mjcb_passive() is self:
                 mujoco.set_mjcb_passive(None)
+            if self.unsteady and mujoco.get_mjcb_act_dyn() is not None:
+                mujoco.set_mjcb_act_dyn(None)
             self.installed = False
 
     def __enter__(self) -> AeroCallback:

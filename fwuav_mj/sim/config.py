@@ -34,6 +34,15 @@ class Integrator(StrEnum):
     RK4 = "rk4"
 
 
+class AeroModel(StrEnum):
+    """thesis: the thesis' quasi-steady lifting line, linear sections (its
+    numbers reproduce the thesis); unsteady: the membrane section with stall
+    and camber, wake lag, dynamic stall and added mass at mid-chord
+    (docs/model.md)."""
+    THESIS = "thesis"
+    UNSTEADY = "unsteady"
+
+
 # RK4 treats the servos' damping explicitly: the fuselage rolling against
 # both flap servos (roll inertia ~3e-4 kg m^2, 2 x 1.2 N m s/rad) decays at
 # ~7600 /s, stable for dt < 2.8 / 7600 s.
@@ -80,6 +89,9 @@ class FlightConfig:
     strips: int | None = _spec("", 4, 2000, integer=True, option="--strips", metavar="N", default=None,
                                help="strips per wing (default: the vehicle file's)")
     aero: bool = _spec(option="--no-aero", help="no aerodynamic forces (inertia and gravity only)", default=True)
+    aero_model: AeroModel = _spec(option="--aero", default=AeroModel.THESIS,
+                                  help="aerodynamic model: thesis (quasi-steady, linear sections, reproduces the "
+                                       "thesis) or unsteady (stall, camber, wake lag, dynamic stall)")
     gravity: bool = _spec(option="--no-gravity", help="switch gravity off", default=True)
     altitude_m: float = _spec("m", 0.0, 1e5, low_open=True, option="--altitude", metavar="M", default=100.0,
                               help="initial altitude of the centre of mass")
@@ -107,6 +119,7 @@ class FlightConfig:
             _check_field(f, getattr(self, f.name))
         object.__setattr__(self, "integrator", _enum(Integrator, "integrator", self.integrator))
         object.__setattr__(self, "inertia", _enum(Inertia, "inertia", self.inertia))
+        object.__setattr__(self, "aero_model", _enum(AeroModel, "aero", self.aero_model))
         if self.hold_altitude_m is not None and (not self.with_tail or self.rigid):
             raise InputError("hold-altitude: needs the tail servo (a tailed multibody case)")
         if self.pitch_damping_eq517 and not self.rigid:

@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 
 FLAP_ACTUATORS = ("flap_left", "flap_left_rate", "flap_right", "flap_right_rate")
+AERO_STATES_ACTUATOR = "aero_states"   # zero-gain, dyntype user: its activations are the aero states
 TAIL_ACTUATOR = "tail_pitch"
 ACTUATOR_ORDER = (*FLAP_ACTUATORS, TAIL_ACTUATOR)   # the recorder's actuator_force columns
 CHILD_BODIES = ("wing_left", "wing_right", "tail")
@@ -61,7 +62,8 @@ class VehicleIndex:
     Free joint ``root``: qpos free_qpos + (0:3 position, 3:7 quat wxyz),
     qvel free_qvel + (0:3 linear velocity, world; 3:6 angular, body).
     flap_qpos, flap_qvel: (2,) left, right. actuators: name -> id of those
-    the model has.
+    the model has. aero_states: the actuator holding the unsteady model's
+    states (fwuav_mj.sim.model.add_aero_states), None without.
     """
     fuselage: int
     root: int
@@ -76,6 +78,7 @@ class VehicleIndex:
     tail_qvel: int | None
     actuators: dict
     child_frames: tuple
+    aero_states: int | None = None
 
     @classmethod
     def from_model(cls, model: mujoco.MjModel) -> VehicleIndex:
@@ -87,6 +90,7 @@ class VehicleIndex:
         actuators = {n: a for n in (*FLAP_ACTUATORS, TAIL_ACTUATOR)
                      if (a := _id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, n)) >= 0}
         free = joint("root")
+        states = _id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, AERO_STATES_ACTUATOR)
         return cls(
             fuselage=fus, root=int(model.body_rootid[fus]), wing_left=body("wing_left"),
             wing_right=body("wing_right"), tail=tail,
@@ -95,7 +99,7 @@ class VehicleIndex:
             flap_qvel=np.array([model.jnt_dofadr[j] for j in flaps]),
             tail_qpos=int(model.jnt_qposadr[tail_joint]) if tail_joint >= 0 else None,
             tail_qvel=int(model.jnt_dofadr[tail_joint]) if tail_joint >= 0 else None,
-            actuators=actuators, child_frames=_child_frames(model))
+            actuators=actuators, child_frames=_child_frames(model), aero_states=states if states >= 0 else None)
 
     @property
     def has_tail(self) -> bool:

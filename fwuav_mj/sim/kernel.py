@@ -31,11 +31,16 @@ from numba import njit
 
 import aero.kinematics
 import aero.loads
+import aero.polar
 import aero.twist
+import aero.unsteady
+import aero.unsteady_wing
 from aero.kinematics import flap_state
 from aero.loads import fuselage_drag, strip_loads, tail_lift, twist_at_stations
 from aero.twist import downstroke_weight
 from fwuav_mj.sim import layout as L
+from fwuav_mj.sim import unsteady_kernel
+from fwuav_mj.sim.unsteady_kernel import unsteady_strip_state
 
 
 def _drop_stale_cache() -> None:
@@ -43,7 +48,8 @@ def _drop_stale_cache() -> None:
     the aero kernels it calls (aero.loads, .kinematics, .twist) or in the buffer
     layout (fwuav_mj.sim.layout) would load stale machine code. Keep a hash of those sources beside the cache and
     drop the cache when it changes."""
-    sources = [Path(m.__file__) for m in (aero.loads, aero.kinematics, aero.twist, L)] + [Path(__file__)]
+    modules = (aero.loads, aero.kinematics, aero.twist, aero.polar, aero.unsteady, aero.unsteady_wing, unsteady_kernel, L)
+    sources = [Path(m.__file__) for m in modules] + [Path(__file__)]
     digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
     cache = Path(__file__).parent / "__pycache__"
     stamp = cache / "kernel.deps-sha256"
@@ -172,8 +178,10 @@ def wing_wrenches(xmat: np.ndarray, xpos: np.ndarray, ids: np.ndarray, prm: np.n
     """
     aero = prm[L.P_AERO]   # 0 or 1: the loads are still evaluated (logs), not applied
     n = stat.shape[1]
+    # the unsteady model's non-circulatory force acts at mid-chord, c/4 behind the strip point
+    mid_chord = 0.25 if prm[L.P_MODEL] == L.MODEL_UNSTEADY else 0.0
     for wing in range(2):
-        fx = fz = tx = tz = 0.0
+        fx = fz = tx = ty = tz = 0.0
         for k in range(n):
             if stat[L.T_WING, k] != wing:
                 continue
@@ -183,6 +191,7 @@ def wing_wrenches(xmat: np.ndarray, xpos: np.ndarray, ids: np.ndarray, prm: np.n
             fx += gx
             fz += gz
             tx += ry * gz
+            ty += mid_chord * stat[L.T_CHORD, k] * aero * st[L.S_AMZ, k]
             tz -= ry * gx
         # tx is about the wing frame's x; the right wing's flap axis is -x.
         sc[L.C_HINGE_L if wing == 0 else L.C_HINGE_R] = tx if wing == 0 else -tx
@@ -190,7 +199,7 @@ def wing_wrenches(xmat: np.ndarray, xpos: np.ndarray, ids: np.ndarray, prm: np.n
         row = L.W_WING_L if wing == 0 else L.W_WING_R
         for i in range(3):
             wrench[row, i] = R[3 * i] * fx + R[3 * i + 2] * fz
-            wrench[row, 3 + i] = R[3 * i] * tx + R[3 * i + 2] * tz
+            wrench[row, 3 + i] = R[3 * i] * tx + R[3 * i + 1] * ty + R[3 * i + 2] * tz
             wrench[row, 6 + i] = pose[wing, 9 + i]
         if prm[L.P_RIGID] != 0.0:
             _rigid_wing_terms(xmat[ids[L.I_FUS]], xpos[ids[L.I_FUS]], R, prm, phi, phi_ddot, wrench[row])
@@ -273,8 +282,9 @@ def extra_moments(xmat: np.ndarray, cvel: np.ndarray, ids: np.ndarray, prm: np.n
 
 
 @njit(cache=True, inline="always")
-def strip_state(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.ndarray, ints: np.ndarray,
-                static: np.ndarray, st: np.ndarray, sc: np.ndarray, pose: np.ndarray) -> np.ndarray:
+def strip_state(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.ndarray, act: np.ndarray,
+                ints: np.ndarray, static: np.ndarray, out: np.ndarray, st: np.ndarray, sc: np.ndarray,
+                pose: np.ndarray) -> np.ndarray:
     """Flap state, wing poses, every strip's air velocity and twist, and the
     strip loads, into st and sc (rows of fwuav_mj.sim.layout)."""
     n = ints[L.H_N_STATIONS]
@@ -285,7 +295,7 @@ def strip_state(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, 
     w_halves = static[ints[L.H_W]:ints[L.H_GRID]].reshape((2, half, half))
     n_phi = ints[L.H_N_PHI_MAX]
     tw_grid = static[ints[L.H_GRID]:ints[L.H_TABLE]].reshape((2, n_phi))
-    tw_tab = static[ints[L.H_TABLE]:ints[L.H_STATIC_END]].reshape((2, n_phi, n))
+    tw_tab = static[ints[L.H_TABLE]:ints[L.H_UNST]].reshape((2, n_phi, n))
     ids = ints[L.N_HEADER:L.N_HEADER + L.N_IDS]
     nh = ints[L.H_N_HARM]
     phi, phi_dot, phi_ddot = flap_state(t, prm[L.P_FOURIER:L.P_FOURIER + nh + 1],
@@ -302,20 +312,25 @@ def strip_state(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, 
     span_y = stat[L.T_SPAN_Y]
     for k in range(n):
         hddot[k] = span_y[k] * phi_ddot
-    strip_loads(st[L.S_UX], st[L.S_UZ], st[L.S_TWIST], g_halves, w_halves, stat[L.T_CHORD], stat[L.T_WIDTH],
-                prm[L.P_RHO], prm[L.P_CD0], hddot, st[L.S_FX], st[L.S_FZ], st[L.S_AMZ], st[L.S_GAMMA],
-                st[L.S_AI], st[L.S_AE], st[L.S_V])
+    if prm[L.P_MODEL] != L.MODEL_UNSTEADY:
+        strip_loads(st[L.S_UX], st[L.S_UZ], st[L.S_TWIST], g_halves, w_halves, stat[L.T_CHORD], stat[L.T_WIDTH],
+                    prm[L.P_RHO], prm[L.P_CD0], hddot, st[L.S_FX], st[L.S_FZ], st[L.S_AMZ], st[L.S_GAMMA],
+                    st[L.S_AI], st[L.S_AE], st[L.S_V])
+        return stat
+    unsteady_strip_state(t, act, ints, static, out, st, sc, stat, pose, tw_grid, tw_tab, n_dn, n_up, nh, g_halves,
+                         w_halves, hddot)
     return stat
 
 
 @njit(cache=True)
 def vehicle_loads(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, subtree_com: np.ndarray, cdof: np.ndarray,
-                  qfrc: np.ndarray, ints: np.ndarray, static: np.ndarray, out: np.ndarray) -> None:
+                  qfrc: np.ndarray, act: np.ndarray, ints: np.ndarray, static: np.ndarray, out: np.ndarray) -> None:
     """All aerodynamic wrenches of the vehicle at time t (module docstring).
 
     MuJoCo arrays: xpos, xmat, cvel, subtree_com, cdof, qfrc (qfrc_passive,
-    receives the wrenches when prm[L.P_APPLY] != 0). ints, static, out: the
-    buffers of fwuav_mj.sim.layout.
+    receives the wrenches when prm[L.P_APPLY] != 0), act (d.act: the
+    unsteady model's states; their rates go to the "rates" block). ints,
+    static, out: the buffers of fwuav_mj.sim.layout.
     """
     n = ints[L.H_N_STATIONS]
     prm = static[:L.N_PRM]
@@ -324,12 +339,12 @@ def vehicle_loads(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray
     chains = ints[L.N_HEADER + L.N_IDS:].reshape((L.N_WRENCH, nv))
     wrench = out[:L.WRENCH_SIZE].reshape((L.N_WRENCH, L.WRENCH_WIDTH))
     st = out[ints[L.H_ST]:ints[L.H_SC]].reshape((L.N_ST, n))
-    sc = out[ints[L.H_SC]:ints[L.H_OUT_END]]
+    sc = out[ints[L.H_SC]:ints[L.H_RATES]]
     com = subtree_com[ids[L.I_ROOT]]
     wind = prm[L.P_WIND_X:L.P_WIND_Z + 1]
     pose = np.empty((2, 18))
     scratch = np.empty(11)   # points, velocities, air velocity, tail force: no allocation per part
-    stat = strip_state(t, xpos, xmat, cvel, com, ints, static, st, sc, pose)
+    stat = strip_state(t, xpos, xmat, cvel, com, act, ints, static, out, st, sc, pose)
     wing_wrenches(xmat, xpos, ids, prm, stat, st, pose, sc[L.C_PHI], sc[L.C_PHI_DDOT], wrench, sc)
     tail_wrench(xpos, xmat, cvel, com, ids, prm, wind, wrench, sc, scratch)
     fuselage_wrench(xpos, cvel, com, ids, prm, wind, wrench, scratch)

@@ -22,6 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aero.lag import N_LAG
+from aero.polar import N_POLAR
+from aero.unsteady import N_STATES, N_UNSTEADY
 from fwuav_mj.vehicle.limits import MAX_FLAP_HARMONICS
 
 # -- the float parameter vector ``prm`` (static block "prm") -------------------
@@ -36,7 +39,9 @@ P_HINGE = 21              # hinge positions in the fuselage frame (left 3, right
 P_AXIS = 27               # hinge axes in the fuselage frame (left 3, right 3)
 P_AERO = 33               # 0: no aerodynamic loads (strips, added mass, tail, fuselage)
 P_EQ517_IYY = 34          # eq 5.17 on: the I_yy added to the rigid body (else 0)
-P_FOURIER = 35            # a0, a1..an, b1..bn follow
+P_MODEL = 35              # the aerodynamic model: MODEL_THESIS or MODEL_UNSTEADY
+P_FOURIER = 36            # a0, a1..an, b1..bn follow
+MODEL_THESIS, MODEL_UNSTEADY = 0.0, 1.0
 MAX_HARMONICS = MAX_FLAP_HARMONICS
 N_PRM = P_FOURIER + 1 + 2 * MAX_HARMONICS
 
@@ -46,12 +51,16 @@ N_STAT = 5
 
 # -- per-station outputs ``st`` (N_ST, 2N) -----------------------------------
 S_UX, S_UZ, S_TWIST, S_FX, S_FZ, S_AMZ, S_GAMMA, S_AI, S_AE, S_V, S_HDDOT = range(11)
-N_ST = 11
+# the unsteady model's rows: quasi-steady angle, section c_l, section pitch
+# rate (nose up, rad/s), and scratch for its twist rate and lifting line
+S_AQS, S_CL, S_PITCH_RATE, S_TWIST_B, S_SCRATCH = 11, 12, 13, 14, 15   # S_SCRATCH: 3 rows
+N_ST = 18
 
 # -- scalar outputs ``sc`` (N_SC,) --------------------------------------------
 C_PHI, C_PHI_DOT, C_PHI_DDOT, C_W_DOWN, C_TAIL_ANGLE, C_TAIL_LIFT, C_TAIL_SPEED = range(7)
 C_HINGE_L, C_HINGE_R = 7, 8   # aero + added-mass moment about each flap axis, wing up +, N m
-N_SC = 9
+C_LL_ITER = 9                 # the unsteady lifting line's iterations in this evaluation
+N_SC = 10
 
 # -- wrench rows (4, 9): force 0:3, torque 3:6, point 6:9, world axes ---------
 W_WING_L, W_WING_R, W_TAIL, W_FUS = 0, 1, 2, 3
@@ -60,13 +69,17 @@ WRENCH_SIZE = N_WRENCH * WRENCH_WIDTH
 
 # -- the ``ints`` header, then body ids, then dof chains ---------------------
 (H_N_STATIONS, H_N_PHI_MAX, H_N_PHI_DOWN, H_N_PHI_UP, H_N_HARM, H_NV,
- H_STAT, H_G, H_W, H_GRID, H_TABLE, H_STATIC_END, H_ST, H_SC, H_OUT_END) = range(15)
-N_HEADER = 15
+ H_STAT, H_G, H_W, H_GRID, H_TABLE, H_UNST, H_STATIC_END, H_ST, H_SC, H_RATES, H_CORR, H_OUT_END,
+ H_ACT) = range(19)
+N_HEADER = 19              # H_ACT: first activation of the unsteady states in d.act (-1: none)
 I_ROOT, I_WING_L, I_WING_R, I_TAIL, I_FUS = range(5)   # I_TAIL < 0: no tail
 N_IDS = 5
 
-STATIC_BLOCKS = ("prm", "stat", "g_halves", "w_halves", "twist_grid", "twist_table")
-OUT_BLOCKS = ("wrench", "stations", "scalars")
+STATIC_BLOCKS = ("prm", "stat", "g_halves", "w_halves", "twist_grid", "twist_table", "unsteady")
+OUT_BLOCKS = ("wrench", "stations", "scalars", "rates", "correction")
+# the "unsteady" block: aero.polar's vector, the lag's, the solver's
+U_POLAR, U_LAG, U_SOLVER = 0, N_POLAR, N_POLAR + N_LAG
+N_UNSTEADY_BLOCK = N_POLAR + N_LAG + N_UNSTEADY
 
 
 def _offsets(shapes: dict) -> dict:
@@ -104,10 +117,11 @@ class KernelLayout:
     def static_shapes(self) -> dict:
         n, half = self.n_stations, self.n_stations // 2
         return dict(prm=(N_PRM,), stat=(N_STAT, n), g_halves=(2, half, half), w_halves=(2, half, half),
-                    twist_grid=(2, self.n_phi), twist_table=(2, self.n_phi, n))
+                    twist_grid=(2, self.n_phi), twist_table=(2, self.n_phi, n), unsteady=(N_UNSTEADY_BLOCK,))
 
     def out_shapes(self) -> dict:
-        return dict(wrench=(N_WRENCH, WRENCH_WIDTH), stations=(N_ST, self.n_stations), scalars=(N_SC,))
+        return dict(wrench=(N_WRENCH, WRENCH_WIDTH), stations=(N_ST, self.n_stations), scalars=(N_SC,),
+                    rates=(N_STATES, self.n_stations), correction=(self.n_stations,))
 
     def _views(self, buf: np.ndarray, shapes: dict) -> dict:
         return {name: buf[a:b].reshape(shapes[name]) for name, (a, b) in _offsets(shapes).items()}
@@ -124,17 +138,21 @@ class KernelLayout:
         buf = np.zeros(sum(b - a for a, b in _offsets(shapes).values()))
         return buf, self._views(buf, shapes)
 
-    def new_ints(self, body_ids: Sequence[int], chains: np.ndarray) -> np.ndarray:
-        """The ``ints`` buffer: header, body ids (N_IDS,), dof chains (4, nv)."""
+    def new_ints(self, body_ids: Sequence[int], chains: np.ndarray, act_adr: int = -1) -> np.ndarray:
+        """The ``ints`` buffer: header, body ids (N_IDS,), dof chains (4, nv);
+        act_adr: the first of the unsteady states in d.act (-1: none)."""
         st, ot = _offsets(self.static_shapes()), _offsets(self.out_shapes())
         header = np.zeros(N_HEADER, dtype=np.int64)
         header[H_N_STATIONS], header[H_N_PHI_MAX] = self.n_stations, self.n_phi
         header[H_N_PHI_DOWN], header[H_N_PHI_UP] = self.n_phi_down, self.n_phi_up
         header[H_N_HARM], header[H_NV] = self.n_harmonics, self.nv
         header[H_STAT], header[H_G], header[H_W] = st["stat"][0], st["g_halves"][0], st["w_halves"][0]
-        header[H_GRID], header[H_TABLE], header[H_STATIC_END] = (st["twist_grid"][0], st["twist_table"][0],
-                                                                  st["twist_table"][1])
-        header[H_ST], header[H_SC], header[H_OUT_END] = ot["stations"][0], ot["scalars"][0], ot["scalars"][1]
+        header[H_GRID], header[H_TABLE], header[H_UNST] = (st["twist_grid"][0], st["twist_table"][0],
+                                                            st["unsteady"][0])
+        header[H_STATIC_END] = st["unsteady"][1]
+        header[H_ST], header[H_SC], header[H_RATES] = ot["stations"][0], ot["scalars"][0], ot["rates"][0]
+        header[H_CORR], header[H_OUT_END] = ot["correction"][0], ot["correction"][1]
+        header[H_ACT] = act_adr
         chains = np.asarray(chains, dtype=np.int64)
         if chains.shape != (N_WRENCH, self.nv):
             raise ValueError(f"dof chains must be ({N_WRENCH}, {self.nv}), got {chains.shape}")

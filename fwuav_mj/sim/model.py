@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 
 from aero.geometry import ChordLaw
+from fwuav_mj.sim.index import AERO_STATES_ACTUATOR
 from fwuav_mj.vehicle import Vehicle, model_dir
 from fwuav_mj.vehicle.aero_model import chord_law
 from fwuav_mj.vehicle.mass import rot_y, vehicle_inertia, vehicle_parts
@@ -72,6 +73,25 @@ class ModelOptions:
     inertia: str = "multibody"
     # eq 5.17's -q_dot I_yy moment is I_yy doubled (rigid model only).
     pitch_damping_eq517: bool = False
+    # the unsteady aerodynamic model's states (0: none, the thesis model)
+    aero_states: int = 0
+
+
+
+
+def add_aero_states(spec: mujoco.MjSpec, count: int) -> None:
+    """One zero-gain actuator whose ``count`` activations hold the unsteady
+    model's lag and stall states: MuJoCo integrates them with the model's
+    integrator and mj_getState carries them; their rates come from the
+    act_dyn callback (fwuav_mj.sim.callback). It acts on the left flap hinge
+    with zero gain and bias, so it adds no force."""
+    a = spec.add_actuator(name=AERO_STATES_ACTUATOR, target="flap_left", trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    a.dyntype = mujoco.mjtDyn.mjDYN_USER
+    a.actdim = count
+    a.gainprm[0] = 0.0
+    a.biasprm[:3] = 0.0
+    a.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
+    a.actlimited = mujoco.mjtLimited.mjLIMITED_FALSE
 
 
 def build_spec(vehicle: Vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjSpec:
@@ -147,6 +167,8 @@ def build_spec(vehicle: Vehicle, options: ModelOptions = ModelOptions()) -> mujo
         spec.delete(spec.actuator("tail_pitch"))
         spec.delete(spec.geom("tail_boom"))
         spec.delete(tail)
+    if options.aero_states:
+        add_aero_states(spec, options.aero_states)
     return spec
 
 

@@ -34,7 +34,7 @@ from fwuav_mj.sim.progress import FlightProgress
 from fwuav_mj.sim.recorder import History, Recorder
 from fwuav_mj.sim.result import STATUS_DIVERGED, STATUS_GROUND, STATUS_INTERRUPTED, STATUS_OK, FlightResult
 from fwuav_mj.vehicle import Vehicle
-from fwuav_mj.vehicle.aero_model import wing_pair
+from fwuav_mj.vehicle.aero_model import aero_state_count, wing_pair
 
 __all__ = ["STATUS_DIVERGED", "STATUS_GROUND", "STATUS_INTERRUPTED", "STATUS_OK", "EveryStep", "Simulation",
            "StepObserver"]
@@ -59,20 +59,22 @@ class Simulation:
     """
 
     def __init__(self, vehicle: Vehicle, config: FlightConfig) -> None:
+        vehicle = vehicle.for_model(config.aero_model.value)   # the model's own calibrated values
         self.vehicle, self.config = vehicle, config
+        self.wing = wing_pair(vehicle, config.freq_hz, config.strips)
         self.rigid = config.rigid              # the thesis' rigid-body model (wings posed, not driven)
         self.has_tail = config.with_tail
         # The scene (floor, light, sky; no contacts) so the logged MJCF renders as it is.
         self.spec = build_spec(vehicle, ModelOptions(timestep_s=config.dt_s, with_tail=config.with_tail,
                                                      scene=True, inertia=config.inertia.value,
-                                                     pitch_damping_eq517=config.pitch_damping_eq517))
+                                                     pitch_damping_eq517=config.pitch_damping_eq517,
+                                                     aero_states=aero_state_count(self.wing)))
         self.spec.option.integrator = _MJ_INTEGRATORS[config.integrator]
         self.model = self.spec.compile()
         if not config.gravity:
             self.model.opt.gravity[:] = 0.0
         self.data = mujoco.MjData(self.model)
         self.index = VehicleIndex.from_model(self.model)
-        self.wing = wing_pair(vehicle, config.freq_hz, config.strips)
         self.kin = self.wing.kinematics
         self.callback = AeroCallback(
             self.model, self.data, self.index, self.wing, vehicle, apply=config.aero, rigid=self.rigid,
@@ -119,6 +121,7 @@ class Simulation:
             self.controller = AltitudeHold(c.hold_altitude_m, theta, self.tail_setting_rad, 1.0 / c.freq_hz)
         self.set_controls(0.0)
         mujoco.mj_forward(m, d)
+        self.callback.settle_states()   # the unsteady model's states at rest for this flow
 
     def set_state(self, airspeed_mps: float, aoa_rad: float, pitch_rad: float,
                   pitch_rate_radps: float = 0.0) -> None:
@@ -136,6 +139,7 @@ class Simulation:
         target = airspeed_mps * np.array([math.cos(gamma), 0.0, math.sin(gamma)])
         d.qvel[ix.velocity()] += target - d.subtree_linvel[ix.fuselage]
         mujoco.mj_forward(m, d)
+        self.callback.settle_states()   # the unsteady model's states at rest for this flow
 
     def pose_held(self, t_s: float, pitch_rad: float, velocity_w_mps: Sequence[float] | np.ndarray) -> None:
         """Pose the vehicle held in steady flight at time t_s: fuselage at

@@ -12,6 +12,8 @@ import numpy as np
 from aero.geometry import ChordLaw, TableChordLaw
 from aero.kinematics import FlapKinematics
 from aero.twist import TwistTable, prescribed_twist, read_twist_csv
+from aero.unsteady import N_STATES
+from aero.unsteady_wing import UnsteadyWingPair
 from aero.wing import WingPair
 from fwuav_mj.vehicle.planform import read_planform_csv
 from fwuav_mj.vehicle.schema import Vehicle
@@ -56,11 +58,24 @@ def twist_table(vehicle: Vehicle, station_y_m: np.ndarray, semi_span_m: float) -
 
 def wing_pair(vehicle: Vehicle, freq_hz: float, strips_per_wing: int | None = None) -> WingPair:
     """Both wings of the vehicle flapping at ``freq_hz`` (Hz), with
-    ``strips_per_wing`` strips (default: the vehicle file's)."""
+    ``strips_per_wing`` strips (default: the vehicle file's), under the
+    vehicle's aerodynamic model (Vehicle.for_model): a WingPair for the
+    thesis model, an UnsteadyWingPair for the unsteady one."""
     w = vehicle.wing
     n = int(strips_per_wing if strips_per_wing is not None else w.strips_per_wing)
     law = chord_law(vehicle)
     table = twist_table(vehicle, law.strips(n).y_m, law.semi_span_m)
-    return WingPair(law, flap_kinematics(vehicle, freq_hz), table, n, w.lift_slope_per_rad,
-                    vehicle.environment.air_density_kgpm3, w.profile_drag_coeff, w.mass_kg,
+    kin = flap_kinematics(vehicle, freq_hz)
+    rho = vehicle.environment.air_density_kgpm3
+    if vehicle.aero_model == "unsteady":
+        u = vehicle.unsteady
+        return UnsteadyWingPair(law, kin, table, n, u.polar(), u.wake_lag, u.stall_lag_tau1,
+                                u.stall_lag_tau2, u.lifting_line_tolerance, u.lifting_line_max_iterations, rho,
+                                w.mass_kg, w.cg_from_hinge_m, w.radius_of_gyration_m)
+    return WingPair(law, kin, table, n, w.lift_slope_per_rad, rho, w.profile_drag_coeff, w.mass_kg,
                     w.cg_from_hinge_m, w.radius_of_gyration_m)
+
+
+def aero_state_count(wing: WingPair) -> int:
+    """How many aerodynamic states the wing's model has (0 for the thesis model)."""
+    return N_STATES * wing.n_stations if isinstance(wing, UnsteadyWingPair) else 0

@@ -12,9 +12,11 @@ from pathlib import Path
 from typing import TypeVar
 
 from aero.errors import ParameterError
+from aero.lag import LAG_KINDS
 from fwuav_mj.errors import InputError
 from fwuav_mj.vehicle.paths import default_vehicle_path
 from fwuav_mj.vehicle.schema import (
+    CALIBRATED_SECTION,
     CASE_OPTIONAL,
     SECTIONS,
     SOURCE_PREFIXES,
@@ -118,7 +120,8 @@ def load_vehicle(path: str | Path | None = None) -> Vehicle:
 
 
 def _build(path: Path, raw: dict) -> Vehicle:
-    allowed = set(SECTIONS) | {"cases"}
+    calibrated = {v for v in CALIBRATED_SECTION.values() if v}
+    allowed = set(SECTIONS) | {"cases"} | calibrated
     for key in raw:
         if key not in allowed:
             raise InputError(f"{key}: unknown section (allowed: {', '.join(sorted(allowed))})")
@@ -143,4 +146,24 @@ def _build(path: Path, raw: dict) -> Vehicle:
         raise InputError(f"twist.source: must be 'prescribed' or 'table', got {tw.source!r}")
     if tw.source == "table" and not tw.table_csv:
         raise InputError("twist.table_csv: required when twist.source = 'table'")
-    return Vehicle(path=path, cases=cases, params=params, **sections)
+    if sections["unsteady"].wake_lag not in LAG_KINDS:
+        raise InputError(f"unsteady.wake_lag: one of {', '.join(LAG_KINDS)}, got {sections['unsteady'].wake_lag!r}")
+    model_params = {m: _parse_model_values(sec, raw.get(sec, {}), params)
+                    for m, sec in CALIBRATED_SECTION.items() if sec}
+    return Vehicle(path=path, cases=cases, params=params, model_params=model_params, **sections)
+
+
+def _parse_model_values(sec_name: str, raw: object, params: dict[str, Param]) -> dict[str, Param]:
+    """A model's own calibrated values: ``"section.key" = { value, unit,
+    source, bounds }`` for parameters the sections define."""
+    if not isinstance(raw, dict):
+        raise InputError(f"{sec_name}: expected a table")
+    out = {}
+    for dotted, entry in raw.items():
+        sec, _, key = dotted.partition(".")
+        cls = SECTIONS.get(sec)
+        fields = {f.name: f for f in dataclasses.fields(cls)} if cls else {}
+        if key not in fields or dotted not in params:
+            raise InputError(f"{sec_name}.{dotted}: not a parameter of the vehicle file")
+        out[dotted] = _parse_param(f"{sec_name}.{dotted}", entry, fields[key].metadata)
+    return out

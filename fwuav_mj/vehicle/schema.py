@@ -13,11 +13,14 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from aero.errors import ParameterError, check_range
 from fwuav_mj.errors import InputError
 from fwuav_mj.vehicle import limits
+
+if TYPE_CHECKING:
+    from aero.polar import MembranePolar
 
 INF = math.inf
 
@@ -124,6 +127,34 @@ class Actuators:
 
 
 @dataclass(frozen=True)
+class Unsteady:
+    """The ``unsteady`` aerodynamic model (aero.polar, aero.unsteady,
+    docs/model.md): the membrane section, the wake lag, dynamic stall and
+    the nonlinear lifting line's solver."""
+    lift_slope_per_rad: float = _p("1/rad", 0.0, 10.0, low_open=True)
+    zero_lift_aoa_deg: float = _p("deg", -15.0, 5.0)
+    cl_max: float = _p("1", 0.3, 3.0)
+    stall_aoa_deg: float = _p("deg", 3.0, 30.0)
+    profile_drag_coeff: float = _p("1", 0.0, 0.5)
+    cn90: float = _p("1", 0.0, 3.0)
+    suction_efficiency: float = _p("1", 0.0, 1.0)
+    stall: bool = _p("", kind=bool)
+    wake_lag: str = _p("", kind=str)
+    stall_lag_tau1: float = _p("1", 0.0, 50.0, low_open=True)
+    stall_lag_tau2: float = _p("1", 0.0, 50.0)
+    lifting_line_tolerance: float = _p("1", 0.0, 1.0, low_open=True)
+    lifting_line_max_iterations: int = _p("1", 1, 100, kind=int)
+
+    def polar(self) -> MembranePolar:
+        """The section polar (aero.polar.MembranePolar) of these values; a
+        one-line ParameterError if no smooth stall fits them."""
+        from aero.polar import MembranePolar  # numba and scipy: only when a model is built
+        return MembranePolar(self.lift_slope_per_rad, math.radians(self.zero_lift_aoa_deg), self.cl_max,
+                             math.radians(self.stall_aoa_deg), self.cn90, self.suction_efficiency,
+                             self.profile_drag_coeff, self.stall)
+
+
+@dataclass(frozen=True)
 class Case:
     """A flight case: inputs and, where the thesis gives them, its results."""
     freq_hz: float = _p("Hz", *limits.FREQ_HZ, low_open=True)
@@ -153,7 +184,12 @@ SECTIONS = {
     "vehicle": VehicleInertia,
     "rigid": Rigid,
     "actuators": Actuators,
+    "unsteady": Unsteady,
 }
+# The aerodynamic models, and the section that holds each one's own
+# calibrated values of shared parameters ("section.key" = { value, ... }).
+AERO_MODELS = ("thesis", "unsteady")
+CALIBRATED_SECTION = {"thesis": None, "unsteady": "unsteady_calibrated"}
 
 SOURCE_PREFIXES = ("thesis:", "standard:", "estimate:", "calibrated:")
 
@@ -184,13 +220,30 @@ class Vehicle:
     vehicle: VehicleInertia
     rigid: Rigid
     actuators: Actuators
+    unsteady: Unsteady
     cases: dict[str, Case]
     params: dict[str, Param]  # "section.key" -> Param, for reports and calibration
+    # per aerodynamic model, its own calibrated values: {"twist.compliance": Param}
+    model_params: dict[str, dict[str, Param]] = field(default_factory=dict)
+    aero_model: str = "thesis"   # which model's values the sections hold
 
     @property
     def total_mass_kg(self) -> float:
         """Fuselage (tail included) plus both wings."""
         return self.fuselage.mass_kg + 2.0 * self.wing.mass_kg
+
+    def for_model(self, aero_model: str) -> Vehicle:
+        """The vehicle with ``aero_model``'s own calibrated values in place of
+        the shared ones (the thesis model uses the sections as written)."""
+        if aero_model not in AERO_MODELS:
+            raise InputError(f"aero: one of {', '.join(AERO_MODELS)}, got {aero_model!r}")
+        if aero_model == self.aero_model:
+            return self
+        own = self.model_params.get(aero_model, {})
+        out = self.replace(**{k: p.value for k, p in own.items()}) if own else self
+        params = dict(out.params)
+        params.update(own)     # their sources and (the model's) bounds
+        return dataclasses.replace(out, params=params, aero_model=aero_model)
 
     def replace(self, **overrides: float) -> Vehicle:
         """A copy with ``{"section.key": value}`` overrides, validated again.

@@ -1,0 +1,173 @@
+"""Unsteady lifting line: wake lag, dynamic stall and added mass per strip.
+
+The ``unsteady`` aerodynamic model (docs/model.md). Per strip k, in its wing
+frame (aero.loads: x chordwise forward, z wing normal; air velocity (u_x,
+u_z) at the quarter chord, V its magnitude):
+
+1. Quasi-steady angle from the 3/4-chord normal velocity:
+       alpha_qs = inflow + theta_gt + (c/2) alpha_dot_p / V,
+   alpha_dot_p the section's nose-up pitch rate (twist rate plus the wing
+   frame's rotation); the plunge is in the inflow.
+2. Wake lag (Wagner's function as exponentials, LAG_* coefficients): states
+   x_i with dx_i/dt = b_i (2V/c) (A_i alpha_qs - x_i) and
+       alpha_circ = (1 - A_1 - A_2) alpha_qs + x_1 + x_2.
+   Jones' 2-D coefficients, or Jones' finite-span form C'(k) (one state,
+   DeLaurier 1993) whose steady part AR/(2+AR) the lifting line supplies.
+3. Nonlinear lifting line: Gamma = 0.5 V c c_l(alpha_circ - alpha0 - w/V, f)
+   with the trailing vortices' downwash w of aero.lifting_line, solved by
+   alpha corrections (decambering): the linear solution for the corrected
+   angles, a correction r/a0 per strip from the section's residual r, until
+   max |r| <= tolerance; warm-started from the last call's corrections.
+4. Dynamic stall (Goman-Khrabrov): the attached fraction f of aero.polar is a
+   state, tau1 (c/2V) df/dt = f_static(alpha_E - tau2 (c/2V) alpha_dot) - f.
+5. Loads per span: lift 0.5 rho V^2 c c_l normal to the effective flow (the
+   local flow turned by the induced angle w/V), drag 0.5 rho V^2 c c_d along
+   it, and the non-circulatory force at mid-chord along the section normal,
+       (pi/4) rho c^2 (V alpha_dot_p - h_ddot),
+   h_ddot the heave acceleration along the normal (the pitch acceleration
+   term is left out: the twist tables are piecewise linear in phi_w).
+
+States per strip (rows of the (N_STATES, 2N) state array): two lag angles
+(rad) and f (-). Pure numba; SI units, angles in rad.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from aero.lag import LAG_A1, LAG_A2, LAG_B1, LAG_B2
+from aero.loads import mirror_matvec2
+from aero.polar import PL_A0, PL_ALPHA0, PL_CN90, section_coefficients, static_fraction
+
+X_LAG1, X_LAG2, X_ATTACHED = range(3)
+N_STATES = 3
+# the solver and stall-lag vector
+U_TAU1, U_TAU2, U_TOL, U_MAX_ITER = range(4)
+N_UNSTEADY = 4
+# The update of the angle corrections is a Newton step for a strip whose own
+# downwash angle is KAPPA c_l (a finite wing's low spanwise modes have about
+# 1/(pi AR) = 0.06, its high ones more): a damped, stable choice measured to
+# need 1-2 iterations a step in flapping flight (docs/model.md).
+KAPPA = 0.2
+
+
+@njit(cache=True)
+def quasi_steady_states(alpha_qs_rad: float, f: float, lag: np.ndarray, x: np.ndarray) -> None:
+    """The states at rest for a held alpha_qs and attached fraction f: x (3,)."""
+    x[X_LAG1] = lag[LAG_A1] * alpha_qs_rad
+    x[X_LAG2] = lag[LAG_A2] * alpha_qs_rad
+    x[X_ATTACHED] = f
+
+
+@njit(cache=True)
+def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray, pitch_rate_radps: np.ndarray,
+                         hddot_mps2: np.ndarray, states: np.ndarray, G_halves: np.ndarray, W_halves: np.ndarray,
+                         chord_m: np.ndarray, width_m: np.ndarray, rho: float, polar: np.ndarray, lag: np.ndarray,
+                         solver: np.ndarray, correction: np.ndarray, f_x: np.ndarray, f_z: np.ndarray,
+                         am_z: np.ndarray, gamma: np.ndarray, alpha_i: np.ndarray, alpha_e: np.ndarray,
+                         speed: np.ndarray, alpha_qs: np.ndarray, section_cl: np.ndarray, rates: np.ndarray,
+                         scratch: np.ndarray) -> int:
+    """Loads and state rates of all 2N stations (module docstring).
+
+    Inputs (2N,): u_x, u_z air velocity [m/s]; twist_rad [rad];
+    pitch_rate_radps: the section's nose-up pitch rate [rad/s]; hddot_mps2
+    heave acceleration along the normal [m/s^2]; chord_m, width_m [m].
+    states (N_STATES, 2N): lag angles [rad] and attached fraction f.
+    G_halves, W_halves: the lifting line's mirror blocks (built with the
+    polar's a0). polar (N_POLAR,), lag (N_LAG,), solver (N_UNSTEADY,).
+    correction (2N,): the angle corrections [rad], read as the warm start and
+    left converged. Outputs (2N,), written: f_x, f_z aerodynamic strip force
+    [N] (non-circulatory x part included); am_z non-circulatory force along
+    the wing normal [N]; gamma [m^2/s]; alpha_i, alpha_e (alpha_circ - w/V,
+    from the chord) [rad]; speed [m/s]; alpha_qs [rad]; section_cl [-];
+    rates (N_STATES, 2N) the states' time derivatives. scratch (3, 2N).
+    Returns the lifting-line iterations used.
+    """
+    n = u_x.shape[0]
+    a0_line = polar[PL_A0]
+    alpha0 = polar[PL_ALPHA0]
+    a_qs = 1.0 - lag[LAG_A1] - lag[LAG_A2]
+    rhs = scratch[0]
+    target = scratch[1]          # alpha_circ - alpha0
+    cl_new = scratch[2]
+    for k in range(n):
+        v = math.sqrt(u_x[k] * u_x[k] + u_z[k] * u_z[k])
+        speed[k] = v
+        aq = math.atan2(u_z[k], -u_x[k]) + twist_rad[k]
+        if v > 1e-9:
+            aq += 0.5 * chord_m[k] * pitch_rate_radps[k] / v
+        alpha_qs[k] = aq
+        target[k] = a_qs * aq + states[X_LAG1, k] + states[X_LAG2, k] - alpha0
+        rhs[k] = (target[k] + correction[k]) * v
+    tol = solver[U_TOL]
+    max_iter = int(solver[U_MAX_ITER])
+    iterations = 0
+    while True:
+        iterations += 1
+        mirror_matvec2(G_halves, W_halves, rhs, gamma, alpha_i)     # alpha_i holds w for now
+        worst = 0.0
+        for k in range(n):
+            v = speed[k]
+            if v <= 1e-9:
+                cl_new[k] = 0.0
+                continue
+            ae = target[k] - alpha_i[k] / v
+            cl, _ = section_coefficients(ae, states[X_ATTACHED, k], polar)
+            cl_new[k] = cl
+            r = cl - 2.0 * gamma[k] / (v * chord_m[k])
+            if abs(r) > worst:
+                worst = abs(r)
+            f_k = states[X_ATTACHED, k]
+            slope = f_k * a0_line * math.cos(ae) + (1.0 - f_k) * polar[PL_CN90] * math.cos(2.0 * ae)
+            slope = min(max(slope, 0.25 * a0_line), a0_line)
+            correction[k] += r / (a0_line * (1.0 + slope * KAPPA) / (1.0 + a0_line * KAPPA))
+            rhs[k] = (target[k] + correction[k]) * v
+        if worst <= tol or iterations >= max_iter:
+            break
+    tau1, tau2 = solver[U_TAU1], solver[U_TAU2]
+    for k in range(n):
+        v = speed[k]
+        c = chord_m[k]
+        dy = width_m[k]
+        if v <= 1e-9:
+            alpha_i[k] = 0.0
+            alpha_e[k] = target[k] + alpha0
+            gamma[k] = 0.0
+            section_cl[k] = 0.0
+            f_x[k] = 0.0
+            f_z[k] = 0.0
+            am_z[k] = 0.0
+            for i in range(N_STATES):
+                rates[i, k] = 0.0
+            continue
+        ai = alpha_i[k] / v
+        alpha_i[k] = ai
+        ae_p = target[k] - ai                          # from the zero-lift line
+        alpha_e[k] = ae_p + alpha0
+        f = states[X_ATTACHED, k]
+        cl, cd = section_coefficients(ae_p, f, polar)
+        section_cl[k] = cl
+        gamma[k] = 0.5 * v * c * cl
+        # lift normal to the effective flow, drag along it (e_L, e_D turned by alpha_i)
+        ca, sa = math.cos(ai), math.sin(ai)
+        eLx, eLz = u_z[k] / v, -u_x[k] / v
+        eDx, eDz = u_x[k] / v, u_z[k] / v
+        q = 0.5 * rho * v * v * c * dy
+        lx, lz = ca * eLx + sa * eDx, ca * eLz + sa * eDz
+        dx, dz = ca * eDx - sa * eLx, ca * eDz - sa * eLz
+        # non-circulatory force at mid-chord along the twisted section normal (-sin t, cos t)
+        nc = 0.25 * math.pi * rho * c * c * (v * pitch_rate_radps[k] - hddot_mps2[k]) * dy
+        th = twist_rad[k]
+        f_x[k] = q * (cl * lx + cd * dx) - nc * math.sin(th)
+        f_z[k] = q * (cl * lz + cd * dz)
+        am_z[k] = nc * math.cos(th)
+        rate = 2.0 * v / c
+        rates[X_LAG1, k] = lag[LAG_B1] * rate * (lag[LAG_A1] * alpha_qs[k] - states[X_LAG1, k])
+        rates[X_LAG2, k] = lag[LAG_B2] * rate * (lag[LAG_A2] * alpha_qs[k] - states[X_LAG2, k])
+        # alpha_dot of the section: pitch rate plus the plunge acceleration's turn of the inflow
+        alpha_dot = pitch_rate_radps[k] + u_x[k] * hddot_mps2[k] / (v * v)
+        f_target = static_fraction(ae_p - tau2 * alpha_dot / rate, polar)
+        rates[X_ATTACHED, k] = rate / tau1 * (f_target - f)
+    return iterations

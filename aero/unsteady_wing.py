@@ -1,0 +1,121 @@
+"""The flapping wing pair under the unsteady model (aero.unsteady), with the
+strip states of a held-fixed evaluation.
+
+The same geometry, lifting line, twist and flap law as aero.wing.WingPair;
+the lifting line is built with the section polar's lift slope, and the
+held-fixed samples integrate the lag and stall states in time (classic RK4
+between samples, the loads frozen at each stage's time), so a held-fixed
+cycle is the same model that MuJoCo integrates in free flight.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from aero.flow import held_fixed_strip_air_velocity
+from aero.geometry import ChordLaw
+from aero.kinematics import FlapKinematics
+from aero.lag import lag_coefficients
+from aero.polar import MembranePolar, static_fraction
+from aero.twist import TwistTable
+from aero.unsteady import N_STATES, U_MAX_ITER, U_TAU1, U_TAU2, U_TOL, unsteady_strip_loads
+from aero.wing import WingPair
+
+TWIST_RATE_STEP = 1e-4   # central difference step of the twist rate, fraction of the flap period
+
+
+class UnsteadyWingPair(WingPair):
+    """Both wings under the unsteady model.
+
+    polar: the section (aero.polar.MembranePolar); lag_kind: one of
+    aero.unsteady.LAG_KINDS; stall_lag_tau1, stall_lag_tau2: Goman-Khrabrov
+    time constants in units of c / (2V); tolerance: of the lifting line, on
+    the section lift coefficient; max_iterations: its iteration cap.
+    """
+
+    def __init__(self, chord_law: ChordLaw, kinematics: FlapKinematics, twist_table: TwistTable,
+                 strips_per_wing: int, polar: MembranePolar, lag_kind: str, stall_lag_tau1: float,
+                 stall_lag_tau2: float, tolerance: float, max_iterations: int, air_density_kgpm3: float,
+                 wing_mass_kg: float, wing_cg_from_hinge_m: float, wing_radius_of_gyration_m: float):
+        super().__init__(chord_law, kinematics, twist_table, strips_per_wing, polar.lift_slope_per_rad,
+                         air_density_kgpm3, polar.cd0, wing_mass_kg, wing_cg_from_hinge_m,
+                         wing_radius_of_gyration_m)
+        self.polar = polar
+        self.polar_vec = polar.as_array()
+        area = float(np.sum(self.chord_m * self.width_m))          # both wings
+        self.aspect_ratio = (2.0 * self.line.semi_span_m) ** 2 / area
+        self.lag = lag_coefficients(lag_kind, self.aspect_ratio)
+        self.solver = np.zeros(4)
+        self.solver[U_TAU1], self.solver[U_TAU2] = stall_lag_tau1, stall_lag_tau2
+        self.solver[U_TOL], self.solver[U_MAX_ITER] = tolerance, max_iterations
+        n = self.n_stations
+        self.states = np.zeros((N_STATES, n))
+        self.correction = np.zeros(n)
+        self._t = None
+        self._scratch = np.zeros((3, n))
+        self.iterations = 0
+
+    def twist_rate_radps(self, t_s: float) -> np.ndarray:
+        """d theta_gt / dt at the stations (2N,), rad/s, by a central difference."""
+        h = TWIST_RATE_STEP * self.kinematics.period_s
+        return (self.twist_rad(t_s + h) - self.twist_rad(t_s - h)) / (2.0 * h)
+
+    def evaluate_unsteady(self, u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray,
+                          pitch_rate_radps: np.ndarray, hddot_mps2: np.ndarray,
+                          states: np.ndarray) -> dict[str, np.ndarray]:
+        """Loads and state rates at given states (N_STATES, 2N) (aero.unsteady);
+        the lifting line warm-starts from the last call."""
+        n = self.n_stations
+        out = {k: np.empty(n) for k in ("f_x", "f_z", "am_z", "gamma", "alpha_i", "alpha_e", "speed", "alpha_qs",
+                                        "section_cl")}
+        out["rates"] = np.empty((N_STATES, n))
+        c = np.ascontiguousarray
+        self.iterations = unsteady_strip_loads(
+            c(u_x, dtype=float), c(u_z, dtype=float), c(twist_rad, dtype=float), c(pitch_rate_radps, dtype=float),
+            c(hddot_mps2, dtype=float), c(states), self.G_halves, self.W_halves, self.chord_m, self.width_m, self.rho,
+            self.polar_vec, self.lag, self.solver, self.correction, out["f_x"], out["f_z"], out["am_z"], out["gamma"],
+            out["alpha_i"], out["alpha_e"], out["speed"], out["alpha_qs"], out["section_cl"], out["rates"],
+            self._scratch)
+        out["f_aero"] = np.column_stack([out["f_x"], out["f_z"]])
+        out["f_am"] = np.column_stack([np.zeros(n), out["am_z"]])
+        return out
+
+    def _held(self, t_s: float, speed_mps: float, aoa_rad: float, states: np.ndarray) -> dict[str, np.ndarray]:
+        phi, phi_dot, phi_ddot = self.kinematics.state(t_s)
+        u_x, u_z = held_fixed_strip_air_velocity(speed_mps, aoa_rad, phi, phi_dot, self.span_y_m)
+        # held fixed, the wing turns only about its hinge: the section pitches with its twist alone
+        return self.evaluate_unsteady(u_x, u_z, self.twist_rad(t_s), self.twist_rate_radps(t_s),
+                                      self.span_y_m * phi_ddot, states)
+
+    def reset(self) -> None:
+        """Start a new held-fixed history (the states are set at its first sample)."""
+        self._t = None
+        self.correction[:] = 0.0
+
+    def settle(self, t_s: float, speed_mps: float, aoa_rad: float, passes: int = 20) -> None:
+        """States at rest for the flow at t_s: the lag states at their held
+        values and f at f_static (fixed-point passes)."""
+        for _ in range(passes):
+            out = self._held(t_s, speed_mps, aoa_rad, self.states)
+            self.states[0] = self.lag[0] * out["alpha_qs"]
+            self.states[1] = self.lag[1] * out["alpha_qs"]
+            ap = out["alpha_e"] - self.polar_vec[1]
+            self.states[2] = [static_fraction(a, self.polar_vec) for a in ap]
+
+    def held_loads(self, t_s: float, speed_mps: float, aoa_rad: float, substeps: int = 4) -> dict[str, np.ndarray]:
+        """Loads at t_s with the body held; integrates the states from the
+        previous sample (RK4, ``substeps`` steps), or settles them at the first."""
+        if self._t is None:
+            self.settle(t_s, speed_mps, aoa_rad)
+        else:
+            h = (t_s - self._t) / substeps
+            t = self._t
+            for _ in range(substeps):
+                x = self.states
+                k1 = self._held(t, speed_mps, aoa_rad, x)["rates"]
+                k2 = self._held(t + h / 2, speed_mps, aoa_rad, x + h / 2 * k1)["rates"]
+                k3 = self._held(t + h / 2, speed_mps, aoa_rad, x + h / 2 * k2)["rates"]
+                k4 = self._held(t + h, speed_mps, aoa_rad, x + h * k3)["rates"]
+                self.states = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+                t += h
+        self._t = t_s
+        return self._held(t_s, speed_mps, aoa_rad, self.states)

@@ -1,0 +1,64 @@
+"""The unsteady model's part of the passive-force kernel (numba).
+
+Called from fwuav_mj.sim.kernel.strip_state when the kernel's parameters
+select the unsteady model: each section's pitch rate, then
+aero.unsteady.unsteady_strip_loads on the states that MuJoCo integrates in
+d.act (their rates go to the kernel's "rates" block, which the act_dyn
+callback copies into d.act_dot). Buffers as fwuav_mj.sim.layout.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from aero.kinematics import flap_state
+from aero.loads import twist_at_stations
+from aero.twist import downstroke_weight
+from aero.unsteady import N_STATES, unsteady_strip_loads
+from aero.unsteady_wing import TWIST_RATE_STEP
+from fwuav_mj.sim import layout as L
+
+
+@njit(cache=True, inline="always")
+def unsteady_strip_state(t: float, act: np.ndarray, ints: np.ndarray, static: np.ndarray, out: np.ndarray,
+                         st: np.ndarray, sc: np.ndarray, stat: np.ndarray, pose: np.ndarray, tw_grid: np.ndarray,
+                         tw_tab: np.ndarray, n_dn: int, n_up: int, nh: int, g_halves: np.ndarray,
+                         w_halves: np.ndarray, hddot: np.ndarray) -> None:
+    """Strip loads and state rates of the unsteady model into st, sc and the
+    rates block, from the air velocities and twist already in st."""
+    n = ints[L.H_N_STATIONS]
+    prm = static[:L.N_PRM]
+    section_pitch_rate(t, prm, stat, pose, tw_grid, tw_tab, n_dn, n_up, nh, st)
+    unst = static[ints[L.H_UNST]:ints[L.H_STATIC_END]]
+    states = act[ints[L.H_ACT]:ints[L.H_ACT] + N_STATES * n].reshape((N_STATES, n))
+    rates = out[ints[L.H_RATES]:ints[L.H_CORR]].reshape((N_STATES, n))
+    sc[L.C_LL_ITER] = unsteady_strip_loads(
+        st[L.S_UX], st[L.S_UZ], st[L.S_TWIST], st[L.S_PITCH_RATE], hddot, states, g_halves, w_halves,
+        stat[L.T_CHORD], stat[L.T_WIDTH], prm[L.P_RHO], unst[L.U_POLAR:L.U_LAG], unst[L.U_LAG:L.U_SOLVER],
+        unst[L.U_SOLVER:], out[ints[L.H_CORR]:ints[L.H_OUT_END]], st[L.S_FX], st[L.S_FZ], st[L.S_AMZ],
+        st[L.S_GAMMA], st[L.S_AI], st[L.S_AE], st[L.S_V], st[L.S_AQS], st[L.S_CL], rates,
+        st[L.S_SCRATCH:L.S_SCRATCH + 3])
+
+
+@njit(cache=True, inline="always")
+def section_pitch_rate(t: float, prm: np.ndarray, stat: np.ndarray, pose: np.ndarray, tw_grid: np.ndarray,
+                       tw_tab: np.ndarray, n_dn: int, n_up: int, nh: int, st: np.ndarray) -> None:
+    """Each section's nose-up pitch rate (rad/s) into st[S_PITCH_RATE]: its
+    twist rate (a central difference of the twist table in time, as
+    aero.unsteady_wing) less the wing frame's rate about its span axis y."""
+    omega = prm[L.P_OMEGA]
+    h = TWIST_RATE_STEP * 2.0 * np.pi / omega
+    a = prm[L.P_FOURIER:L.P_FOURIER + nh + 1]
+    b = prm[L.P_FOURIER + nh + 1:L.P_FOURIER + 2 * nh + 1]
+    for j in range(2):
+        ts = t + h if j == 0 else t - h
+        phi_s = flap_state(ts, a, b, omega)[0]
+        w_s = downstroke_weight((ts * omega / (2.0 * np.pi)) % 1.0, prm[L.P_TOP], prm[L.P_BOT], prm[L.P_BLEND])
+        twist_at_stations(phi_s, w_s, tw_grid[0, :n_dn], tw_tab[0, :n_dn], tw_grid[1, :n_up], tw_tab[1, :n_up],
+                          st[L.S_TWIST_B] if j == 0 else st[L.S_SCRATCH])
+    for k in range(stat.shape[1]):
+        w = 0 if stat[L.T_WING, k] == 0.0 else 1
+        omega_y = pose[w, 1] * pose[w, 12] + pose[w, 4] * pose[w, 13] + pose[w, 7] * pose[w, 14]
+        st[L.S_PITCH_RATE, k] = (st[L.S_TWIST_B, k] - st[L.S_SCRATCH, k]) / (2.0 * h) - omega_y
+
+
