@@ -24,6 +24,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="MuJoCo timestep")
     p.add_argument("--steps", type=bounded("steps", 100, 10 ** 7, integer=True), default=2000, metavar="N",
                    help="steps per timing block (default 2000)")
+    config_option(p, "aero_model")
     config_option(p, "inertia", default="multibody",
                    help="model to time")
     p.add_argument("--log", action="store_true",
@@ -44,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.json:
         check_output_file(args.json, "--json", [vehicle_input(args)])
-    vehicle = load_vehicle(args.vehicle)
+    vehicle = load_vehicle(args.vehicle).for_model(args.aero_model or "thesis")
     with tempfile.TemporaryDirectory(prefix="fwuav-bench-") as tmp:
         try:
             res = run_bench(vehicle, dt_s=args.dt, steps=args.steps, log_dir=tmp if args.log else None,

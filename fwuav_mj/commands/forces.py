@@ -29,6 +29,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="body angle of attack, deg (-30 ... 30)")
     p.add_argument("--cycles", type=bounded("cycles", 1, 1000, integer=True), default=1, metavar="N",
                    help="flap cycles to evaluate (1 ... 1000, default 1)")
+    config_option(p, "aero_model")
     config_option(p, "strips", dest="strips",
                    help="strips per wing", help_default="default: the vehicle file's")
     p.add_argument("--samples", type=bounded("samples", 20, 10000, integer=True), default=200, metavar="N",
@@ -50,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
 
     check_outputs([vehicle_input(args)], files={"--json": args.json}, dirs={"--out": args.out})
 
-    vehicle = load_vehicle(args.vehicle)
+    vehicle = load_vehicle(args.vehicle).for_model(args.aero_model or "thesis")
     case = vehicle.cases.get("forces")
     if case is None and None in (args.freq, args.speed, args.aoa):
         raise InputError("--freq, --speed, --aoa: required, the vehicle file has no [cases.forces] defaults")
@@ -73,9 +74,11 @@ def run(args: argparse.Namespace) -> int:
     print(f"weight {weight:.3f} N; mean lift / weight = {cycles[-1]['mean_lift_N'] / weight:.3f}")
     extremes = res.section_extremes()
     print(f"sections: max |c_l| {extremes['max_section_cl']:.2f}, max |effective AoA| "
-          f"{extremes['max_effective_aoa_deg']:.1f} deg (the thesis model has no stall)")
+          f"{extremes['max_effective_aoa_deg']:.1f} deg ("
+          + ("the thesis model has no stall)" if vehicle.aero_model == "thesis"
+             else f"static c_l,max {vehicle.unsteady.cl_max:g})"))
     print(f"wrote {out / 'forces.csv'}" + (f" and {len(pngs)} plots in {out}" if pngs else ""))
     if args.json:
-        write_json(args.json, dict(freq_hz=freq, speed_mps=speed, aoa_deg=aoa,
+        write_json(args.json, dict(aero=vehicle.aero_model, freq_hz=freq, speed_mps=speed, aoa_deg=aoa,
                                    strips_per_wing=wing.n_per_wing, cycles=cycles, **extremes))
     return 0

@@ -20,6 +20,7 @@ KEYS = ("mean_airspeed_mps", "mean_pitch_deg", "mean_aoa_deg", "mean_tail_angle_
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--case", default="trim-3hz", metavar="NAME", help="flight case (default trim-3hz)")
     p.add_argument("--vehicle", metavar="PATH", help="vehicle file")
+    config_option(p, "aero_model")
     config_option(p, "duration_s", dest="duration",
                    help="flight duration", help_default="default: the case's")
     p.add_argument("--out", metavar="DIR", default="out/inertia", help="plot directory (default out/inertia)")
@@ -34,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
 
     check_outputs([vehicle_input(args)], files={"--json": args.json}, dirs={"--out": args.out})
 
-    vehicle = load_vehicle(args.vehicle)
+    vehicle = load_vehicle(args.vehicle).for_model(args.aero_model or "thesis")
     cfg = FlightConfig.from_case(vehicle, args.case)
     cycle = inertia_over_cycle(vehicle, cfg.freq_hz)
     flights = fly_both(vehicle, args.case, args.duration)

@@ -24,6 +24,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     config_option(p, "speed_mps", dest="speed", nargs="+", help="initial guesses of V (default the thesis' 6 m/s)")
     p.add_argument("--vehicle", metavar="PATH", help="vehicle file")
     config_option(p, "inertia", default="multibody")
+    config_option(p, "aero_model")
     p.add_argument("--workers", type=bounded("workers", 1, 256, integer=True), default=os.cpu_count() or 1,
                    metavar="N", help="parallel processes (default the core count)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address, e.g. tcp://host:8786")
@@ -47,7 +48,8 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet and sys.stderr.isatty():
         from tqdm import tqdm
         bar = tqdm(total=len(points), desc="sweep", unit="trim", file=sys.stderr)
-    rows = run_sweep(points, args.vehicle, args.inertia, workers=args.workers, scheduler=args.scheduler,
+    rows = run_sweep(points, args.vehicle, args.inertia, aero_model=args.aero_model or "thesis",
+                     workers=args.workers, scheduler=args.scheduler,
                      local_dask=args.dask, progress=(lambda d, n: bar.update(1)) if bar else None)
     if bar:
         bar.close()

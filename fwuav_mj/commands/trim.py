@@ -28,6 +28,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     config_option(p, "tail_pitch_deg", dest="tail_pitch")
     config_option(p, "speed_mps", dest="speed", help="initial guess of V (default the thesis' 6 m/s)")
     config_option(p, "inertia", default="multibody")
+    config_option(p, "aero_model")
     p.add_argument("--json", metavar="PATH", help="write the result as JSON")
 
 
@@ -43,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         check_output_file(args.json, "--json", [vehicle_input(args)])
 
-    vehicle = load_vehicle(args.vehicle)
+    vehicle = load_vehicle(args.vehicle).for_model(args.aero_model or "thesis")
     x0 = None
     if args.speed is not None:
         c = vehicle.cases["trim-3hz"]

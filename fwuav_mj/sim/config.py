@@ -143,13 +143,14 @@ class FlightConfig:
 
     @classmethod
     def from_case(cls, vehicle: Vehicle, case: str, **overrides: object) -> FlightConfig:
-        """The vehicle file's flight case with overrides (None values are ignored)."""
+        """The vehicle file's flight case with overrides (None values are ignored).
+        The aerodynamic model is the vehicle's (Vehicle.for_model) unless overridden."""
         cases = flight_cases(vehicle)
         if case not in cases:
             raise InputError(f"case: unknown case {case!r} (choose from {', '.join(cases)})")
         c = cases[case]
         base = dict(case=case, freq_hz=c.freq_hz, speed_mps=c.speed_mps, aoa_deg=c.aoa_deg,
-                    duration_s=c.duration_s, with_tail=c.tail, pitch_deg=c.pitch_deg)
+                    duration_s=c.duration_s, with_tail=c.tail, pitch_deg=c.pitch_deg, aero_model=vehicle.aero_model)
         unknown = set(overrides) - {f.name for f in dataclasses.fields(cls)}
         if unknown:
             raise InputError(f"{sorted(unknown)[0]}: not an input of a flight (FlightConfig fields: "

@@ -26,14 +26,15 @@ def sweep_points(freqs: Iterable[float], tail_pitches: Iterable[float | None] = 
             for f, t, s in itertools.product(freqs, tail_pitches, speeds)]
 
 
-def trim_point(point: dict, vehicle_path: str | None = None, inertia: str = "multibody") -> dict:
+def trim_point(point: dict, vehicle_path: str | None = None, inertia: str = "multibody",
+               aero_model: str = "thesis") -> dict:
     """One sweep point (runs in a worker process): a row of COLUMNS."""
     import numpy as np
 
     from fwuav_mj.studies.trim import find_trim
     from fwuav_mj.vehicle import load_vehicle
 
-    vehicle = load_vehicle(vehicle_path)
+    vehicle = load_vehicle(vehicle_path).for_model(aero_model)
     x0 = None
     if point.get("speed_guess_mps") is not None:
         c = vehicle.cases["trim-3hz"]
@@ -55,7 +56,7 @@ def trim_point(point: dict, vehicle_path: str | None = None, inertia: str = "mul
 
 
 def run_sweep(points: Sequence[dict], vehicle_path: str | None = None, inertia: str = "multibody", workers: int = 1,
-              scheduler: str | None = None, local_dask: bool = False,
+              aero_model: str = "thesis", scheduler: str | None = None, local_dask: bool = False,
               progress: Callable[[int, int], object] | None = None) -> list[dict]:
     """Trim every point; rows in the order of ``points``.
 
@@ -85,7 +86,7 @@ def run_sweep(points: Sequence[dict], vehicle_path: str | None = None, inertia: 
                                    dashboard_address=None)
             client = Client(cluster)
         try:
-            futures = [client.submit(trim_point, p, vehicle_path, inertia, pure=False) for p in points]
+            futures = [client.submit(trim_point, p, vehicle_path, inertia, aero_model, pure=False) for p in points]
             index = {f.key: i for i, f in enumerate(futures)}
             rows = [None] * n
             for fut in as_completed(futures):
@@ -99,7 +100,7 @@ def run_sweep(points: Sequence[dict], vehicle_path: str | None = None, inertia: 
     if workers <= 1:
         rows = []
         for p in points:
-            rows.append(trim_point(p, vehicle_path, inertia))
+            rows.append(trim_point(p, vehicle_path, inertia, aero_model))
             tick()
         return rows
     import multiprocessing as mp
@@ -107,7 +108,7 @@ def run_sweep(points: Sequence[dict], vehicle_path: str | None = None, inertia: 
     from concurrent.futures import as_completed as done_futures
     rows = [None] * n
     with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-        futs = {pool.submit(trim_point, p, vehicle_path, inertia): i for i, p in enumerate(points)}
+        futs = {pool.submit(trim_point, p, vehicle_path, inertia, aero_model): i for i, p in enumerate(points)}
         for f in done_futures(futs):
             rows[futs[f]] = f.result()
             tick()

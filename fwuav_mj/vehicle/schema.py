@@ -226,6 +226,7 @@ class Vehicle:
     # per aerodynamic model, its own calibrated values: {"twist.compliance": Param}
     model_params: dict[str, dict[str, Param]] = field(default_factory=dict)
     aero_model: str = "thesis"   # which model's values the sections hold
+    as_loaded: Vehicle | None = field(default=None, repr=False, compare=False)   # for_model's starting point
 
     @property
     def total_mass_kg(self) -> float:
@@ -239,11 +240,14 @@ class Vehicle:
             raise InputError(f"aero: one of {', '.join(AERO_MODELS)}, got {aero_model!r}")
         if aero_model == self.aero_model:
             return self
-        own = self.model_params.get(aero_model, {})
-        out = self.replace(**{k: p.value for k, p in own.items()}) if own else self
+        base = self.as_loaded or self
+        if aero_model == base.aero_model:
+            return base
+        own = base.model_params.get(aero_model, {})
+        out = base.replace(**{k: p.value for k, p in own.items()}) if own else base
         params = dict(out.params)
         params.update(own)     # their sources and (the model's) bounds
-        return dataclasses.replace(out, params=params, aero_model=aero_model)
+        return dataclasses.replace(out, params=params, aero_model=aero_model, as_loaded=base)
 
     def replace(self, **overrides: float) -> Vehicle:
         """A copy with ``{"section.key": value}`` overrides, validated again.
