@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from fwuav_mj.commands.common import bounded, vehicle_input, write_json
+from fwuav_mj.commands.common import bounded, config_option, vehicle_input, write_json
 
 HELP = "calibrate the estimated parameters on the thesis' 3 Hz trim (writes the vehicle file with --write)"
 DESCRIPTION = """\
@@ -23,6 +23,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-flights", type=bounded("max-flights", 1, 2000, integer=True), default=160,
                    metavar="N", help="free flights allowed in stage 2 (default 160)")
     p.add_argument("--write", action="store_true", help="write the calibrated values into the vehicle file")
+    config_option(p, "aero_model", help="model to calibrate: thesis (on the thesis' 3 Hz trim) or unsteady (on "
+                  "Cleo 1.1's real flight, 7 m/s level at 4.7 Hz, inside the physical bounds of docs/calibration.md)")
     p.add_argument("--json", metavar="PATH", help="write values, checks and history as JSON")
     p.add_argument("--quiet", action="store_true", help="print only the result")
 
@@ -38,6 +40,8 @@ def run(args: argparse.Namespace) -> int:
 
     path = vehicle_input(args)
     vehicle = load_vehicle(path)
+    if (args.aero_model or "thesis") == "unsteady":
+        return _run_unsteady(args, path, vehicle)
     res = calibrate(vehicle, args.max_flights, log=(lambda *a: None) if args.quiet else print)
     print(f"\n{'parameter':<28} {'estimate':>10} {'calibrated':>11}  bounds")
     for name, value in res.values.items():
@@ -62,3 +66,35 @@ def run(args: argparse.Namespace) -> int:
         write_json(args.json, dict(values=res.values, targets=res.targets, summary=res.summary,
                                    errors=res.errors, met=res.met, binding=res.binding, history=res.history))
     return 0 if res.all_met else 1
+
+
+def _run_unsteady(args: argparse.Namespace, path: str, vehicle: object) -> int:
+    """calibrate --aero unsteady: the real 4.7 Hz flight (studies.calibration_unsteady)."""
+    from fwuav_mj.studies.calibration_unsteady import (
+        CASE,
+        CLIMB_TOLERANCE_MPS,
+        SPEED_TOLERANCE,
+        TARGET_SPEED_MPS,
+        calibrate_unsteady,
+    )
+    from fwuav_mj.vehicle import load_vehicle
+    from fwuav_mj.vehicle.writer import write_model_calibrated
+
+    res = calibrate_unsteady(vehicle, min(args.max_flights, 400), log=(lambda *a: None) if args.quiet else print)
+    print(f"\n{'parameter':<28} {'calibrated':>11}  bounds")
+    for name, value in res.values.items():
+        lo, hi = res.bounds[name]
+        print(f"{name:<28} {value:>11.5g}  [{lo:.4g}, {hi:.4g}]" + ("  (at bound)" if name in res.binding else ""))
+    s = res.summary
+    print(f"\n{CASE}: V {s['mean_airspeed_mps']:.3f} m/s (target {TARGET_SPEED_MPS:g} +- {100 * SPEED_TOLERANCE:g} %), "
+          f"climb {s['mean_climb_rate_mps']:+.3f} m/s (|x| < {CLIMB_TOLERANCE_MPS:g}): {'met' if res.met else 'NOT met'}")
+    if res.binding:
+        print(f"at a bound: {', '.join(res.binding)}")
+    if args.write:
+        write_model_calibrated(path, "unsteady", res.values, res.bounds, vehicle, "fwuav calibrate --aero unsteady")
+        load_vehicle(path)
+        print(f"wrote {len(res.values)} calibrated values into [unsteady_calibrated] of {path}")
+    if args.json:
+        write_json(args.json, dict(aero="unsteady", values=res.values, bounds=res.bounds, summary=s, met=res.met,
+                                   binding=res.binding, flights=res.flights))
+    return 0 if res.met and not res.binding else 1

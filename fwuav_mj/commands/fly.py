@@ -122,6 +122,8 @@ def format_summary(s: FlightSummary | dict, thesis: dict | None = None) -> str:
         f"tail angle  {f('mean_tail_angle_deg', 'deg', '{:.2f}')}",
         f"climb rate  {f('mean_climb_rate_mps', 'm/s')}   altitude change {f('altitude_change_m', 'm', '{:.2f}')}",
         f"CG          start {_vec(s.get('cg_start_m'))} m, end {_vec(s.get('cg_end_m'))} m",
+        f"sections    max |c_l| {f('max_section_cl', '', '{:.2f}')}   max |effective AoA| "
+        f"{f('max_effective_aoa_deg', 'deg', '{:.1f}')}   past stall {f('stalled_strip_fraction', '', '{:.1%}')}",
         f"speed       {f('realtime_factor', 'x real time', '{:.1f}')} ({f('wall_time_s', 's wall', '{:.2f}')})",
     ]
     return "\n".join(lines)

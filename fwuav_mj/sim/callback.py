@@ -116,6 +116,10 @@ class AeroCallback:
             self._act_dot[:] = self._rates_flat
         return 0.0
 
+    def reset_extremes(self) -> None:
+        """Start the run's section extremes (sc[RUN_SCALARS]) anew."""
+        self.scalars[L.RUN_SCALARS] = 0.0
+
     def settle_states(self, passes: int = 20) -> None:
         """The unsteady states at rest for the data's current flow: lag states
         A_i alpha_qs and the attached fraction f_static (fixed-point passes),
@@ -191,6 +195,10 @@ def _fill_parameters(prm: np.ndarray, vehicle: Vehicle, wing: WingPair, wind_w: 
     prm[L.P_AERO] = 1.0 if apply else 0.0
     prm[L.P_APPLY] = 1.0 if (apply or rigid or pitch_rate_damping_nms) else 0.0
     prm[L.P_EQ517_IYY] = eq517_extra_iyy_kgm2
+    # the real section's stall, whichever model flies: the physical check of every run
+    u = vehicle.unsteady
+    prm[L.P_STALL_ALPHA0] = np.radians(u.zero_lift_aoa_deg)
+    prm[L.P_STALL_RANGE] = np.radians(u.stall_aoa_deg - u.zero_lift_aoa_deg)
     prm[L.P_RIGID] = 1.0 if rigid else 0.0
     prm[L.P_WING_MASS] = vehicle.wing.mass_kg
     prm[L.P_WING_CG_R] = vehicle.wing.cg_from_hinge_m

@@ -322,6 +322,29 @@ def strip_state(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, 
     return stat
 
 
+@njit(cache=True, inline="always")
+def section_extremes(prm: np.ndarray, stat: np.ndarray, st: np.ndarray, sc: np.ndarray) -> None:
+    """Largest |c_l| (c_l = 2 Gamma / (V c)) and |alpha_e| over the strips, the
+    fraction past the section's static stall (|alpha_e - alpha0| beyond the
+    stall angle), and their running values over the run, into sc."""
+    cl_max = ae_max = 0.0
+    stalled = 0
+    n = stat.shape[1]
+    for k in range(n):
+        v = st[L.S_V, k]
+        cl = 2.0 * st[L.S_GAMMA, k] / (v * stat[L.T_CHORD, k]) if v > 1e-9 else 0.0
+        cl_max = max(cl_max, abs(cl))
+        ae = st[L.S_AE, k]
+        ae_max = max(ae_max, abs(ae))
+        if abs(ae - prm[L.P_STALL_ALPHA0]) > prm[L.P_STALL_RANGE]:
+            stalled += 1
+    sc[L.C_MAX_CL], sc[L.C_MAX_AE], sc[L.C_STALLED] = cl_max, ae_max, stalled / n
+    sc[L.C_RUN_MAX_CL] = max(sc[L.C_RUN_MAX_CL], cl_max)
+    sc[L.C_RUN_MAX_AE] = max(sc[L.C_RUN_MAX_AE], ae_max)
+    sc[L.C_RUN_STALLED_SUM] += stalled / n
+    sc[L.C_RUN_EVALS] += 1.0
+
+
 @njit(cache=True)
 def vehicle_loads(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, subtree_com: np.ndarray, cdof: np.ndarray,
                   qfrc: np.ndarray, act: np.ndarray, ints: np.ndarray, static: np.ndarray, out: np.ndarray) -> None:
@@ -345,6 +368,7 @@ def vehicle_loads(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray
     pose = np.empty((2, 18))
     scratch = np.empty(11)   # points, velocities, air velocity, tail force: no allocation per part
     stat = strip_state(t, xpos, xmat, cvel, com, act, ints, static, out, st, sc, pose)
+    section_extremes(prm, stat, st, sc)
     wing_wrenches(xmat, xpos, ids, prm, stat, st, pose, sc[L.C_PHI], sc[L.C_PHI_DDOT], wrench, sc)
     tail_wrench(xpos, xmat, cvel, com, ids, prm, wind, wrench, sc, scratch)
     fuselage_wrench(xpos, cvel, com, ids, prm, wind, wrench, scratch)

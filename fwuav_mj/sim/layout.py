@@ -40,7 +40,8 @@ P_AXIS = 27               # hinge axes in the fuselage frame (left 3, right 3)
 P_AERO = 33               # 0: no aerodynamic loads (strips, added mass, tail, fuselage)
 P_EQ517_IYY = 34          # eq 5.17 on: the I_yy added to the rigid body (else 0)
 P_MODEL = 35              # the aerodynamic model: MODEL_THESIS or MODEL_UNSTEADY
-P_FOURIER = 36            # a0, a1..an, b1..bn follow
+P_STALL_ALPHA0, P_STALL_RANGE = 36, 37   # the section's zero-lift angle and static stall angle from it, rad
+P_FOURIER = 38            # a0, a1..an, b1..bn follow
 MODEL_THESIS, MODEL_UNSTEADY = 0.0, 1.0
 MAX_HARMONICS = MAX_FLAP_HARMONICS
 N_PRM = P_FOURIER + 1 + 2 * MAX_HARMONICS
@@ -60,7 +61,13 @@ N_ST = 18
 C_PHI, C_PHI_DOT, C_PHI_DDOT, C_W_DOWN, C_TAIL_ANGLE, C_TAIL_LIFT, C_TAIL_SPEED = range(7)
 C_HINGE_L, C_HINGE_R = 7, 8   # aero + added-mass moment about each flap axis, wing up +, N m
 C_LL_ITER = 9                 # the unsteady lifting line's iterations in this evaluation
-N_SC = 10
+# physical sanity: this evaluation's largest |c_l| and |alpha_e| (rad) over the
+# strips and the fraction of strips past the section's static stall; then the
+# same over the run so far (max, max, sum of fractions, evaluations)
+C_MAX_CL, C_MAX_AE, C_STALLED = 10, 11, 12
+C_RUN_MAX_CL, C_RUN_MAX_AE, C_RUN_STALLED_SUM, C_RUN_EVALS = 13, 14, 15, 16
+RUN_SCALARS = slice(C_RUN_MAX_CL, C_RUN_EVALS + 1)
+N_SC = 17
 
 # -- wrench rows (4, 9): force 0:3, torque 3:6, point 6:9, world axes ---------
 W_WING_L, W_WING_R, W_TAIL, W_FUS = 0, 1, 2, 3

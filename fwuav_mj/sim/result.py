@@ -62,6 +62,12 @@ class FlightSummary:
     final_pitch_deg: float | None = None
     wall_time_s: float | None = None
     realtime_factor: float | None = None
+    # physical sanity over the whole run (every aero evaluation): the largest
+    # section |c_l| and |effective AoA|, and the fraction of strip samples
+    # past the section's static stall ([unsteady] of the vehicle file)
+    max_section_cl: float | None = None
+    max_effective_aoa_deg: float | None = None
+    stalled_strip_fraction: float | None = None
 
     def to_dict(self) -> dict:
         """The summary as a dict (a run with no samples has only status,
@@ -158,6 +164,14 @@ class FlightResult:
         start = self.t_s[-1] - self.window_cycles / self.freq_hz
         return self.t_s >= start - 1e-12
 
+    def _section_extremes(self) -> dict:
+        """The run's section extremes from the last step's running scalars."""
+        last = self.raw[-1]
+        sc = last[SLICES["aero_scalars"]]
+        evals = sc[L.C_RUN_EVALS]
+        return dict(max_section_cl=float(sc[L.C_RUN_MAX_CL]), max_effective_aoa_deg=math.degrees(sc[L.C_RUN_MAX_AE]),
+                    stalled_strip_fraction=float(sc[L.C_RUN_STALLED_SUM] / evals) if evals > 0 else None)
+
     @cached_property
     def summary(self) -> FlightSummary:
         """The run's readable summary (FlightSummary)."""
@@ -185,6 +199,7 @@ class FlightResult:
             final_pitch_deg=deg(float(self.pitch_rad[-1])),
             wall_time_s=self.wall_time_s,
             realtime_factor=simulated / self.wall_time_s if self.wall_time_s > 0 else None,
+            **self._section_extremes(),
         )
         return FlightSummary(status=self.status, message=self.message, case=self.config.get("case"),
                              **{k: clean(v) for k, v in values.items()})

@@ -122,6 +122,7 @@ class Simulation:
         self.set_controls(0.0)
         mujoco.mj_forward(m, d)
         self.callback.settle_states()   # the unsteady model's states at rest for this flow
+        self.callback.reset_extremes()
 
     def set_state(self, airspeed_mps: float, aoa_rad: float, pitch_rad: float,
                   pitch_rate_radps: float = 0.0) -> None:

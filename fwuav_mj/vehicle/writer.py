@@ -131,3 +131,25 @@ def write_calibrated(path: str | Path, values: dict, vehicle: Vehicle, command: 
         text = set_fields(text, dotted, value=float(value), source=f"calibrated: {command}; from {reason}",
                           estimate=float(estimate))
     path.write_text(text, encoding="utf-8")
+
+
+def write_model_calibrated(path: str | Path, aero_model: str, values: dict, bounds: dict, vehicle: Vehicle,
+                           command: str) -> None:
+    """Write an aerodynamic model's own calibrated ``{"section.key": value}``
+    into its section of the vehicle file (schema.CALIBRATED_SECTION), each as
+    ``"section.key" = { value, unit, source, bounds }``; the shared values
+    the other model uses stay as they are."""
+    from fwuav_mj.vehicle.schema import CALIBRATED_SECTION
+    section = CALIBRATED_SECTION[aero_model]
+    path = Path(path)
+    lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+    keys = {f'"{d}"' for d in values}
+    text = "".join(ln for ln in lines if ln.split("=", 1)[0].strip() not in keys)
+    for dotted in reversed(list(values)):
+        p = vehicle.params[dotted]
+        lo, hi = bounds[dotted]
+        fields = dict(value=float(values[dotted]), unit=p.unit, source=f"calibrated: {command}",
+                      bounds=[float(lo), float(hi)])
+        text = insert_line(text, section, f'"{dotted}" = ' + "{ " + ", ".join(
+            f"{k} = {toml_value(v)}" for k, v in fields.items()) + " }")
+    path.write_text(text, encoding="utf-8")

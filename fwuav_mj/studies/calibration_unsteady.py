@@ -1,0 +1,105 @@
+"""Calibrate the unsteady model on Cleo 1.1's real flight (thesis section 5.3).
+
+Cleo 1.1 flew level at about 7 m/s flapping at 4.7 Hz (the tail setting is
+the pilot's, so it is free). The tuned parameters and their physical bounds
+(docs/calibration.md):
+
+- the prescribed sectional AoA of the twist table, each stroke's root and
+  tip, -12 ... +12 deg: below stall of a thin membrane section;
+- the twist compliance kappa, 0 ... 1 (thesis section 3.4.1 is 1);
+- the wing's quarter-chord line from the CG, hinge_x: the CG lies 0-40 % of
+  the root chord (0-0.082 m) behind the root leading edge of a flying
+  ornithopter, so x_LE = hinge_x + c_root/4 is in [0, 0.082] m, within the
+  thesis model's own bound [-0.08, 0.02] m;
+- the tail setting, -30 ... +10 deg (the pilot's).
+
+Targets: mean airspeed within 5 % of 7.0 m/s and |mean climb rate| < 0.15 m/s
+over the last five cycles of the 20 s flight. A Nelder-Mead search in
+logistic coordinates keeps every value strictly inside its bounds; a value
+within 1 % of the range from a bound is reported as binding.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fwuav_mj.vehicle import Vehicle
+from fwuav_mj.vehicle.aero_model import chord_law
+
+CASE = "freeflight-4.7hz"
+TARGET_SPEED_MPS, SPEED_TOLERANCE = 7.0, 0.05
+CLIMB_TOLERANCE_MPS = 0.15
+TWIST_AOA_DEG = (-12.0, 12.0)
+TAIL_SETTING_DEG = (-30.0, 10.0)
+CG_BEHIND_LE_M = (0.0, 0.082)
+TWIST_KEYS = ("twist.down_root_aoa_deg", "twist.down_tip_aoa_deg", "twist.up_root_aoa_deg", "twist.up_tip_aoa_deg")
+TAIL_KEY = "tail.setting_deg"
+
+
+def parameter_bounds(vehicle: Vehicle) -> dict[str, tuple[float, float]]:
+    """The tuned parameters and their physical bounds (module docstring)."""
+    root_chord = float(chord_law(vehicle).chord_of_y(np.array([0.0]))[0])
+    lo_h = max(CG_BEHIND_LE_M[0] - root_chord / 4, vehicle.params["wing.hinge_x_m"].bounds[0])
+    hi_h = min(CG_BEHIND_LE_M[1] - root_chord / 4, vehicle.params["wing.hinge_x_m"].bounds[1])
+    out = {k: TWIST_AOA_DEG for k in TWIST_KEYS}
+    out.update({"twist.compliance": (0.0, 1.0), "wing.hinge_x_m": (lo_h, hi_h), TAIL_KEY: TAIL_SETTING_DEG})
+    return out
+
+
+@dataclass
+class UnsteadyCalibration:
+    """values: the tuned {"section.key": value}; bounds; the flight's summary;
+    met: both targets; binding: parameters within 1 % of a bound."""
+    values: dict
+    bounds: dict
+    summary: dict
+    met: bool
+    binding: list = field(default_factory=list)
+    flights: int = 0
+
+
+def _fly(vehicle: Vehicle, values: dict) -> dict:
+    from fwuav_mj.flight import fly
+    shared = {k: v for k, v in values.items() if k != TAIL_KEY}
+    v = vehicle.for_model("unsteady").replace(**shared)
+    return fly(case=CASE, vehicle=v, tail_pitch_deg=values[TAIL_KEY]).summary.to_dict()
+
+
+def _meets(s: dict) -> bool:
+    return (s.get("status") == "ok" and abs(s["mean_airspeed_mps"] / TARGET_SPEED_MPS - 1) < SPEED_TOLERANCE
+            and abs(s["mean_climb_rate_mps"]) < CLIMB_TOLERANCE_MPS)
+
+
+def calibrate_unsteady(vehicle: Vehicle, max_flights: int = 80,
+                       log: Callable[[str], object] = print) -> UnsteadyCalibration:
+    """Tune the parameters of parameter_bounds on the 4.7 Hz flight."""
+    from scipy.optimize import minimize
+    bounds = parameter_bounds(vehicle)
+    names = list(bounds)
+    lo = np.array([bounds[k][0] for k in names])
+    hi = np.array([bounds[k][1] for k in names])
+    v = vehicle.for_model("unsteady")
+    start = np.array([v.params[k].value if k != TAIL_KEY else v.tail.setting_deg for k in names], dtype=float)
+    start = np.clip(start, lo + 0.02 * (hi - lo), hi - 0.02 * (hi - lo))
+    to_x = lambda z: lo + (hi - lo) / (1.0 + np.exp(-z))
+    best = dict(cost=np.inf)
+
+    def cost(z: np.ndarray) -> float:
+        values = dict(zip(names, map(float, to_x(z))))
+        s = _fly(vehicle, values)
+        c = 1e3 if s.get("status") != "ok" else (
+            ((s["mean_airspeed_mps"] - TARGET_SPEED_MPS) / (SPEED_TOLERANCE * TARGET_SPEED_MPS)) ** 2
+            + (s["mean_climb_rate_mps"] / CLIMB_TOLERANCE_MPS) ** 2)
+        if c < best["cost"]:
+            best.update(cost=c, values=values, summary=s)
+        log(f"flight: V {s.get('mean_airspeed_mps', float('nan')):.3f} m/s, climb "
+            f"{s.get('mean_climb_rate_mps', float('nan')):+.3f} m/s, cost {c:.3f}")
+        return c
+
+    z0 = -np.log((hi - lo) / (start - lo) - 1.0)
+    res = minimize(cost, z0, method="Nelder-Mead", options=dict(maxfev=max_flights, xatol=1e-3, fatol=1e-3))
+    values, summary = best["values"], best["summary"]
+    binding = [k for k in names if min(values[k] - bounds[k][0], bounds[k][1] - values[k]) < 0.01 * (bounds[k][1] - bounds[k][0])]
+    return UnsteadyCalibration(values, bounds, summary, _meets(summary), binding, int(res.nfev))
