@@ -8,17 +8,19 @@ idea in the smooth form of Leishman and Beddoes:
     f_static(alpha') = (1 + e^(-a1/S)) / (1 + e^((|alpha'| - a1)/S))
 
 which is exactly 1 at alpha' = 0 and falls to 0 past the separation angle a1
-over a width S. The section's force is the attached force weighted by f plus
+over a width S. The section's force, in the axes of its zero-lift line
+(normal n, chordwise c, forward), is the attached force weighted by f plus
 the separated flat plate's cross-flow normal force weighted by 1 - f:
 
-    c_l = f a0 sin a' + (1 - f) c_n90 sin a' cos a'
-    c_d = c_d0 + f (1 - eta_s) a0 sin^2 a' + (1 - f) c_n90 sin^2 a'
+    c_n = f a0 sin a' cos a' + (1 - f) c_n90 sin a'
+    c_c = f eta_s a0 sin^2 a'                  (leading-edge suction)
 
-The attached force is normal to the flow (its leading-edge suction cancels
-the normal force's drag) except for the suction efficiency eta_s; when the
-flow separates the suction is lost and the normal force c_n90 sin a' (Hoerner's
-flat plate, c_n90 about 1.98) acts along the section normal, so the drag rises
-with alpha. Lift slope at alpha0 is exactly a0.
+and profile drag c_d0 along the flow. With full suction (eta_s = 1) the
+attached force a0 sin a' is normal to the flow; a lower eta_s leaves drag;
+when the flow separates the suction is lost and the normal force c_n90 sin a'
+(Hoerner's flat plate, c_n90 about 1.98) remains, so the drag rises with
+alpha. In lift and drag: c_l = c_n cos a' + c_c sin a',
+c_d = c_n sin a' - c_c cos a' + c_d0. Lift slope at alpha0 is exactly a0.
 
 A user gives the polar by what one measures on a section: a0, alpha0, the
 static c_l,max and the angle at which it occurs, c_n90, eta_s and c_d0;
@@ -55,17 +57,27 @@ def attached_fraction(alpha_p_rad: float, sep_rad: float, width_rad: float) -> f
 
 
 @njit(cache=True)
+def section_forces(alpha_p_rad: float, f: float, polar: np.ndarray) -> tuple[float, float]:
+    """(c_n, c_c): normal and chordwise (suction, forward) force coefficients
+    in the zero-lift line's axes at alpha' (rad from it) with attached
+    fraction f; polar: the (N_POLAR,) vector of MembranePolar. Profile drag
+    is not in them (module docstring)."""
+    s = math.sin(alpha_p_rad)
+    a0 = polar[PL_A0]
+    cn = f * a0 * s * math.cos(alpha_p_rad) + (1.0 - f) * polar[PL_CN90] * s
+    cc = f * polar[PL_ETA] * a0 * s * s
+    return cn, cc
+
+
+@njit(cache=True)
 def section_coefficients(alpha_p_rad: float, f: float, polar: np.ndarray) -> tuple[float, float]:
     """(c_l, c_d) of the section at alpha' (rad from the zero-lift line) with
-    attached fraction f; polar: the (N_POLAR,) vector of MembranePolar.
-    c_l is normal to the flow, c_d along it (module docstring)."""
+    attached fraction f: c_l normal to the flow, c_d along it, profile drag
+    included (module docstring)."""
+    cn, cc = section_forces(alpha_p_rad, f, polar)
     s = math.sin(alpha_p_rad)
     c = math.cos(alpha_p_rad)
-    a0 = polar[PL_A0]
-    cn90 = polar[PL_CN90]
-    cl = f * a0 * s + (1.0 - f) * cn90 * s * c
-    cd = polar[PL_CD0] + f * (1.0 - polar[PL_ETA]) * a0 * s * s + (1.0 - f) * cn90 * s * s
-    return cl, cd
+    return cn * c + cc * s, cn * s - cc * c + polar[PL_CD0]
 
 
 @njit(cache=True)

@@ -20,9 +20,12 @@ u_z) at the quarter chord, V its magnitude):
    max |r| <= tolerance; warm-started from the last call's corrections.
 4. Dynamic stall (Goman-Khrabrov): the attached fraction f of aero.polar is a
    state, tau1 (c/2V) df/dt = f_static(alpha_E - tau2 (c/2V) alpha_dot) - f.
-5. Loads per span: lift 0.5 rho V^2 c c_l normal to the effective flow (the
-   local flow turned by the induced angle w/V), drag 0.5 rho V^2 c c_d along
-   it, and the non-circulatory force at mid-chord along the section normal,
+5. Loads per span: the section's normal and suction forces 0.5 rho V^2 c
+   (c_n, c_c) at alpha_E in the axes of its zero-lift line (so the suction
+   follows the lagged angle, as in Garrick's thrust), profile drag
+   0.5 rho V^2 c c_d0 along the effective flow (the local flow turned by the
+   induced angle w/V), and the non-circulatory force at mid-chord along the
+   section normal,
        (pi/4) rho c^2 (V alpha_dot_p - h_ddot),
    h_ddot the heave acceleration along the normal (the pitch acceleration
    term is left out: the twist tables are piecewise linear in phi_w).
@@ -39,7 +42,7 @@ from numba import njit
 
 from aero.lag import LAG_A1, LAG_A2, LAG_B1, LAG_B2
 from aero.loads import mirror_matvec2
-from aero.polar import PL_A0, PL_ALPHA0, PL_CN90, section_coefficients, static_fraction
+from aero.polar import PL_A0, PL_ALPHA0, PL_CD0, PL_CN90, section_coefficients, section_forces, static_fraction
 
 X_LAG1, X_LAG2, X_ATTACHED = range(3)
 N_STATES = 3
@@ -147,21 +150,24 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
         ae_p = target[k] - ai                          # from the zero-lift line
         alpha_e[k] = ae_p + alpha0
         f = states[X_ATTACHED, k]
-        cl, cd = section_coefficients(ae_p, f, polar)
+        cl, _ = section_coefficients(ae_p, f, polar)
+        cn, cc = section_forces(ae_p, f, polar)
         section_cl[k] = cl
         gamma[k] = 0.5 * v * c * cl
-        # lift normal to the effective flow, drag along it (e_L, e_D turned by alpha_i)
-        ca, sa = math.cos(ai), math.sin(ai)
-        eLx, eLz = u_z[k] / v, -u_x[k] / v
-        eDx, eDz = u_x[k] / v, u_z[k] / v
         q = 0.5 * rho * v * v * c * dy
-        lx, lz = ca * eLx + sa * eDx, ca * eLz + sa * eDz
-        dx, dz = ca * eDx - sa * eLx, ca * eDz - sa * eLz
+        # zero-lift line at psi = twist - alpha0 in the wing frame: chord (cos, sin), normal (-sin, cos)
+        psi = twist_rad[k] - alpha0
+        cp, sp = math.cos(psi), math.sin(psi)
+        # profile drag along the effective flow: the local flow (u_x, u_z) / V turned by alpha_i
+        ca, sa = math.cos(ai), math.sin(ai)
+        dx = (ca * u_x[k] - sa * u_z[k]) / v
+        dz = (ca * u_z[k] + sa * u_x[k]) / v
+        cd0 = polar[PL_CD0]
         # non-circulatory force at mid-chord along the twisted section normal (-sin t, cos t)
         nc = 0.25 * math.pi * rho * c * c * (v * pitch_rate_radps[k] - hddot_mps2[k]) * dy
         th = twist_rad[k]
-        f_x[k] = q * (cl * lx + cd * dx) - nc * math.sin(th)
-        f_z[k] = q * (cl * lz + cd * dz)
+        f_x[k] = q * (cc * cp - cn * sp + cd0 * dx) - nc * math.sin(th)
+        f_z[k] = q * (cc * sp + cn * cp + cd0 * dz)
         am_z[k] = nc * math.cos(th)
         rate = 2.0 * v / c
         rates[X_LAG1, k] = lag[LAG_B1] * rate * (lag[LAG_A1] * alpha_qs[k] - states[X_LAG1, k])

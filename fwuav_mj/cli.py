@@ -28,6 +28,7 @@ COMMANDS = {
     "inertia": "inertia",
     "trim": "trim",
     "sweep": "sweep",
+    "validate": "validate",
 }
 
 

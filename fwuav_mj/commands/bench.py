@@ -53,12 +53,16 @@ def run(args: argparse.Namespace) -> int:
         except BenchError as exc:
             print(f"fwuav bench: no timing: {exc}", file=sys.stderr)
             return 1
-    print(f"MuJoCo {res['mujoco_version']}, {res['inertia']} model, dt {res['dt_s']:g} s, "
+    print(f"MuJoCo {res['mujoco_version']}, {res['inertia']} model, {res['aero']} aerodynamics, dt {res['dt_s']:g} s, "
           f"{res['strips_per_wing']} strips per wing")
     print(f"step, aero off       {res['aero_off_step_us']:8.2f} us")
     print(f"step, aero on        {res['aero_on_step_us']:8.2f} us")
-    print(f"aero_step_ratio      {res['aero_step_ratio']:8.2f}   (target <= 3)")
+    target = 3.5 if res["aero"] == "unsteady" else 3.0
+    print(f"aero_step_ratio      {res['aero_step_ratio']:8.2f}   (target <= {target:g})")
     print(f"aero kernel call     {res['aero_kernel_call_us']:8.2f} us")
+    if "lifting_line_iterations_mean" in res:
+        print(f"lifting-line iter.   {res['lifting_line_iterations_mean']:8.2f}   per evaluation (max "
+              f"{res['lifting_line_iterations_max']}, tolerance |dc_l| <= {res['lifting_line_tolerance']:g})")
     print(f"realtime_factor      {res['realtime_factor']:8.1f}   (trim-3hz, target >= 10)")
     if "logging_overhead_fraction" in res:
         print(f"logging_overhead     {res['logging_overhead_fraction']:8.3f}   (run {res['run_wall_s']:.3f} s, "

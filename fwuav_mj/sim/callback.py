@@ -116,8 +116,11 @@ class AeroCallback:
             self._act_dot[:] = self._rates_flat
         return 0.0
 
-    def reset_extremes(self) -> None:
-        """Start the run's section extremes (sc[RUN_SCALARS]) anew."""
+    def start_run(self) -> None:
+        """A run starts from the data's state: the unsteady states at rest for
+        its flow (settle_states) and the run's section extremes
+        (sc[RUN_SCALARS]) anew."""
+        self.settle_states()
         self.scalars[L.RUN_SCALARS] = 0.0
 
     def settle_states(self, passes: int = 20) -> None:

@@ -39,7 +39,8 @@ from aero.kinematics import flap_state
 from aero.loads import fuselage_drag, strip_loads, tail_lift, twist_at_stations
 from aero.twist import downstroke_weight
 from fwuav_mj.sim import layout as L
-from fwuav_mj.sim import unsteady_kernel
+from fwuav_mj.sim import section_kernel, unsteady_kernel
+from fwuav_mj.sim.section_kernel import section_extremes
 from fwuav_mj.sim.unsteady_kernel import unsteady_strip_state
 
 
@@ -48,7 +49,8 @@ def _drop_stale_cache() -> None:
     the aero kernels it calls (aero.loads, .kinematics, .twist) or in the buffer
     layout (fwuav_mj.sim.layout) would load stale machine code. Keep a hash of those sources beside the cache and
     drop the cache when it changes."""
-    modules = (aero.loads, aero.kinematics, aero.twist, aero.polar, aero.unsteady, aero.unsteady_wing, unsteady_kernel, L)
+    modules = (aero.loads, aero.kinematics, aero.twist, aero.polar, aero.unsteady, aero.unsteady_wing, section_kernel,
+               unsteady_kernel, L)
     sources = [Path(m.__file__) for m in modules] + [Path(__file__)]
     digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
     cache = Path(__file__).parent / "__pycache__"
@@ -320,29 +322,6 @@ def strip_state(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, 
     unsteady_strip_state(t, act, ints, static, out, st, sc, stat, pose, tw_grid, tw_tab, n_dn, n_up, nh, g_halves,
                          w_halves, hddot)
     return stat
-
-
-@njit(cache=True, inline="always")
-def section_extremes(prm: np.ndarray, stat: np.ndarray, st: np.ndarray, sc: np.ndarray) -> None:
-    """Largest |c_l| (c_l = 2 Gamma / (V c)) and |alpha_e| over the strips, the
-    fraction past the section's static stall (|alpha_e - alpha0| beyond the
-    stall angle), and their running values over the run, into sc."""
-    cl_max = ae_max = 0.0
-    stalled = 0
-    n = stat.shape[1]
-    for k in range(n):
-        v = st[L.S_V, k]
-        cl = 2.0 * st[L.S_GAMMA, k] / (v * stat[L.T_CHORD, k]) if v > 1e-9 else 0.0
-        cl_max = max(cl_max, abs(cl))
-        ae = st[L.S_AE, k]
-        ae_max = max(ae_max, abs(ae))
-        if abs(ae - prm[L.P_STALL_ALPHA0]) > prm[L.P_STALL_RANGE]:
-            stalled += 1
-    sc[L.C_MAX_CL], sc[L.C_MAX_AE], sc[L.C_STALLED] = cl_max, ae_max, stalled / n
-    sc[L.C_RUN_MAX_CL] = max(sc[L.C_RUN_MAX_CL], cl_max)
-    sc[L.C_RUN_MAX_AE] = max(sc[L.C_RUN_MAX_AE], ae_max)
-    sc[L.C_RUN_STALLED_SUM] += stalled / n
-    sc[L.C_RUN_EVALS] += 1.0
 
 
 @njit(cache=True)

@@ -121,8 +121,7 @@ class Simulation:
             self.controller = AltitudeHold(c.hold_altitude_m, theta, self.tail_setting_rad, 1.0 / c.freq_hz)
         self.set_controls(0.0)
         mujoco.mj_forward(m, d)
-        self.callback.settle_states()   # the unsteady model's states at rest for this flow
-        self.callback.reset_extremes()
+        self.callback.start_run()   # the unsteady states at rest for this flow; section extremes anew
 
     def set_state(self, airspeed_mps: float, aoa_rad: float, pitch_rad: float,
                   pitch_rate_radps: float = 0.0) -> None:
@@ -140,7 +139,7 @@ class Simulation:
         target = airspeed_mps * np.array([math.cos(gamma), 0.0, math.sin(gamma)])
         d.qvel[ix.velocity()] += target - d.subtree_linvel[ix.fuselage]
         mujoco.mj_forward(m, d)
-        self.callback.settle_states()   # the unsteady model's states at rest for this flow
+        self.callback.start_run()
 
     def pose_held(self, t_s: float, pitch_rad: float, velocity_w_mps: Sequence[float] | np.ndarray) -> None:
         """Pose the vehicle held in steady flight at time t_s: fuselage at

@@ -3,7 +3,10 @@
 aero_off_step_us / aero_on_step_us: mean wall time of one MuJoCo step of the
 same model at the same dt, with the flap servos driven, without and with the
 aero passive callback (best of ``repeats`` blocks each, alternating).
-aero_step_ratio is their ratio. realtime_factor: simulated seconds per wall second of a whole
+aero_step_ratio is their ratio. With the unsteady model,
+lifting_line_iterations_mean / _max: the nonlinear lifting line's iterations
+per evaluation over a block of steps (a separate block, so that reading them
+does not slow the timed ones). realtime_factor: simulated seconds per wall second of a whole
 ``fwuav fly --case trim-3hz`` run (recording included, no log).
 """
 from __future__ import annotations
@@ -37,6 +40,23 @@ def _block_us(sim: Simulation, steps: int, with_aero: bool) -> float:
     finally:
         if with_aero:
             sim.callback.remove()
+
+
+def lifting_line_iterations(sim: Simulation, steps: int) -> dict:
+    """Mean and largest lifting-line iterations per evaluation over ``steps``
+    steps from the initial state (unsteady model)."""
+    from fwuav_mj.sim import layout as L
+    m, d = sim.model, sim.data
+    sim.reset()
+    counts = []
+    with sim.callback:
+        for _ in range(steps):
+            sim.set_controls(d.time)
+            mujoco.mj_step(m, d)
+            counts.append(sim.callback.scalars[L.C_LL_ITER])
+    return dict(lifting_line_iterations_mean=float(sum(counts) / len(counts)),
+                lifting_line_iterations_max=int(max(counts)),
+                lifting_line_tolerance=float(sim.vehicle.unsteady.lifting_line_tolerance))
 
 
 def _stepping_us(sim: Simulation, steps: int, repeats: int) -> tuple[float, float]:
@@ -142,11 +162,13 @@ def run_bench(vehicle: Vehicle, case: str = "trim-3hz", dt_s: float = 1e-3, step
     for _ in range(steps):
         sim.callback.compute()
     kernel = (time.perf_counter() - kernel_t0) / steps * 1e6
-    out = dict(case=case, inertia=inertia, dt_s=dt_s, strips_per_wing=sim.wing.n_per_wing,
+    out = dict(case=case, inertia=inertia, aero=cfg.aero_model.value, dt_s=dt_s, strips_per_wing=sim.wing.n_per_wing,
                aero_off_step_us=off, aero_on_step_us=on, aero_step_ratio=on / off,
                aero_kernel_call_us=kernel,
                realtime_factor=cfg.duration_s / wall, run_wall_s=wall, run_status=res.status,
                mujoco_version=mujoco.__version__)
+    if sim.callback.unsteady:
+        out.update(lifting_line_iterations(sim, steps))
     if log_dir is not None:
         out.update(logging_overhead(sim, log_dir))
     return out

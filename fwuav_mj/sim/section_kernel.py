@@ -1,0 +1,35 @@
+"""The physical check of every run, inside the passive-force kernel (numba).
+
+Called by fwuav_mj.sim.kernel.vehicle_loads after the strip loads, whichever
+aerodynamic model flies: the section lift coefficients and effective angles
+against the real section's stall (the vehicle file's [unsteady] polar).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from fwuav_mj.sim import layout as L
+
+
+@njit(cache=True, inline="always")
+def section_extremes(prm: np.ndarray, stat: np.ndarray, st: np.ndarray, sc: np.ndarray) -> None:
+    """Largest |c_l| (c_l = 2 Gamma / (V c)) and |alpha_e| over the strips, the
+    fraction past the section's static stall (|alpha_e - alpha0| beyond the
+    stall angle), and their running values over the run, into sc."""
+    cl_max = ae_max = 0.0
+    stalled = 0
+    n = stat.shape[1]
+    for k in range(n):
+        v = st[L.S_V, k]
+        cl = 2.0 * st[L.S_GAMMA, k] / (v * stat[L.T_CHORD, k]) if v > 1e-9 else 0.0
+        cl_max = max(cl_max, abs(cl))
+        ae = st[L.S_AE, k]
+        ae_max = max(ae_max, abs(ae))
+        if abs(ae - prm[L.P_STALL_ALPHA0]) > prm[L.P_STALL_RANGE]:
+            stalled += 1
+    sc[L.C_MAX_CL], sc[L.C_MAX_AE], sc[L.C_STALLED] = cl_max, ae_max, stalled / n
+    sc[L.C_RUN_MAX_CL] = max(sc[L.C_RUN_MAX_CL], cl_max)
+    sc[L.C_RUN_MAX_AE] = max(sc[L.C_RUN_MAX_AE], ae_max)
+    sc[L.C_RUN_STALLED_SUM] += stalled / n
+    sc[L.C_RUN_EVALS] += 1.0
