@@ -62,11 +62,28 @@ def section_forces(alpha_p_rad: float, f: float, polar: np.ndarray) -> tuple[flo
     in the zero-lift line's axes at alpha' (rad from it) with attached
     fraction f; polar: the (N_POLAR,) vector of MembranePolar. Profile drag
     is not in them (module docstring)."""
-    s = math.sin(alpha_p_rad)
-    a0 = polar[PL_A0]
-    cn = f * a0 * s * math.cos(alpha_p_rad) + (1.0 - f) * polar[PL_CN90] * s
-    cc = f * polar[PL_ETA] * a0 * s * s
+    cn, cc, _ = forces_from_trig(math.sin(alpha_p_rad), math.cos(alpha_p_rad), f, polar)
     return cn, cc
+
+
+@njit(cache=True)
+def forces_from_trig(s: float, c: float, f: float, polar: np.ndarray) -> tuple[float, float, float]:
+    """(c_n, c_c, c_l) from s = sin alpha', c = cos alpha' (section_forces
+    and section_coefficients, with the trigonometry done once by the caller)."""
+    a0 = polar[PL_A0]
+    cn = f * a0 * s * c + (1.0 - f) * polar[PL_CN90] * s
+    cc = f * polar[PL_ETA] * a0 * s * s
+    return cn, cc, cn * c + cc * s
+
+
+@njit(cache=True)
+def lift_and_slope(s: float, c: float, f: float, polar: np.ndarray) -> tuple[float, float]:
+    """(c_l, dc_l/dalpha') at alpha' (s, c its sine and cosine) with the
+    attached fraction f held."""
+    a0, eta, cn90 = polar[PL_A0], polar[PL_ETA], polar[PL_CN90]
+    cl = forces_from_trig(s, c, f, polar)[2]
+    slope = f * a0 * (c * c * c - 2.0 * s * s * c + 3.0 * eta * s * s * c) + (1.0 - f) * cn90 * (c * c - s * s)
+    return cl, slope
 
 
 @njit(cache=True)
@@ -74,10 +91,10 @@ def section_coefficients(alpha_p_rad: float, f: float, polar: np.ndarray) -> tup
     """(c_l, c_d) of the section at alpha' (rad from the zero-lift line) with
     attached fraction f: c_l normal to the flow, c_d along it, profile drag
     included (module docstring)."""
-    cn, cc = section_forces(alpha_p_rad, f, polar)
     s = math.sin(alpha_p_rad)
     c = math.cos(alpha_p_rad)
-    return cn * c + cc * s, cn * s - cc * c + polar[PL_CD0]
+    cn, cc, cl = forces_from_trig(s, c, f, polar)
+    return cl, cn * s - cc * c + polar[PL_CD0]
 
 
 @njit(cache=True)

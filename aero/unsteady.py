@@ -42,7 +42,7 @@ from numba import njit
 
 from aero.lag import LAG_A1, LAG_A2, LAG_B1, LAG_B2
 from aero.loads import mirror_matvec2
-from aero.polar import PL_A0, PL_ALPHA0, PL_CD0, PL_CN90, section_coefficients, section_forces, static_fraction
+from aero.polar import PL_A0, PL_ALPHA0, PL_CD0, forces_from_trig, lift_and_slope, static_fraction
 
 X_LAG1, X_LAG2, X_ATTACHED = range(3)
 N_STATES = 3
@@ -85,7 +85,7 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
     [N] (non-circulatory x part included); am_z non-circulatory force along
     the wing normal [N]; gamma [m^2/s]; alpha_i, alpha_e (alpha_circ - w/V,
     from the chord) [rad]; speed [m/s]; alpha_qs [rad]; section_cl [-];
-    rates (N_STATES, 2N) the states' time derivatives. scratch (3, 2N).
+    rates (N_STATES, 2N) the states' time derivatives. scratch (4, 2N).
     Returns the lifting-line iterations used.
     """
     n = u_x.shape[0]
@@ -94,7 +94,7 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
     a_qs = 1.0 - lag[LAG_A1] - lag[LAG_A2]
     rhs = scratch[0]
     target = scratch[1]          # alpha_circ - alpha0
-    cl_new = scratch[2]
+    sin_e, cos_e = scratch[2], scratch[3]   # of alpha_E' at the last iteration, reused by the loads
     for k in range(n):
         v = math.sqrt(u_x[k] * u_x[k] + u_z[k] * u_z[k])
         speed[k] = v
@@ -114,22 +114,22 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
         for k in range(n):
             v = speed[k]
             if v <= 1e-9:
-                cl_new[k] = 0.0
                 continue
             ae = target[k] - alpha_i[k] / v
-            cl, _ = section_coefficients(ae, states[X_ATTACHED, k], polar)
-            cl_new[k] = cl
+            s, c = math.sin(ae), math.cos(ae)
+            sin_e[k], cos_e[k] = s, c
+            cl, slope = lift_and_slope(s, c, states[X_ATTACHED, k], polar)
             r = cl - 2.0 * gamma[k] / (v * chord_m[k])
             if abs(r) > worst:
                 worst = abs(r)
-            f_k = states[X_ATTACHED, k]
-            slope = f_k * a0_line * math.cos(ae) + (1.0 - f_k) * polar[PL_CN90] * math.cos(2.0 * ae)
             slope = min(max(slope, 0.25 * a0_line), a0_line)
             correction[k] += r / (a0_line * (1.0 + slope * KAPPA) / (1.0 + a0_line * KAPPA))
             rhs[k] = (target[k] + correction[k]) * v
         if worst <= tol or iterations >= max_iter:
             break
     tau1, tau2 = solver[U_TAU1], solver[U_TAU2]
+    cos_a0, sin_a0 = math.cos(alpha0), math.sin(alpha0)
+    cd0 = polar[PL_CD0]
     for k in range(n):
         v = speed[k]
         c = chord_m[k]
@@ -150,25 +150,24 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
         ae_p = target[k] - ai                          # from the zero-lift line
         alpha_e[k] = ae_p + alpha0
         f = states[X_ATTACHED, k]
-        cl, _ = section_coefficients(ae_p, f, polar)
-        cn, cc = section_forces(ae_p, f, polar)
+        cn, cc, cl = forces_from_trig(sin_e[k], cos_e[k], f, polar)   # alpha_E' of the last iteration
         section_cl[k] = cl
         gamma[k] = 0.5 * v * c * cl
         q = 0.5 * rho * v * v * c * dy
         # zero-lift line at psi = twist - alpha0 in the wing frame: chord (cos, sin), normal (-sin, cos)
-        psi = twist_rad[k] - alpha0
-        cp, sp = math.cos(psi), math.sin(psi)
-        # profile drag along the effective flow: the local flow (u_x, u_z) / V turned by alpha_i
-        ca, sa = math.cos(ai), math.sin(ai)
+        ct, st = math.cos(twist_rad[k]), math.sin(twist_rad[k])
+        cp, sp = ct * cos_a0 + st * sin_a0, st * cos_a0 - ct * sin_a0
+        # profile drag along the effective flow: the local flow (u_x, u_z) / V with the
+        # downwash w = alpha_i V added normal to it (turned by atan(alpha_i))
+        ca = 1.0 / math.sqrt(1.0 + ai * ai)
+        sa = ai * ca
         dx = (ca * u_x[k] - sa * u_z[k]) / v
         dz = (ca * u_z[k] + sa * u_x[k]) / v
-        cd0 = polar[PL_CD0]
         # non-circulatory force at mid-chord along the twisted section normal (-sin t, cos t)
         nc = 0.25 * math.pi * rho * c * c * (v * pitch_rate_radps[k] - hddot_mps2[k]) * dy
-        th = twist_rad[k]
-        f_x[k] = q * (cc * cp - cn * sp + cd0 * dx) - nc * math.sin(th)
+        f_x[k] = q * (cc * cp - cn * sp + cd0 * dx) - nc * st
         f_z[k] = q * (cc * sp + cn * cp + cd0 * dz)
-        am_z[k] = nc * math.cos(th)
+        am_z[k] = nc * ct
         rate = 2.0 * v / c
         rates[X_LAG1, k] = lag[LAG_B1] * rate * (lag[LAG_A1] * alpha_qs[k] - states[X_LAG1, k])
         rates[X_LAG2, k] = lag[LAG_B2] * rate * (lag[LAG_A2] * alpha_qs[k] - states[X_LAG2, k])

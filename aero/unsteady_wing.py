@@ -51,7 +51,7 @@ class UnsteadyWingPair(WingPair):
         self.states = np.zeros((N_STATES, n))
         self.correction = np.zeros(n)
         self._t = None
-        self._scratch = np.zeros((3, n))
+        self._scratch = np.zeros((4, n))
         self.iterations = 0
 
     def twist_rate_radps(self, t_s: float) -> np.ndarray:

@@ -82,7 +82,7 @@ class AeroCallback:
         self.rates = ov["rates"]
         # Views into MjData stay valid for the data's lifetime: take them once.
         self._args = (data.xpos, data.xmat, data.cvel, data.subtree_com, data.cdof, data.qfrc_passive,
-                      data.act, self.ints, self.static, self.out)
+                      data.act, data.userdata, self.ints, self.static, self.out)
         self._act_dot = data.act_dot[self._act_slice]
         self._rates_flat = self.rates.reshape(-1)
         self._kernel = K.vehicle_loads
@@ -113,7 +113,7 @@ class AeroCallback:
         rates in ``rates``) before the actuation, so the rates belong to the
         same state; with actdim > 1 the callback writes act_dot itself."""
         if d is self.data:
-            self._act_dot[:] = self._rates_flat
+            np.copyto(self._act_dot, self._rates_flat)
         return 0.0
 
     def start_run(self) -> None:

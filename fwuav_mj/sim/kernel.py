@@ -285,7 +285,7 @@ def extra_moments(xmat: np.ndarray, cvel: np.ndarray, ids: np.ndarray, prm: np.n
 
 @njit(cache=True, inline="always")
 def strip_state(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.ndarray, act: np.ndarray,
-                ints: np.ndarray, static: np.ndarray, out: np.ndarray, st: np.ndarray, sc: np.ndarray,
+                userdata: np.ndarray, ints: np.ndarray, static: np.ndarray, out: np.ndarray, st: np.ndarray, sc: np.ndarray,
                 pose: np.ndarray) -> np.ndarray:
     """Flap state, wing poses, every strip's air velocity and twist, and the
     strip loads, into st and sc (rows of fwuav_mj.sim.layout)."""
@@ -319,19 +319,21 @@ def strip_state(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, 
                     prm[L.P_RHO], prm[L.P_CD0], hddot, st[L.S_FX], st[L.S_FZ], st[L.S_AMZ], st[L.S_GAMMA],
                     st[L.S_AI], st[L.S_AE], st[L.S_V])
         return stat
-    unsteady_strip_state(t, act, ints, static, out, st, sc, stat, pose, tw_grid, tw_tab, n_dn, n_up, nh, g_halves,
+    unsteady_strip_state(t, act, userdata, ints, static, out, st, sc, stat, pose, tw_grid, tw_tab, n_dn, n_up, nh, g_halves,
                          w_halves, hddot)
     return stat
 
 
 @njit(cache=True)
 def vehicle_loads(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, subtree_com: np.ndarray, cdof: np.ndarray,
-                  qfrc: np.ndarray, act: np.ndarray, ints: np.ndarray, static: np.ndarray, out: np.ndarray) -> None:
+                  qfrc: np.ndarray, act: np.ndarray, userdata: np.ndarray, ints: np.ndarray, static: np.ndarray,
+                  out: np.ndarray) -> None:
     """All aerodynamic wrenches of the vehicle at time t (module docstring).
 
     MuJoCo arrays: xpos, xmat, cvel, subtree_com, cdof, qfrc (qfrc_passive,
     receives the wrenches when prm[L.P_APPLY] != 0), act (d.act: the
-    unsteady model's states; their rates go to the "rates" block). ints,
+    unsteady model's states; their rates go to the "rates" block), userdata
+    (d.userdata: the unsteady lifting line's warm start). ints,
     static, out: the buffers of fwuav_mj.sim.layout.
     """
     n = ints[L.H_N_STATIONS]
@@ -346,7 +348,7 @@ def vehicle_loads(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray
     wind = prm[L.P_WIND_X:L.P_WIND_Z + 1]
     pose = np.empty((2, 18))
     scratch = np.empty(11)   # points, velocities, air velocity, tail force: no allocation per part
-    stat = strip_state(t, xpos, xmat, cvel, com, act, ints, static, out, st, sc, pose)
+    stat = strip_state(t, xpos, xmat, cvel, com, act, userdata, ints, static, out, st, sc, pose)
     section_extremes(prm, stat, st, sc)
     wing_wrenches(xmat, xpos, ids, prm, stat, st, pose, sc[L.C_PHI], sc[L.C_PHI_DDOT], wrench, sc)
     tail_wrench(xpos, xmat, cvel, com, ids, prm, wind, wrench, sc, scratch)

@@ -54,8 +54,8 @@ N_STAT = 5
 S_UX, S_UZ, S_TWIST, S_FX, S_FZ, S_AMZ, S_GAMMA, S_AI, S_AE, S_V, S_HDDOT = range(11)
 # the unsteady model's rows: quasi-steady angle, section c_l, section pitch
 # rate (nose up, rad/s), and scratch for its twist rate and lifting line
-S_AQS, S_CL, S_PITCH_RATE, S_TWIST_B, S_SCRATCH = 11, 12, 13, 14, 15   # S_SCRATCH: 3 rows
-N_ST = 18
+S_AQS, S_CL, S_PITCH_RATE, S_TWIST_B, S_SCRATCH = 11, 12, 13, 14, 15   # S_SCRATCH: 4 rows
+N_ST = 19
 
 # -- scalar outputs ``sc`` (N_SC,) --------------------------------------------
 C_PHI, C_PHI_DOT, C_PHI_DDOT, C_W_DOWN, C_TAIL_ANGLE, C_TAIL_LIFT, C_TAIL_SPEED = range(7)
@@ -76,14 +76,16 @@ WRENCH_SIZE = N_WRENCH * WRENCH_WIDTH
 
 # -- the ``ints`` header, then body ids, then dof chains ---------------------
 (H_N_STATIONS, H_N_PHI_MAX, H_N_PHI_DOWN, H_N_PHI_UP, H_N_HARM, H_NV,
- H_STAT, H_G, H_W, H_GRID, H_TABLE, H_UNST, H_STATIC_END, H_ST, H_SC, H_RATES, H_CORR, H_OUT_END,
+ H_STAT, H_G, H_W, H_GRID, H_TABLE, H_UNST, H_STATIC_END, H_ST, H_SC, H_RATES, H_WARM, H_OUT_END,
  H_ACT) = range(19)
 N_HEADER = 19              # H_ACT: first activation of the unsteady states in d.act (-1: none)
+# H_WARM: where the unsteady lifting line keeps its warm start (angle corrections, 2N) in
+# d.userdata, so that it is MuJoCo state too (mj_getState with mjSTATE_INTEGRATION, mj_resetData)
 I_ROOT, I_WING_L, I_WING_R, I_TAIL, I_FUS = range(5)   # I_TAIL < 0: no tail
 N_IDS = 5
 
 STATIC_BLOCKS = ("prm", "stat", "g_halves", "w_halves", "twist_grid", "twist_table", "unsteady")
-OUT_BLOCKS = ("wrench", "stations", "scalars", "rates", "correction")
+OUT_BLOCKS = ("wrench", "stations", "scalars", "rates")
 # the "unsteady" block: aero.polar's vector, the lag's, the solver's
 U_POLAR, U_LAG, U_SOLVER = 0, N_POLAR, N_POLAR + N_LAG
 N_UNSTEADY_BLOCK = N_POLAR + N_LAG + N_UNSTEADY
@@ -128,7 +130,7 @@ class KernelLayout:
 
     def out_shapes(self) -> dict:
         return dict(wrench=(N_WRENCH, WRENCH_WIDTH), stations=(N_ST, self.n_stations), scalars=(N_SC,),
-                    rates=(N_STATES, self.n_stations), correction=(self.n_stations,))
+                    rates=(N_STATES, self.n_stations))
 
     def _views(self, buf: np.ndarray, shapes: dict) -> dict:
         return {name: buf[a:b].reshape(shapes[name]) for name, (a, b) in _offsets(shapes).items()}
@@ -158,7 +160,8 @@ class KernelLayout:
                                                             st["unsteady"][0])
         header[H_STATIC_END] = st["unsteady"][1]
         header[H_ST], header[H_SC], header[H_RATES] = ot["stations"][0], ot["scalars"][0], ot["rates"][0]
-        header[H_CORR], header[H_OUT_END] = ot["correction"][0], ot["correction"][1]
+        header[H_OUT_END] = ot["rates"][1]
+        header[H_WARM] = 0 if act_adr >= 0 else -1   # the lifting line's warm start: d.userdata[0:2N]
         header[H_ACT] = act_adr
         chains = np.asarray(chains, dtype=np.int64)
         if chains.shape != (N_WRENCH, self.nv):

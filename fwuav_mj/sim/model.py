@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 
 from aero.geometry import ChordLaw
+from aero.unsteady import N_STATES
 from fwuav_mj.sim.index import AERO_STATES_ACTUATOR
 from fwuav_mj.vehicle import Vehicle, model_dir
 from fwuav_mj.vehicle.aero_model import chord_law
@@ -169,6 +170,8 @@ def build_spec(vehicle: Vehicle, options: ModelOptions = ModelOptions()) -> mujo
         spec.delete(tail)
     if options.aero_states:
         add_aero_states(spec, options.aero_states)
+        # the lifting line's warm start (2N angle corrections) as MuJoCo state: d.userdata
+        spec.nuserdata = options.aero_states // N_STATES
     return spec
 
 

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from fwuav_mj.sim import layout as L
-from fwuav_mj.sim.derived import attitude_and_air_data, nose_up_pitch_rate
+from fwuav_mj.sim.derived import attitude_and_air_data, nose_up_pitch_rate, wrenches
 from fwuav_mj.sim.recorder import SLICES
 
 if TYPE_CHECKING:
@@ -68,6 +68,10 @@ class FlightSummary:
     max_section_cl: float | None = None
     max_effective_aoa_deg: float | None = None
     stalled_strip_fraction: float | None = None
+    # within-cycle swings over the window, against the thesis' recorded
+    # flight (Fig 5.20, pitch rate) and its body force (Fig 5.16): [min, max]
+    pitch_rate_range_degps: list | None = None
+    body_z_force_range_N: list | None = None
 
     def to_dict(self) -> dict:
         """The summary as a dict (a run with no samples has only status,
@@ -164,6 +168,14 @@ class FlightResult:
         start = self.t_s[-1] - self.window_cycles / self.freq_hz
         return self.t_s >= start - 1e-12
 
+    @cached_property
+    def body_aero_force_N(self) -> np.ndarray:
+        """All aerodynamic forces (wings, tail, fuselage) in the fuselage's
+        body axes (n, 3), N: x nose, y left, z up."""
+        R = attitude_and_air_data(self.raw)["R_b_to_w"]
+        f_w = wrenches(self.raw)[:, :, 0:3].sum(axis=1)
+        return np.einsum("nji,nj->ni", R, f_w)
+
     def _section_extremes(self) -> dict:
         """The run's section extremes from the last step's running scalars."""
         last = self.raw[-1]
@@ -179,6 +191,8 @@ class FlightResult:
             return FlightSummary(status=self.status, message=self.message, duration_s=0.0)
         w = self.window()
         mean = lambda a: float(np.mean(a[w]))
+        q = nose_up_pitch_rate(self.raw)[w]
+        fz = self.body_aero_force_N[w, 2]
         deg = math.degrees
         simulated = float(self.t_s[-1] - self.t_s[0])
         clean = lambda v: v if isinstance(v, str) or v is None else _finite_or_none(v)
@@ -200,6 +214,8 @@ class FlightResult:
             wall_time_s=self.wall_time_s,
             realtime_factor=simulated / self.wall_time_s if self.wall_time_s > 0 else None,
             **self._section_extremes(),
+            pitch_rate_range_degps=[deg(float(q.min())), deg(float(q.max()))],
+            body_z_force_range_N=[float(fz.min()), float(fz.max())],
         )
         return FlightSummary(status=self.status, message=self.message, case=self.config.get("case"),
                              **{k: clean(v) for k, v in values.items()})

@@ -20,7 +20,7 @@ from fwuav_mj.sim import layout as L
 
 
 @njit(cache=True, inline="always")
-def unsteady_strip_state(t: float, act: np.ndarray, ints: np.ndarray, static: np.ndarray, out: np.ndarray,
+def unsteady_strip_state(t: float, act: np.ndarray, userdata: np.ndarray, ints: np.ndarray, static: np.ndarray, out: np.ndarray,
                          st: np.ndarray, sc: np.ndarray, stat: np.ndarray, pose: np.ndarray, tw_grid: np.ndarray,
                          tw_tab: np.ndarray, n_dn: int, n_up: int, nh: int, g_halves: np.ndarray,
                          w_halves: np.ndarray, hddot: np.ndarray) -> None:
@@ -31,13 +31,13 @@ def unsteady_strip_state(t: float, act: np.ndarray, ints: np.ndarray, static: np
     section_pitch_rate(t, prm, stat, pose, tw_grid, tw_tab, n_dn, n_up, nh, st)
     unst = static[ints[L.H_UNST]:ints[L.H_STATIC_END]]
     states = act[ints[L.H_ACT]:ints[L.H_ACT] + N_STATES * n].reshape((N_STATES, n))
-    rates = out[ints[L.H_RATES]:ints[L.H_CORR]].reshape((N_STATES, n))
+    rates = out[ints[L.H_RATES]:ints[L.H_OUT_END]].reshape((N_STATES, n))
     sc[L.C_LL_ITER] = unsteady_strip_loads(
         st[L.S_UX], st[L.S_UZ], st[L.S_TWIST], st[L.S_PITCH_RATE], hddot, states, g_halves, w_halves,
         stat[L.T_CHORD], stat[L.T_WIDTH], prm[L.P_RHO], unst[L.U_POLAR:L.U_LAG], unst[L.U_LAG:L.U_SOLVER],
-        unst[L.U_SOLVER:], out[ints[L.H_CORR]:ints[L.H_OUT_END]], st[L.S_FX], st[L.S_FZ], st[L.S_AMZ],
+        unst[L.U_SOLVER:], userdata[ints[L.H_WARM]:ints[L.H_WARM] + n], st[L.S_FX], st[L.S_FZ], st[L.S_AMZ],
         st[L.S_GAMMA], st[L.S_AI], st[L.S_AE], st[L.S_V], st[L.S_AQS], st[L.S_CL], rates,
-        st[L.S_SCRATCH:L.S_SCRATCH + 3])
+        st[L.S_SCRATCH:L.S_SCRATCH + 4])
 
 
 @njit(cache=True, inline="always")

@@ -11,7 +11,13 @@ the pilot's, so it is free). The tuned parameters and their physical bounds
   the root chord (0-0.082 m) behind the root leading edge of a flying
   ornithopter, so x_LE = hinge_x + c_root/4 is in [0, 0.082] m, within the
   thesis model's own bound [-0.08, 0.02] m;
-- the tail setting, -30 ... +10 deg (the pilot's).
+- the tail setting, -30 ... +10 deg (the pilot's);
+- the section's profile drag c_d0, 0.015-0.05, and c_l,max, 0.8-1.5 (thin
+  and cambered plates at Re 6e4-1.2e5), and the fuselage's drag area,
+  0.001-0.01 m^2 (the thesis model's bound).
+
+The search starts from each parameter's estimate (the value before any
+calibration: the thesis' section 3.4.1 twist, kappa 1).
 
 Targets: mean airspeed within 5 % of 7.0 m/s and |mean climb rate| < 0.15 m/s
 over the last five cycles of the 20 s flight. A Nelder-Mead search in
@@ -45,6 +51,8 @@ def parameter_bounds(vehicle: Vehicle) -> dict[str, tuple[float, float]]:
     hi_h = min(CG_BEHIND_LE_M[1] - root_chord / 4, vehicle.params["wing.hinge_x_m"].bounds[1])
     out = {k: TWIST_AOA_DEG for k in TWIST_KEYS}
     out.update({"twist.compliance": (0.0, 1.0), "wing.hinge_x_m": (lo_h, hi_h), TAIL_KEY: TAIL_SETTING_DEG})
+    for key in ("unsteady.profile_drag_coeff", "unsteady.cl_max", "fuselage.drag_area_m2"):
+        out[key] = vehicle.params[key].bounds
     return out
 
 
@@ -61,10 +69,16 @@ class UnsteadyCalibration:
 
 
 def _fly(vehicle: Vehicle, values: dict) -> dict:
+    """The 4.7 Hz flight with these values; a polar the section model cannot
+    make (aero.polar) is a failed flight, not an error of the search."""
+    from aero.errors import ParameterError
     from fwuav_mj.flight import fly
     shared = {k: v for k, v in values.items() if k != TAIL_KEY}
-    v = vehicle.for_model("unsteady").replace(**shared)
-    return fly(case=CASE, vehicle=v, tail_pitch_deg=values[TAIL_KEY]).summary.to_dict()
+    try:
+        v = vehicle.for_model("unsteady").replace(**shared)
+        return fly(case=CASE, vehicle=v, tail_pitch_deg=values[TAIL_KEY]).summary.to_dict()
+    except ParameterError as exc:
+        return dict(status="invalid", message=str(exc))
 
 
 def _meets(s: dict) -> bool:
@@ -80,8 +94,9 @@ def calibrate_unsteady(vehicle: Vehicle, max_flights: int = 80,
     names = list(bounds)
     lo = np.array([bounds[k][0] for k in names])
     hi = np.array([bounds[k][1] for k in names])
-    v = vehicle.for_model("unsteady")
-    start = np.array([v.params[k].value if k != TAIL_KEY else v.tail.setting_deg for k in names], dtype=float)
+    v = vehicle.as_loaded or vehicle
+    start = np.array([v.params[k].value if v.params[k].estimate is None else v.params[k].estimate for k in names],
+                     dtype=float)
     start = np.clip(start, lo + 0.02 * (hi - lo), hi - 0.02 * (hi - lo))
     to_x = lambda z: lo + (hi - lo) / (1.0 + np.exp(-z))
     best = dict(cost=np.inf)

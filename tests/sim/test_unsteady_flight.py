@@ -1,0 +1,49 @@
+"""The unsteady model in free flight: its calibration on Cleo 1.1's real
+flight (thesis section 5.3: level at about 7 m/s at 4.7 Hz) and the section
+loads it allows (docs/calibration.md, docs/model.md)."""
+from __future__ import annotations
+
+import pytest
+
+import fwuav_mj
+from fwuav_mj.studies.calibration_unsteady import CLIMB_TOLERANCE_MPS, SPEED_TOLERANCE, TARGET_SPEED_MPS
+from fwuav_mj.vehicle import load_vehicle
+
+# Dynamic stall lets c_l overshoot the static maximum; pitching-airfoil data
+# show 30-60 % (McCroskey 1981, NASA TM-81264). The model must stay within 30 %.
+DYNAMIC_OVERSHOOT = 0.30
+
+
+@pytest.fixture(scope="module")
+def flight() -> dict:
+    return fwuav_mj.fly(case="freeflight-4.7hz", aero_model="unsteady").summary.to_dict()
+
+
+def test_real_flight_is_met(flight):
+    """freeflight-4.7hz under --aero unsteady: mean airspeed within 5 % of
+    7.0 m/s and |mean climb rate| < 0.15 m/s (the calibration's targets)."""
+    assert flight["status"] == "ok"
+    assert abs(flight["mean_airspeed_mps"] / TARGET_SPEED_MPS - 1.0) < SPEED_TOLERANCE
+    assert abs(flight["mean_climb_rate_mps"]) < CLIMB_TOLERANCE_MPS
+
+
+def test_sections_stay_within_the_dynamic_stall_overshoot(flight):
+    """No strip sample of the flight exceeds the static c_l,max by more than
+    the stated dynamic-stall overshoot; the thesis model, without stall,
+    reaches c_l > 2 in the same flight (the motivation of the model)."""
+    cl_max = load_vehicle().for_model("unsteady").unsteady.cl_max
+    assert flight["max_section_cl"] <= (1.0 + DYNAMIC_OVERSHOOT) * cl_max
+    thesis = fwuav_mj.fly(case="freeflight-4.7hz", duration_s=3.0).summary.to_dict()
+    assert thesis["max_section_cl"] > 2.0
+
+
+def test_calibrated_values_are_inside_and_off_their_bounds():
+    """Every value in [unsteady_calibrated] lies inside its physical bounds
+    and more than 1 % of the range away from either (no bound binds)."""
+    own = load_vehicle().model_params["unsteady"]
+    assert own, "the shipped vehicle carries the unsteady model's calibration"
+    for name, p in own.items():
+        lo, hi = p.bounds
+        margin = 0.01 * (hi - lo)
+        assert lo + margin < p.value < hi - margin, (name, p.value, p.bounds)
+        assert p.source.startswith("calibrated:")

@@ -1,0 +1,55 @@
+"""Both aerodynamic models against the stored UVLM solutions of the flat
+flapping test wing (models/testwing/uvlm_reference.json: Ptera Software,
+ring-vortex UVLM, mesh and time step converged to ~1-2 %, settings in the
+file). fwuav_mj.studies.validation evaluates the same flat, untwisted wing
+held fixed with the inviscid settings."""
+from __future__ import annotations
+
+import pytest
+
+from fwuav_mj.studies.validation import TOLERANCES, compare_point, load_reference
+from fwuav_mj.vehicle import load_vehicle, model_dir
+
+VEHICLE = load_vehicle(model_dir("testwing") / "testwing.toml")
+REFERENCE = load_reference(VEHICLE)
+POINTS = {round(p["reduced_frequency"], 2): p for p in REFERENCE["points"]}
+
+
+@pytest.fixture(scope="module")
+def unsteady() -> dict:
+    return {k: compare_point(VEHICLE, "unsteady", p) for k, p in POINTS.items()}
+
+
+def test_reference_spans_the_reduced_frequencies():
+    """The stored points span k = pi f c / V from about 0.04 to 0.4 (the
+    flight's range), each with a periodic last cycle (< 0.1 % change)."""
+    ks = sorted(POINTS)
+    assert ks[0] <= 0.05 and ks[-1] >= 0.38 and len(ks) >= 4
+    assert all(p["periodicity_error"] < 1e-3 for p in POINTS.values())
+
+
+def test_unsteady_lift_matches_uvlm_everywhere(unsteady):
+    """Cycle-mean lift within 5 % and the lift history's RMS difference
+    within 15 % of the UVLM's RMS, at every stored point."""
+    for k, c in unsteady.items():
+        assert abs(c.errors["mean_lift"]) <= TOLERANCES["mean_lift"], (k, c.errors)
+        assert c.errors["lift_history"] <= TOLERANCES["lift_history"], (k, c.errors)
+
+
+def test_unsteady_thrust_matches_uvlm_at_k_01_and_02(unsteady):
+    """Cycle-mean thrust within 10 % and the thrust history within 15 % at
+    k = 0.1 and 0.2 (at k = 0.04 the thrust is -0.01 N, 0.7 % of the lift,
+    and at 0.4 ours is 10.3 % low: docs/validation.md)."""
+    for k in (0.1, 0.2):
+        c = unsteady[k]
+        assert abs(c.errors["mean_thrust"]) <= TOLERANCES["mean_thrust"], (k, c.errors)
+        assert c.errors["thrust_history"] <= TOLERANCES["thrust_history"], (k, c.errors)
+
+
+def test_wake_lag_removes_the_quasi_steady_thrust_excess(unsteady):
+    """The quasi-steady thesis model over-predicts the UVLM thrust by more
+    than 40 % at k = 0.4 (wake lag missing); the unsteady model's error is
+    less than a third of it."""
+    thesis = compare_point(VEHICLE, "thesis", POINTS[0.4])
+    assert thesis.errors["mean_thrust"] > 0.4
+    assert abs(unsteady[0.4].errors["mean_thrust"]) < thesis.errors["mean_thrust"] / 3
