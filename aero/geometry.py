@@ -81,6 +81,12 @@ class ChordLaw:
         """Chord at distance y_m from the root, m (eqs 3.3 and 3.4 combined)."""
         return self.chord_of_section(self.section_of_y(y_m))
 
+    def quarter_chord_x_of_y(self, y_m: float | np.ndarray) -> np.ndarray:
+        """Where the quarter-chord point lies along the wing's x (forward) from
+        the hinge axis at y_m, m: 0 for the thesis wing (its quarter-chord
+        line is the hinge line)."""
+        return np.zeros(np.shape(y_m))
+
     def section_edges(self, strips: int) -> np.ndarray:
         """Normalised section coordinates of the N+1 strip edges."""
         strips = int(check_range("strips", strips, 4, 100000))
@@ -104,16 +110,21 @@ class ChordLaw:
 
 class TableChordLaw(ChordLaw):
     """A wing given by a table of chord against span, y_m (K,) from 0 (the
-    root) to the tip, strictly increasing, and chord_m (K,) > 0, m.
+    root) to the tip, strictly increasing, and chord_m (K,) > 0, m; and,
+    optionally, the leading edge's x (forward) from the hinge axis, le_x_m
+    (K,), m (default c/4: the quarter-chord line on the hinge line).
 
     Sections are cosine-spaced like eq 3.3 (its form with A the table's last
     y, B = pi / (2 M), C = -B), so that the strips are the lifting line's
-    Glauert stations as for the thesis wing; the chord is interpolated
-    linearly in y. The quarter-chord line is straight (no sweep).
+    Glauert stations as for the thesis wing; chord and leading edge are
+    interpolated linearly in y. The strips sit at their quarter-chord points
+    (le_x - c/4), which their velocities and moment arms use; the lifting
+    line's trailing vortices stay on the span axis (a swept or curved
+    quarter-chord line does not change the induced angles).
     """
 
     def __init__(self, y_m: Sequence[float] | np.ndarray, chord_m: Sequence[float] | np.ndarray,
-                 fit_strip_count: int = 50):
+                 fit_strip_count: int = 50, le_x_m: Sequence[float] | np.ndarray | None = None):
         y, c = np.asarray(y_m, dtype=float), np.asarray(chord_m, dtype=float)
         if y.ndim != 1 or y.shape != c.shape or y.size < 2:
             raise ParameterError("planform table: needs at least two (y, chord) rows")
@@ -121,12 +132,19 @@ class TableChordLaw(ChordLaw):
             raise ParameterError("planform table: y must start at 0 (the root) and increase strictly")
         if not (np.all(np.isfinite(c)) and np.all(c > 0.0)):
             raise ParameterError("planform table: every chord must be a positive number")
+        le = 0.25 * c if le_x_m is None else np.asarray(le_x_m, dtype=float)
+        if le.shape != y.shape or not np.all(np.isfinite(le)) or np.any(np.abs(le) > 10.0 * c.max()):
+            raise ParameterError("planform table: le_x_m needs one finite leading-edge x per row, within 10 chords")
         b = np.pi / (2.0 * int(fit_strip_count))
         super().__init__(float(y[-1]), b, -b, [0.0], fit_strip_count)
-        self.table_y_m, self.table_chord_m = y, c
+        self.table_y_m, self.table_chord_m, self.table_le_x_m = y, c, le
 
     def chord_of_section(self, s: float | np.ndarray) -> float | np.ndarray:
         return self.chord_of_y(self.y_of_section(s))
 
     def chord_of_y(self, y_m: float | np.ndarray) -> float | np.ndarray:
         return np.interp(np.asarray(y_m, dtype=float), self.table_y_m, self.table_chord_m)
+
+    def quarter_chord_x_of_y(self, y_m: float | np.ndarray) -> np.ndarray:
+        y = np.asarray(y_m, dtype=float)
+        return np.interp(y, self.table_y_m, self.table_le_x_m) - 0.25 * self.chord_of_y(y)

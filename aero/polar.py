@@ -118,7 +118,7 @@ def static_coefficients(alpha_rad: float | np.ndarray, polar: np.ndarray) -> tup
 
 def _peak(polar: np.ndarray) -> tuple[float, float]:
     """(alpha at c_l max from the chord, c_l max) of a static polar, found on a
-    0.005 deg grid in 0 ... 45 deg from the zero-lift line and refined."""
+    0.005 deg grid in 0 ... 45 deg from the zero-lift line."""
     a = polar[PL_ALPHA0] + np.radians(np.arange(0.0, 45.0, 0.005))
     cl, _ = static_coefficients(a, polar)
     i = int(np.argmax(cl))
@@ -155,7 +155,8 @@ class MembranePolar:
             check_range("polar.stall_aoa", math.degrees(self.stall_aoa_rad - self.zero_lift_aoa_rad), 3.0, 30.0,
                         "deg from the zero-lift line")
             attached = self.lift_slope_per_rad * math.sin(self.stall_aoa_rad - self.zero_lift_aoa_rad)
-            check_range("polar.cl_max", self.cl_max, 0.3, 0.97 * attached)
+            # the separated plate alone reaches c_n90 sin 45 cos 45 = c_n90 / 2: a lower maximum cannot be the peak
+            check_range("polar.cl_max", self.cl_max, 0.5 * self.cn90, 0.97 * attached, low_open=True)
         object.__setattr__(self, "_shape", self._solve_shape() if self.stall else (math.inf, 1.0))
 
     def _vector(self, sep_rad: float, width_rad: float) -> np.ndarray:

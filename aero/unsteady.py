@@ -89,6 +89,8 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
     Returns the lifting-line iterations used.
     """
     n = u_x.shape[0]
+    if scratch.shape[0] < 4 or scratch.shape[1] < n:
+        raise ValueError("unsteady_strip_loads: scratch must be at least (4, 2N)")
     a0_line = polar[PL_A0]
     alpha0 = polar[PL_ALPHA0]
     a_qs = 1.0 - lag[LAG_A1] - lag[LAG_A2]

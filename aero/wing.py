@@ -34,6 +34,7 @@ class WingPair:
         self.line = LiftingLine.from_strips(self.strips, lift_slope_per_rad)
         self.kinematics = kinematics
         self.span_y_m = np.abs(self.line.y_m)
+        self.quarter_chord_x_m = chord_law.quarter_chord_x_of_y(self.span_y_m)   # (2N,) strip points' x, m
         self.side = np.where(self.line.y_m > 0.0, 1.0, -1.0)
         self.n_per_wing = n
         self.twist_table = twist_table

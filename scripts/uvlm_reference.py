@@ -15,11 +15,13 @@ Run it from the repository root::
     python scripts/uvlm_reference.py --vehicle testwing
     python scripts/uvlm_reference.py --vehicle cleo11 --convergence   # add the mesh / time-step study (~15 min)
 
-Ptera Software 5.1.0 pins ``mujoco<4`` (and pulls in pyvista/vtk, matplotlib, numba), while this project needs
-``mujoco>=4.0.1``, so until Ptera relaxes that pin the extra does not resolve in the project's environment. The script
-needs nothing from the project, so a separate venv works::
+The stored references were made with Ptera Software 5.1.0, which pins ``mujoco<4`` while this project needs
+``mujoco>=4.0.1``; so the ``[uvlm]`` extra installs 5.0.0 (no mujoco pin), which this script also runs. 5.0.0
+ages its newest wake row 0 instead of one time step, which gives about 1 % more lift than 5.1.0 (3 Hz test-wing
+point: lift +1.1 %, thrust +0.2 %). To reproduce the stored files exactly, use 5.1.0 in a venv of its own (the
+script needs nothing from the project)::
 
-    python -m venv /tmp/uvlm && /tmp/uvlm/bin/pip install pterasoftware
+    python -m venv /tmp/uvlm && /tmp/uvlm/bin/pip install "pterasoftware==5.1.0"
     /tmp/uvlm/bin/python scripts/uvlm_reference.py --vehicle cleo11 --convergence
 
 Options: ``--out PATH`` (default ``models/<vehicle>/uvlm_reference.json``), ``--convergence``
@@ -86,6 +88,7 @@ for _name in ("OMP_NUM_THREADS", "NUMBA_NUM_THREADS", "MKL_NUM_THREADS", "OPENBL
 
 import argparse  # noqa: E402
 import datetime  # noqa: E402
+import inspect  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
 import sys  # noqa: E402
@@ -183,9 +186,13 @@ PHI0_RAD = _flap_of_phase(0.0)
 PHI_AMP_RAD = 0.5 * float(_PHI_SAMPLES.max() - _PHI_SAMPLES.min())
 
 
-def flap_shape(x: float) -> float:
-    """Ptera custom spacing: g(x) = (phi_w(x / w) - phi_w(0)) / amp; g(0) = 0, (max - min) / 2 = 1."""
-    return (_flap_of_phase(float(x)) - PHI0_RAD) / PHI_AMP_RAD
+def flap_shape(x: float | np.ndarray) -> float | np.ndarray:
+    """Ptera custom spacing: g(x) = (phi_w(x / w) - phi_w(0)) / amp; g(0) = 0, (max - min) / 2 = 1.
+
+    Vectorised: pterasoftware 5.1 calls it with one float per time step, 5.0 with an array of all time steps.
+    """
+    g = (flap_angle_rad(x, 1.0 / (2.0 * math.pi)) - PHI0_RAD) / PHI_AMP_RAD
+    return float(g) if np.ndim(g) == 0 else g
 
 
 def exact_half_wing_area_m2(planform: Planform) -> float:
@@ -401,7 +408,12 @@ def steady_check(planform: Planform, mesh: Mesh, speed_mps: float = 7.0, aoa_deg
         airplanes=[build_airplane(planform, mesh, 0.0)],
         operating_point=ps.operating_point.OperatingPoint(rho=RHO_KGPM3, vCg__E=speed_mps, alpha=aoa_deg),
     )
-    ps.steady_ring_vortex_lattice_method.SteadyRingVortexLatticeMethodSolver(steady).run(calculate_streamlines=False)
+    steady_solver = ps.steady_ring_vortex_lattice_method.SteadyRingVortexLatticeMethodSolver(steady)
+    # pterasoftware 5.0's steady run() has no calculate_streamlines argument (it always computes them; 5.1 added it).
+    if "calculate_streamlines" in inspect.signature(steady_solver.run).parameters:
+        steady_solver.run(calculate_streamlines=False)
+    else:
+        steady_solver.run()
     cl_vlm = float(-steady.airplanes[0].forces_W[2]) / q_pa / area_m2
     a0 = 2.0 * math.pi
     alpha = math.radians(aoa_deg)

@@ -5,6 +5,7 @@ import argparse
 
 from fwuav_mj.commands.common import config_option, vehicle_input, write_json
 
+SHOWN_LAG_MODES = 4   # the slowest aerodynamic lag modes printed (the unsteady model has 3 x 2N)
 HELP = "periodic trim (shooting over one flap cycle) and Floquet multipliers"
 DESCRIPTION = """\
 Find the periodic trim at a flap frequency: the state at the top of the
@@ -58,12 +59,16 @@ def run(args: argparse.Namespace) -> int:
           f"{d['mean_climb_rate_mps']:.3f} m/s, tail {d['mean_tail_angle_deg']:.2f} deg, power {d['mean_power_W']:.2f} W")
     verdict = {True: "stable", False: "UNSTABLE", None: "no verdict: the trim did not converge"}[res.stable]
     print(f"Floquet multipliers ({verdict}):")
-    for m in res.modes:
+    lag = [m for m in res.modes if m["label"] == "aero lag"]
+    shown = [m for m in res.modes if m["label"] != "aero lag"] + lag[:SHOWN_LAG_MODES]
+    for m in shown:
         mu = complex(*m["multiplier"])
         extra = f", period {m['period_s']:.2f} s" if m["period_s"] else ""
         tc = f"{m['time_constant_s']:.3f} s" if m["time_constant_s"] is not None else "n/a"
         print(f"  {m['label']:<13} mu = {mu.real:+.4f} {mu.imag:+.4f}j  |mu| {m['modulus']:.4f}  "
               f"time constant {tc}{extra}")
+    if len(lag) > SHOWN_LAG_MODES:
+        print(f"  ... and {len(lag) - SHOWN_LAG_MODES} faster aero lag modes (all in --json)")
     if args.json:
         write_json(args.json, d)
     return 0 if res.converged else 1

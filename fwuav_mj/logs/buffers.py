@@ -85,7 +85,7 @@ _attached: tuple | None = None     # the writer side's (arena id, size, mapping)
 
 class RunBuffers:
     """rows (n_rows, width): fwuav_mj.sim.recorder rows; strip_t_s (n_samples,) and
-    strips (n_samples, 4, n_stations): the /wings/strips samples (lift per
+    strips (n_samples, strip_rows, n_stations): the /wings/strips samples (lift per
     span, alpha_e, Gamma, twist). Make with :meth:`create` (the simulation's
     side); the writer maps them with :meth:`attach` from :attr:`spec` and the
     descriptor :attr:`fd`. :meth:`release` after the writer has finished."""
@@ -102,9 +102,9 @@ class RunBuffers:
         return self._arena.fd
 
     @classmethod
-    def create(cls, n_rows: int, width: int, n_samples: int, n_stations: int) -> RunBuffers:
+    def create(cls, n_rows: int, width: int, n_samples: int, n_stations: int, strip_rows: int) -> RunBuffers:
         global _idle
-        shapes = ((n_rows, width), (n_samples,), (n_samples, 4, n_stations))
+        shapes = ((n_rows, width), (n_samples,), (n_samples, strip_rows, n_stations))
         size = _layout(shapes)[1]
         arena, _idle = _idle, None
         if arena is None or arena.size < size:

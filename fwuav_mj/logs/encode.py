@@ -99,7 +99,7 @@ def encode_batch(ctx: LogContext, layouts: dict[str, MessageLayout], num_raw: np
     (n, size) uint8 array of serialized messages, or for /tf a list of bytes.
 
     num_raw, tf_raw: recorder rows at the number and /tf rates; strip_t_s
-    (n_strip,) the strip samples' times and strips (n_strip, 4, 2N) their
+    (n_strip,) the strip samples' times and strips (n_strip, N_STRIP_LOG, 2N) their
     lift per span, alpha_e, Gamma, twist.
     """
     from fwuav_mj.logs.foxglove import frame_transforms
@@ -116,8 +116,10 @@ def encode_batch(ctx: LogContext, layouts: dict[str, MessageLayout], num_raw: np
         t_ns = _ns(tf_raw[:, 0])
         out.append(("/tf", t_ns, frame_transforms(t_ns, tf_frames(tf_raw, ctx))))
     if len(strip_t_s):
-        cols = dict(t_s=strip_t_s, lift_per_span_Npm=strips[:, 0], alpha_e_rad=strips[:, 1],
-                    gamma_m2ps=strips[:, 2], twist_rad=strips[:, 3])
+        cols = dict(t_s=strip_t_s, lift_per_span_Npm=strips[:, L.SL_LIFT], alpha_e_rad=strips[:, L.SL_AE],
+                    gamma_m2ps=strips[:, L.SL_GAMMA], twist_rad=strips[:, L.SL_TWIST],
+                    section_cl=strips[:, L.SL_CL], lag_angle_rad=strips[:, L.SL_LAG],
+                    attached_fraction=strips[:, L.SL_ATTACHED])
         out.append(("/wings/strips", _ns(strip_t_s), layouts["WingStrips"].encode(cols)))
     return out
 

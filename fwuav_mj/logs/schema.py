@@ -41,7 +41,8 @@ MESSAGES = {
     ],
     "WingStrips": [
         ("t_s", None), ("lift_per_span_Npm", "strips"), ("alpha_e_rad", "strips"),
-        ("gamma_m2ps", "strips"), ("twist_rad", "strips"),
+        ("gamma_m2ps", "strips"), ("twist_rad", "strips"), ("section_cl", "strips"),
+        ("lag_angle_rad", "strips"), ("attached_fraction", "strips"),
     ],
     "Tail": [
         ("t_s", None), ("angle_deg", None), ("joint_angle_deg", None), ("lift_N", None),

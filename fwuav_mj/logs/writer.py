@@ -46,10 +46,11 @@ from fwuav_mj.logs.foxglove import scene_update
 from fwuav_mj.logs.schema import schema_data
 from fwuav_mj.logs.sink import McapSink, ProcessSink
 from fwuav_mj.outputs import create_exclusive
-from fwuav_mj.sim import kernel as K
+from fwuav_mj.sim import layout as L
 from fwuav_mj.sim import recorder as recording
 from fwuav_mj.sim.memory import run_bytes
 from fwuav_mj.sim.recorder import WIDTH
+from fwuav_mj.sim.section_kernel import capture_strips
 
 if TYPE_CHECKING:
     from fwuav_mj.sim.result import FlightResult
@@ -251,7 +252,7 @@ class FlightLogger:
             raise RuntimeError("a FlightLogger logs one run; make a new one for the next")
         n_rows = self.segment_rows(n_rows)
         n_samples = self.strip_samples(n_rows, self.strip_every)
-        self.buffers = RunBuffers.create(n_rows, WIDTH, n_samples, self.sim.wing.n_stations)
+        self.buffers = RunBuffers.create(n_rows, WIDTH, n_samples, self.sim.wing.n_stations, L.N_STRIP_LOG)
         self.sink.attach_buffers(self.buffers)
         return self.buffers.rows
 
@@ -275,7 +276,8 @@ class FlightLogger:
         if b is None:
             raise RuntimeError("FlightLogger.on_step outside Simulation.run(observer=logger)")
         if k < b.strip_t_s.shape[0]:
-            K.capture_strips(b.strips[k], sim.callback.stations, self._rho)
+            cb = sim.callback
+            capture_strips(b.strips[k], cb.stations, cb.stat[L.T_CHORD], cb.aero_states, self._rho)
             b.strip_t_s[k] = sim.data.time
             self._n_strips = k + 1
         if time.perf_counter() - self._last_send >= self.send_s:

@@ -89,6 +89,17 @@ class AeroCallback:
         self.installed = False
 
     @property
+    def aero_states(self) -> np.ndarray:
+        """The unsteady states (N_STATES, 2N), a view of d.act; (N_STATES, 0) for the thesis model."""
+        a = self.data.act[self._act_slice]
+        return a.reshape(N_STATES, -1) if a.size else np.zeros((N_STATES, 0))
+
+    @property
+    def aero_state_slice(self) -> slice:
+        """Where the unsteady model's states are in d.act (empty for the thesis model)."""
+        return self._act_slice
+
+    @property
     def apply(self) -> bool:
         """Whether the aerodynamic loads act on the model."""
         return self.prm[L.P_AERO] != 0.0
@@ -158,7 +169,7 @@ class AeroCallback:
         if self.installed:
             if mujoco.get_mjcb_passive() is self:
                 mujoco.set_mjcb_passive(None)
-            if self.unsteady and mujoco.get_mjcb_act_dyn() is not None:
+            if self.unsteady and mujoco.get_mjcb_act_dyn() == self.act_dyn:   # the same bound method
                 mujoco.set_mjcb_act_dyn(None)
             self.installed = False
 
@@ -172,12 +183,13 @@ class AeroCallback:
 
 
 def _fill_stations(stat: np.ndarray, wing: WingPair) -> None:
-    """Static station rows: strip point (0, +-y, 0) in its wing frame, wing, y, chord, width."""
+    """Static station rows: strip point (x, +-y, 0) in its wing frame, wing, y, chord, width."""
     stat[L.T_RY] = wing.side * wing.span_y_m
     stat[L.T_WING] = np.where(wing.side > 0, 0.0, 1.0)
     stat[L.T_SPAN_Y] = wing.span_y_m
     stat[L.T_CHORD] = wing.chord_m
     stat[L.T_WIDTH] = wing.width_m
+    stat[L.T_RX] = wing.quarter_chord_x_m
 
 
 def _fill_parameters(prm: np.ndarray, vehicle: Vehicle, wing: WingPair, wind_w: Sequence[float] | np.ndarray, apply: bool,

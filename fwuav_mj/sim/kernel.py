@@ -152,14 +152,14 @@ def wing_poses(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nda
 def strip_air_velocity(pose: np.ndarray, stat: np.ndarray, wind: np.ndarray, u_x: np.ndarray, u_z: np.ndarray) -> None:
     """Air velocity at every strip in its wing frame (chordwise u_x, normal u_z).
 
-    Strip quarter-chord points sit at (0, r_y, 0) in their wing frame; a point
-    p of a wing moves with v_origin + omega x (p - origin).
+    Strip quarter-chord points sit at (r_x, r_y, 0) in their wing frame; a
+    point p of a wing moves with v_origin + omega x (p - origin).
     """
     for k in range(stat.shape[1]):
         w = 0 if stat[L.T_WING, k] == 0.0 else 1
         R = pose[w, 0:9]
-        ry = stat[L.T_RY, k]
-        r0, r1, r2 = R[1] * ry, R[4] * ry, R[7] * ry      # p - origin, world
+        rx, ry = stat[L.T_RX, k], stat[L.T_RY, k]
+        r0, r1, r2 = R[0] * rx + R[1] * ry, R[3] * rx + R[4] * ry, R[6] * rx + R[7] * ry   # p - origin, world
         w0, w1, w2 = pose[w, 12], pose[w, 13], pose[w, 14]
         a0 = wind[0] - (pose[w, 15] + w1 * r2 - w2 * r1)
         a1 = wind[1] - (pose[w, 16] + w2 * r0 - w0 * r2)
@@ -174,7 +174,7 @@ def wing_wrenches(xmat: np.ndarray, xpos: np.ndarray, ids: np.ndarray, prm: np.n
                   pose: np.ndarray, phi: float, phi_ddot: float, wrench: np.ndarray, sc: np.ndarray) -> None:
     """One wrench per wing about its hinge (the wing body's origin), world axes.
 
-    Sums the strips in the wing frame (strip at (0, r_y, 0), force
+    Sums the strips in the wing frame (strip at (r_x, r_y, 0), force
     (f_x, 0, f_z)) and rotates to world once; the rigid mode adds its
     thesis terms (_rigid_wing_terms). Also the hinge moments sc[C_HINGE_*].
     """
@@ -193,7 +193,7 @@ def wing_wrenches(xmat: np.ndarray, xpos: np.ndarray, ids: np.ndarray, prm: np.n
             fx += gx
             fz += gz
             tx += ry * gz
-            ty += mid_chord * stat[L.T_CHORD, k] * aero * st[L.S_AMZ, k]
+            ty += mid_chord * stat[L.T_CHORD, k] * aero * st[L.S_AMZ, k] - stat[L.T_RX, k] * gz
             tz -= ry * gx
         # tx is about the wing frame's x; the right wing's flap axis is -x.
         sc[L.C_HINGE_L if wing == 0 else L.C_HINGE_R] = tx if wing == 0 else -tx
@@ -386,15 +386,3 @@ def _rigid_wing_terms(Rf: np.ndarray, x_cg: np.ndarray, R: np.ndarray, prm: np.n
     row[3] += c1 * fz - c2 * fy
     row[4] += c2 * fx - c0 * fz
     row[5] += c0 * fy - c1 * fx
-
-
-@njit(cache=True)
-def capture_strips(row: np.ndarray, stations: np.ndarray, rho: float) -> None:
-    """One /wings/strips log sample (4, 2N) from the station outputs: lift per
-    span rho V Gamma (N/m), alpha_e (rad), Gamma (m^2/s), twist (rad). Here
-    so that the stale-cache guard above covers it too."""
-    for k in range(stations.shape[1]):
-        row[0, k] = rho * stations[L.S_V, k] * stations[L.S_GAMMA, k]
-        row[1, k] = stations[L.S_AE, k]
-        row[2, k] = stations[L.S_GAMMA, k]
-        row[3, k] = stations[L.S_TWIST, k]

@@ -47,8 +47,8 @@ MAX_HARMONICS = MAX_FLAP_HARMONICS
 N_PRM = P_FOURIER + 1 + 2 * MAX_HARMONICS
 
 # -- static station rows ``stat`` (N_STAT, 2N) -------------------------------
-T_RY, T_WING, T_SPAN_Y, T_CHORD, T_WIDTH = range(5)
-N_STAT = 5
+T_RY, T_WING, T_SPAN_Y, T_CHORD, T_WIDTH, T_RX = range(6)   # T_RX: the strip point's x in its wing frame
+N_STAT = 6
 
 # -- per-station outputs ``st`` (N_ST, 2N) -----------------------------------
 S_UX, S_UZ, S_TWIST, S_FX, S_FZ, S_AMZ, S_GAMMA, S_AI, S_AE, S_V, S_HDDOT = range(11)
@@ -68,6 +68,12 @@ C_MAX_CL, C_MAX_AE, C_STALLED = 10, 11, 12
 C_RUN_MAX_CL, C_RUN_MAX_AE, C_RUN_STALLED_SUM, C_RUN_EVALS = 13, 14, 15, 16
 RUN_SCALARS = slice(C_RUN_MAX_CL, C_RUN_EVALS + 1)
 N_SC = 17
+
+# -- one /wings/strips log sample (N_STRIP_LOG, 2N): lift per span (N/m),
+# alpha_e (rad), Gamma (m^2/s), twist (rad), section c_l, the wake lag's
+# angle x1 + x2 (rad; 0 for the thesis model), attached fraction f (1 for it)
+SL_LIFT, SL_AE, SL_GAMMA, SL_TWIST, SL_CL, SL_LAG, SL_ATTACHED = range(7)
+N_STRIP_LOG = 7
 
 # -- wrench rows (4, 9): force 0:3, torque 3:6, point 6:9, world axes ---------
 W_WING_L, W_WING_R, W_TAIL, W_FUS = 0, 1, 2, 3

@@ -2,7 +2,7 @@
 
 A run records one row per step (fwuav_mj.sim.recorder.WIDTH float64) and its
 FlightResult keeps a copy with the derived series; a logged run also keeps a
-strip sample (4 x 2N float64) every strip period. Long runs record in
+strip sample (N_STRIP_LOG x 2N float64) every strip period. Long runs record in
 bounded segments, but many strips or a small budget can still exceed it, so
 the estimate is compared with a budget
 (by default half of the memory the system has available) and a run that
@@ -14,6 +14,7 @@ from __future__ import annotations
 import os
 
 from fwuav_mj.errors import InputError
+from fwuav_mj.sim.layout import N_STRIP_LOG
 from fwuav_mj.sim.recorder import HISTORY_ROWS, SEGMENT_ROWS, WIDTH
 
 DEFAULT_BUDGET_FRACTION = 0.5     # of the memory available when the run starts
@@ -61,7 +62,7 @@ def run_bytes(n_rows: int, strip_samples: int = 0, n_stations: int = 0, window_r
     # the segment and the result's copy of it, the sparse past, the window's ring and its copy
     kept_rows = min(n_rows, 2 * SEGMENT_ROWS + HISTORY_ROWS + 2 * window_rows)
     kept_samples = min(strip_samples, SEGMENT_ROWS)
-    return kept_rows * BYTES_PER_ROW + kept_samples * (4 * n_stations + 1) * 8
+    return kept_rows * BYTES_PER_ROW + kept_samples * (N_STRIP_LOG * n_stations + 1) * 8
 
 
 def _size(n: float) -> str:

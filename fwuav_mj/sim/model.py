@@ -28,15 +28,18 @@ TAIL_BOOM_RADIUS_M = 0.004  # drawn tail boom radius (visual only)
 
 
 def wing_planform_vertices(chord_law: ChordLaw, side: int, thickness_m: float, sections: int = 25) -> np.ndarray:
-    """Planform of one wing as a thin slab, wing frame (origin at the hinge on
-    the quarter-chord line): leading edge at +c/4, trailing edge at -3c/4.
-    Returns (4 * (sections + 1), 3) vertices, m."""
+    """Planform of one wing as a thin slab, wing frame (origin at the hinge):
+    leading edge c/4 ahead of the quarter-chord point, trailing edge 3c/4
+    behind it (the point on the hinge line for the thesis wing, at the
+    table's leading edge for a planform table). Returns (4 * (sections + 1), 3)
+    vertices, m."""
     s = chord_law.section_edges(sections)
     y = chord_law.y_of_section(s)
     c = chord_law.chord_of_section(s)
+    x_qc = chord_law.quarter_chord_x_of_y(y)
     verts = []
-    for yi, ci in zip(y, c):
-        for x in (0.25 * ci, -0.75 * ci):
+    for yi, ci, xq in zip(y, c, x_qc):
+        for x in (xq + 0.25 * ci, xq - 0.75 * ci):
             for z in (-0.5 * thickness_m, 0.5 * thickness_m):
                 verts.append((x, side * yi, z))
     return np.asarray(verts)

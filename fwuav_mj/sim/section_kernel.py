@@ -1,8 +1,9 @@
-"""The physical check of every run, inside the passive-force kernel (numba).
+"""The sections' physical check and log sample (numba).
 
-Called by fwuav_mj.sim.kernel.vehicle_loads after the strip loads, whichever
-aerodynamic model flies: the section lift coefficients and effective angles
-against the real section's stall (the vehicle file's [unsteady] polar).
+section_extremes runs in fwuav_mj.sim.kernel.vehicle_loads after the strip
+loads, whichever aerodynamic model flies: the section lift coefficients and
+effective angles against the real section's stall (the vehicle file's
+[unsteady] polar). capture_strips fills one /wings/strips log sample.
 """
 from __future__ import annotations
 
@@ -33,3 +34,24 @@ def section_extremes(prm: np.ndarray, stat: np.ndarray, st: np.ndarray, sc: np.n
     sc[L.C_RUN_MAX_AE] = max(sc[L.C_RUN_MAX_AE], ae_max)
     sc[L.C_RUN_STALLED_SUM] += stalled / n
     sc[L.C_RUN_EVALS] += 1.0
+
+
+@njit(cache=True)
+def capture_strips(row: np.ndarray, stations: np.ndarray, chord_m: np.ndarray, states: np.ndarray,
+                   rho: float) -> None:
+    """One /wings/strips log sample (N_STRIP_LOG, 2N) from the station
+    outputs (rows SL_* of fwuav_mj.sim.layout): lift per span rho V Gamma,
+    alpha_e, Gamma, twist, c_l = 2 Gamma / (V c), and the unsteady model's
+    states (N_STATES, 2N) as the lag angle x1 + x2 and f (empty states: the
+    thesis model, 0 and 1). The kernel's stale-cache guard covers this module."""
+    n = stations.shape[1]
+    unsteady = states.shape[1] == n
+    for k in range(n):
+        v = stations[L.S_V, k]
+        row[L.SL_LIFT, k] = rho * v * stations[L.S_GAMMA, k]
+        row[L.SL_AE, k] = stations[L.S_AE, k]
+        row[L.SL_GAMMA, k] = stations[L.S_GAMMA, k]
+        row[L.SL_TWIST, k] = stations[L.S_TWIST, k]
+        row[L.SL_CL, k] = 2.0 * stations[L.S_GAMMA, k] / (v * chord_m[k]) if v > 1e-9 else 0.0
+        row[L.SL_LAG, k] = states[0, k] + states[1, k] if unsteady else 0.0
+        row[L.SL_ATTACHED, k] = states[2, k] if unsteady else 1.0

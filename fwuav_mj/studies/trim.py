@@ -15,9 +15,20 @@ The slow pair (largest |mu|) is the phugoid, the fast one the short period.
 State conventions: V and alpha of the whole-vehicle centre of mass's
 velocity (fwuav_mj.sim.frames), q the fuselage's nose-up pitch rate, theta its
 pitch. Each shooting sets the wings on the flap law at phase 0.
+
+With the unsteady aerodynamic model the state also holds its 3 x 2N lag and
+stall states (MuJoCo activations): the orbit is periodic in them too and the
+monodromy matrix is (4 + 3 x 2N) square. Its lifting line is then solved to
+TRIM_LIFTING_LINE_TOLERANCE, so that the one-cycle map is smooth enough for
+finite differences. Modes are labelled by their eigenvectors: those whose
+body part (V, alpha, q, theta, scaled by FD_STEPS) outweighs its largest aero
+state (lag angles scaled as alpha, attached fractions as their change for
+that alpha near stall) are the phugoid (slowest pair) and short period; the
+others are aerodynamic lag modes.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -34,15 +45,17 @@ from fwuav_mj.vehicle import Vehicle
 STATE_NAMES = ("airspeed_mps", "aoa_rad", "q_radps", "pitch_rad")
 # Newton tolerance and finite-difference steps per state (m/s, rad, rad/s, rad).
 FD_STEPS = np.array([1e-4, 1e-5, 1e-4, 1e-5])
+AERO_FD_STEP = 1e-6          # the aero states: lag angles (rad) and attached fractions (-)
+TRIM_LIFTING_LINE_TOLERANCE, TRIM_LIFTING_LINE_ITERATIONS = 1e-10, 60
 
 
 @dataclass
 class TrimResult:
-    state: np.ndarray               # x* = (V, alpha, q, theta)
+    state: np.ndarray               # x* = (V, alpha, q, theta[, aero states])
     residual: float                 # max |P(x*) - x*| scaled by FD_STEPS units
     iterations: int
-    monodromy: np.ndarray           # (4, 4)
-    multipliers: np.ndarray         # (4,) complex
+    monodromy: np.ndarray           # (n, n), n = 4 (+ 3 x 2N aero states)
+    multipliers: np.ndarray         # (n,) complex
     means: dict                     # cycle means at the trim
     modes: list = field(default_factory=list)
     freq_hz: float = 0.0
@@ -58,7 +71,8 @@ class TrimResult:
     def to_dict(self) -> dict:
         return dict(freq_hz=self.freq_hz, converged=self.converged, residual=self.residual,
                     iterations=self.iterations,
-                    trim_state=dict(zip(STATE_NAMES, map(float, self.state))),
+                    trim_state=dict(zip(STATE_NAMES, map(float, self.state[:4]))),
+                    aero_states=int(self.state.size - 4),
                     **self.means,
                     floquet_multipliers=[[float(m.real), float(m.imag)] for m in self.multipliers],
                     stable=self.stable, modes=self.modes)
@@ -74,11 +88,26 @@ class CycleMap:
         if abs(self.steps * config.dt_s - self.period_s) > 1e-9 * self.period_s:
             raise ValueError("CycleMap: dt must divide the flap period (see exact_dt)")
         self.evaluations = 0
+        self.aero = self.sim.callback.aero_state_slice     # the aero states in d.act (empty: thesis model)
+        self.size = 4 + (self.aero.stop - self.aero.start)
 
-    def set_state(self, x: Sequence[float] | np.ndarray) -> None:
-        """Start of a cycle at t = 0 with state x (see module docstring)."""
-        V, alpha, q, theta = (float(v) for v in x)
+    def fd_steps(self, scale: float = 1.0) -> np.ndarray:
+        """Finite-difference steps of every state."""
+        return np.concatenate([FD_STEPS, np.full(self.size - 4, AERO_FD_STEP)]) * scale
+
+    def rest_state(self, x4: Sequence[float] | np.ndarray) -> np.ndarray:
+        """The full state for body state x4 with the aero states at rest."""
+        self.set_state(np.concatenate([x4, np.zeros(self.size - 4)]), settle=True)
+        return np.concatenate([x4, self.sim.data.act[self.aero]])
+
+    def set_state(self, x: Sequence[float] | np.ndarray, settle: bool = False) -> None:
+        """Start of a cycle at t = 0 with state x (see module docstring); the
+        aero states from x, or at rest for the flow (settle)."""
+        V, alpha, q, theta = (float(v) for v in x[:4])
         self.sim.set_state(airspeed_mps=V, aoa_rad=alpha, pitch_rad=theta, pitch_rate_radps=q)
+        if self.size > 4 and not settle:
+            self.sim.data.act[self.aero] = x[4:]
+            mujoco.mj_forward(self.sim.model, self.sim.data)
 
     def measure(self) -> np.ndarray:
         sim = self.sim
@@ -89,7 +118,7 @@ class CycleMap:
         a = air_data(d.subtree_linvel[sim.index.fuselage], R)
         pitch = euler_from_rotation(R)[1]
         q = -d.qvel[sim.index.angular_velocity()][1]
-        return np.array([a["airspeed_mps"], a["aoa_rad"], q, pitch])
+        return np.concatenate([[a["airspeed_mps"], a["aoa_rad"], q, pitch], d.act[self.aero]])
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         self.set_state(x)
@@ -98,11 +127,13 @@ class CycleMap:
         self.evaluations += 1
         return self.measure()
 
-    def jacobian(self, x: np.ndarray, steps: Sequence[float] | np.ndarray = FD_STEPS) -> np.ndarray:
+    def jacobian(self, x: np.ndarray, steps: Sequence[float] | np.ndarray | None = None) -> np.ndarray:
         """Central finite differences of P at x."""
-        J = np.empty((4, 4))
-        for j in range(4):
-            e = np.zeros(4)
+        steps = self.fd_steps() if steps is None else steps
+        n = self.size
+        J = np.empty((n, n))
+        for j in range(n):
+            e = np.zeros(n)
             e[j] = steps[j]
             J[:, j] = (self(x + e) - self(x - e)) / (2 * steps[j])
         return J
@@ -133,17 +164,25 @@ def exact_dt(freq_hz: float, dt_s: float) -> float:
     return 1.0 / (freq_hz * max(1, round(1.0 / (freq_hz * dt_s))))
 
 
-def label_modes(multipliers: np.ndarray, period_s: float) -> list[dict]:
-    """Name the Floquet modes: the slowest pair phugoid, the fastest short period."""
+def label_modes(multipliers: np.ndarray, period_s: float, body: np.ndarray | None = None) -> list[dict]:
+    """Name the Floquet modes: of those whose eigenvector is mostly body
+    state (``body``: that share per mode, all 1 without aero states), the
+    slowest pair phugoid, the others short period; the rest aero lag."""
     mus = list(multipliers)
+    body = np.ones(len(mus)) if body is None else body
     order = sorted(range(len(mus)), key=lambda i: -abs(mus[i]))
     out = []
-    for rank, i in enumerate(order):
+    body_rank = 0
+    for i in order:
         mu = mus[i]
         mag = abs(mu)
         ang = math.atan2(mu.imag, mu.real)
-        mode = dict(multiplier=[float(mu.real), float(mu.imag)], modulus=float(mag),
-                    label="phugoid" if rank < 2 else "short period")
+        if body[i] >= 0.5:
+            label = "phugoid" if body_rank < 2 else "short period"
+            body_rank += 1
+        else:
+            label = "aero lag"
+        mode = dict(multiplier=[float(mu.real), float(mu.imag)], modulus=float(mag), label=label)
         mode["time_constant_s"] = float(-period_s / math.log(mag)) if 0.0 < mag and mag != 1.0 else None
         mode["period_s"] = float(2 * math.pi * period_s / abs(ang)) if abs(mu.imag) > 1e-12 else None
         mode["kind"] = "oscillatory" if abs(mu.imag) > 1e-12 else ("real" if mu.real > 0 else "flip")
@@ -161,15 +200,21 @@ def find_trim(vehicle: Vehicle, freq_hz: float, tail_pitch_deg: float | None = N
     (V0, alpha0 = theta0, q = 0). tol: on the max abs residual of P(x) - x.
     fd_scale scales FD_STEPS (for checks of the multipliers' sensitivity).
     """
+    if vehicle.aero_model == "unsteady":   # a smooth one-cycle map (module docstring)
+        vehicle = dataclasses.replace(vehicle, unsteady=dataclasses.replace(
+            vehicle.unsteady, lifting_line_tolerance=TRIM_LIFTING_LINE_TOLERANCE,
+            lifting_line_max_iterations=TRIM_LIFTING_LINE_ITERATIONS))
     cfg = FlightConfig.from_case(vehicle, case, freq_hz=freq_hz, tail_pitch_deg=tail_pitch_deg, inertia=inertia,
                                  dt_s=exact_dt(freq_hz, dt_s), duration_s=1.0)
     cmap = CycleMap(vehicle, cfg)
     if x0 is None:
         x0 = np.array([cfg.speed_mps, math.radians(cfg.aoa_deg), 0.0, math.radians(cfg.initial_pitch_deg)])
     x = np.asarray(x0, dtype=float)
-    steps = FD_STEPS * fd_scale
+    steps = cmap.fd_steps(fd_scale)
     converged = False
     with cmap.sim:
+        if x.size < cmap.size:
+            x = cmap.rest_state(x)
         it = 0
         for it in range(1, max_iter + 1):
             r = cmap(x) - x
@@ -181,14 +226,24 @@ def find_trim(vehicle: Vehicle, freq_hz: float, tail_pitch_deg: float | None = N
                 converged = True
                 break
             J = cmap.jacobian(x, steps)
-            dx = np.linalg.solve(J - np.eye(4), -r)
+            dx = np.linalg.solve(J - np.eye(cmap.size), -r)
             # damp large steps far from the orbit (the first cycles from the thesis start)
-            limit = np.array([1.0, 0.1, 1.0, 0.1])
+            limit = np.concatenate([[1.0, 0.1, 1.0, 0.1], np.full(cmap.size - 4, 0.1)])
             scale = min(1.0, float(np.min(limit / np.maximum(np.abs(dx), 1e-300))))
             x = x + scale * dx
         residual = float(np.max(np.abs(cmap(x) - x)))
         M = cmap.jacobian(x, steps)
         means = cmap.cycle_means(x)
-    mus = np.linalg.eigvals(M)
+    if cmap.size == 4:
+        mus, body = np.linalg.eigvals(M), None
+    else:
+        mus, vecs = np.linalg.eig(M)
+        # each state in units of a typical change: the body's FD steps; a lag angle like alpha; an
+        # attached fraction as its change for that alpha near stall (f falls by ~1 over ~0.05 rad)
+        n = (cmap.size - 4) // 3
+        scale = np.concatenate([FD_STEPS, np.full(2 * n, FD_STEPS[1]), np.full(n, 20.0 * FD_STEPS[1])])
+        w = np.abs(vecs) / scale[:, None]
+        b = np.linalg.norm(w[:4], axis=0)
+        body = b / (b + w[4:].max(axis=0))
     return TrimResult(state=x, residual=residual, iterations=it, monodromy=M, multipliers=mus, means=means,
-                      modes=label_modes(mus, cmap.period_s), freq_hz=freq_hz, converged=converged)
+                      modes=label_modes(mus, cmap.period_s, body), freq_hz=freq_hz, converged=converged)

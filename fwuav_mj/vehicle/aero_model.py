@@ -24,8 +24,8 @@ def chord_law(vehicle: Vehicle) -> ChordLaw:
     w = vehicle.wing
     if w.planform_csv:
         path = Path(w.planform_csv)
-        y, chord = read_planform_csv(path if path.is_absolute() else Path(vehicle.path).parent / path)
-        return TableChordLaw(y, chord, w.fit_strip_count)
+        y, chord, le_x = read_planform_csv(path if path.is_absolute() else Path(vehicle.path).parent / path)
+        return TableChordLaw(y, chord, w.fit_strip_count, le_x)
     return ChordLaw(w.span_fit_A_m, w.span_fit_B, w.span_fit_C, w.chord_poly_m, w.fit_strip_count)
 
 

@@ -64,7 +64,7 @@ def _fill(b: RunBuffers, seed: int) -> None:
 
 
 def test_another_process_sees_what_was_written():
-    b = RunBuffers.create(301, 77, 31, 100)
+    b = RunBuffers.create(301, 77, 31, 100, 4)
     _fill(b, 1)
     try:
         got = _read_in_child(b)
@@ -77,15 +77,15 @@ def test_another_process_sees_what_was_written():
 
 
 def test_arena_is_reused_only_after_a_finished_release():
-    a = RunBuffers.create(1001, 77, 101, 100)
-    b = RunBuffers.create(1001, 77, 101, 100)     # a is still in use: a new arena
+    a = RunBuffers.create(1001, 77, 101, 100, 4)
+    b = RunBuffers.create(1001, 77, 101, 100, 4)     # a is still in use: a new arena
     assert a.spec[0] != b.spec[0]
     a.release(reuse=False)                        # e.g. the writer did not finish: never reused
-    c = RunBuffers.create(501, 77, 51, 100)
+    c = RunBuffers.create(501, 77, 51, 100, 4)
     assert c.spec[0] not in (a.spec[0], b.spec[0])
     b.release()
     c.release()
-    d = RunBuffers.create(501, 77, 51, 100)       # smaller: fits in the kept arena
+    d = RunBuffers.create(501, 77, 51, 100, 4)       # smaller: fits in the kept arena
     try:
         assert d.spec[0] in (b.spec[0], c.spec[0])
         _fill(d, 2)
@@ -100,7 +100,7 @@ def test_without_memfd_the_arena_is_a_file_with_no_name(monkeypatch):
     monkeypatch.delattr(os, "memfd_create")
     monkeypatch.setattr(run_buffers, "_idle", None)
     before = set(Path(tempfile.gettempdir()).glob("fwuav-log-*"))
-    b = RunBuffers.create(11, 77, 2, 100)
+    b = RunBuffers.create(11, 77, 2, 100, 4)
     try:
         assert set(Path(tempfile.gettempdir()).glob("fwuav-log-*")) == before
         _fill(b, 3)
