@@ -27,12 +27,19 @@ def test_real_flight_is_met(flight):
     assert abs(flight["mean_climb_rate_mps"]) < CLIMB_TOLERANCE_MPS
 
 
-def test_sections_stay_within_the_dynamic_stall_overshoot(flight):
-    """No strip sample of the flight exceeds the static c_l,max by more than
-    the stated dynamic-stall overshoot; the thesis model, without stall,
-    reaches c_l > 2 in the same flight (the motivation of the model)."""
+@pytest.mark.parametrize("case", ["tailless", "trim-3hz", "climb-3.5hz", "freeflight-4.7hz"])
+def test_sections_stay_within_the_dynamic_stall_overshoot(case):
+    """No strip sample of any of the four flights exceeds the static c_l,max
+    by more than the stated dynamic-stall overshoot (every aero evaluation
+    counts, fwuav_mj.sim.section_kernel)."""
     cl_max = load_vehicle().for_model("unsteady").unsteady.cl_max
-    assert flight["max_section_cl"] <= (1.0 + DYNAMIC_OVERSHOOT) * cl_max
+    s = fwuav_mj.fly(case=case, aero_model="unsteady").summary.to_dict()
+    assert s["max_section_cl"] <= (1.0 + DYNAMIC_OVERSHOOT) * cl_max
+
+
+def test_thesis_model_exceeds_any_stall():
+    """The thesis model, without stall, reaches section c_l > 2 in the same
+    4.7 Hz flight: what the unsteady model is for."""
     thesis = fwuav_mj.fly(case="freeflight-4.7hz", duration_s=3.0).summary.to_dict()
     assert thesis["max_section_cl"] > 2.0
 
