@@ -59,6 +59,40 @@ def twist_at_stations(phi_rad: float, w_down: float, phi_down: np.ndarray, table
 
 
 @njit(cache=True)
+def twist_rate_at_stations(phi_rad: float, phi_dot_radps: float, w_down: float, w_down_rate_per_s: float,
+                           phi_down: np.ndarray, table_down: np.ndarray, phi_up: np.ndarray, table_up: np.ndarray,
+                           out: np.ndarray) -> None:
+    """d theta_gt / dt at all stations (rad/s): the time derivative of
+    twist_at_stations, exactly, for a flap state (phi, phi_dot) and the
+    blend weight's rate (1/s): sum_s w_s (d theta_s / d phi) phi_dot +
+    w_dot (theta_down - theta_up). The slope is the table interval's (0
+    where phi is clamped to the grid)."""
+    n = out.shape[0]
+    for s in range(2):
+        grid = phi_down if s == 0 else phi_up
+        tab = table_down if s == 0 else table_up
+        weight = w_down if s == 0 else 1.0 - w_down
+        sign = 1.0 if s == 0 else -1.0
+        m = grid.shape[0]
+        inside = grid[0] < phi_rad < grid[m - 1]
+        if phi_rad <= grid[0]:
+            i, t = 0, 0.0
+        elif phi_rad >= grid[m - 1]:
+            i, t = m - 2, 1.0
+        else:
+            i = np.searchsorted(grid, phi_rad) - 1
+            t = (phi_rad - grid[i]) / (grid[i + 1] - grid[i])
+        dphi = phi_dot_radps / (grid[i + 1] - grid[i]) if inside else 0.0
+        for k in range(n):
+            value = (1.0 - t) * tab[i, k] + t * tab[i + 1, k]
+            rate = weight * (tab[i + 1, k] - tab[i, k]) * dphi + sign * w_down_rate_per_s * value
+            if s == 0:
+                out[k] = rate
+            else:
+                out[k] += rate
+
+
+@njit(cache=True)
 def mirror_matvec2(G_halves: np.ndarray, W_halves: np.ndarray, x: np.ndarray, g_out: np.ndarray,
                    w_out: np.ndarray) -> None:
     """g_out = G x and w_out = W x from the mirror blocks of G and W.

@@ -55,6 +55,21 @@ def downstroke_weight(phase: float, top_phase: float, bottom_phase: float, blend
     return w
 
 
+@njit(cache=True)
+def downstroke_weight_rate(phase: float, top_phase: float, bottom_phase: float, blend_fraction: float) -> float:
+    """d(downstroke_weight)/d(phase): +1/blend in the window at the top
+    reversal, -1/blend in the one at the bottom, 0 elsewhere."""
+    if blend_fraction <= 0.0:
+        return 0.0
+    d_top = (phase - top_phase + 0.5) % 1.0 - 0.5
+    d_bot = (phase - bottom_phase + 0.5) % 1.0 - 0.5
+    if abs(d_top) < 0.5 * blend_fraction:
+        return 1.0 / blend_fraction
+    if abs(d_bot) < 0.5 * blend_fraction:
+        return -1.0 / blend_fraction
+    return 0.0
+
+
 @dataclass(frozen=True)
 class StrokeTable:
     """Twist of one stroke on a grid. phi_rad (nphi,), y_m (ny,) ascending;

@@ -85,51 +85,53 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
     [N] (non-circulatory x part included); am_z non-circulatory force along
     the wing normal [N]; gamma [m^2/s]; alpha_i, alpha_e (alpha_circ - w/V,
     from the chord) [rad]; speed [m/s]; alpha_qs [rad]; section_cl [-];
-    rates (N_STATES, 2N) the states' time derivatives. scratch (4, 2N).
+    rates (N_STATES, 2N) the states' time derivatives. scratch (6, 2N).
     Returns the lifting-line iterations used.
     """
     n = u_x.shape[0]
-    if scratch.shape[0] < 4 or scratch.shape[1] < n:
-        raise ValueError("unsteady_strip_loads: scratch must be at least (4, 2N)")
+    if scratch.shape[0] < 6 or scratch.shape[1] < n:
+        raise ValueError("unsteady_strip_loads: scratch must be at least (6, 2N)")
     a0_line = polar[PL_A0]
     alpha0 = polar[PL_ALPHA0]
     a_qs = 1.0 - lag[LAG_A1] - lag[LAG_A2]
     rhs = scratch[0]
     target = scratch[1]          # alpha_circ - alpha0
     sin_e, cos_e = scratch[2], scratch[3]   # of alpha_E' at the last iteration, reused by the loads
+    inv_v, two_over_vc = scratch[4], scratch[5]   # 1/V and 2/(V c), 0 where V = 0
     for k in range(n):
         v = math.sqrt(u_x[k] * u_x[k] + u_z[k] * u_z[k])
         speed[k] = v
-        aq = math.atan2(u_z[k], -u_x[k]) + twist_rad[k]
-        if v > 1e-9:
-            aq += 0.5 * chord_m[k] * pitch_rate_radps[k] / v
+        iv = 1.0 / v if v > 1e-9 else 0.0
+        inv_v[k] = iv
+        two_over_vc[k] = 2.0 * iv / chord_m[k]
+        aq = math.atan2(u_z[k], -u_x[k]) + twist_rad[k] + 0.5 * chord_m[k] * pitch_rate_radps[k] * iv
         alpha_qs[k] = aq
         target[k] = a_qs * aq + states[X_LAG1, k] + states[X_LAG2, k] - alpha0
         rhs[k] = (target[k] + correction[k]) * v
     tol = solver[U_TOL]
     max_iter = int(solver[U_MAX_ITER])
+    step_gain = (1.0 + a0_line * KAPPA) / a0_line      # the Newton step r / (a0 (1 + s k) / (1 + a0 k))
     iterations = 0
     while True:
         iterations += 1
         mirror_matvec2(G_halves, W_halves, rhs, gamma, alpha_i)     # alpha_i holds w for now
         worst = 0.0
         for k in range(n):
-            v = speed[k]
-            if v <= 1e-9:
+            if speed[k] <= 1e-9:
                 continue
-            ae = target[k] - alpha_i[k] / v
+            ae = target[k] - alpha_i[k] * inv_v[k]
             s, c = math.sin(ae), math.cos(ae)
             sin_e[k], cos_e[k] = s, c
             cl, slope = lift_and_slope(s, c, states[X_ATTACHED, k], polar)
-            r = cl - 2.0 * gamma[k] / (v * chord_m[k])
+            r = cl - gamma[k] * two_over_vc[k]
             if abs(r) > worst:
                 worst = abs(r)
             slope = min(max(slope, 0.25 * a0_line), a0_line)
-            correction[k] += r / (a0_line * (1.0 + slope * KAPPA) / (1.0 + a0_line * KAPPA))
-            rhs[k] = (target[k] + correction[k]) * v
+            correction[k] += r * step_gain / (1.0 + slope * KAPPA)
+            rhs[k] = (target[k] + correction[k]) * speed[k]
         if worst <= tol or iterations >= max_iter:
             break
-    tau1, tau2 = solver[U_TAU1], solver[U_TAU2]
+    inv_tau1, half_tau2 = 1.0 / solver[U_TAU1], 0.5 * solver[U_TAU2]
     cos_a0, sin_a0 = math.cos(alpha0), math.sin(alpha0)
     cd0 = polar[PL_CD0]
     for k in range(n):
@@ -147,7 +149,8 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
             for i in range(N_STATES):
                 rates[i, k] = 0.0
             continue
-        ai = alpha_i[k] / v
+        iv = inv_v[k]
+        ai = alpha_i[k] * iv
         alpha_i[k] = ai
         ae_p = target[k] - ai                          # from the zero-lift line
         alpha_e[k] = ae_p + alpha0
@@ -163,18 +166,18 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
         # downwash w = alpha_i V added normal to it (turned by atan(alpha_i))
         ca = 1.0 / math.sqrt(1.0 + ai * ai)
         sa = ai * ca
-        dx = (ca * u_x[k] - sa * u_z[k]) / v
-        dz = (ca * u_z[k] + sa * u_x[k]) / v
+        dx = (ca * u_x[k] - sa * u_z[k]) * iv
+        dz = (ca * u_z[k] + sa * u_x[k]) * iv
         # non-circulatory force at mid-chord along the twisted section normal (-sin t, cos t)
         nc = 0.25 * math.pi * rho * c * c * (v * pitch_rate_radps[k] - hddot_mps2[k]) * dy
         f_x[k] = q * (cc * cp - cn * sp + cd0 * dx) - nc * st
         f_z[k] = q * (cc * sp + cn * cp + cd0 * dz)
         am_z[k] = nc * ct
-        rate = 2.0 * v / c
+        rate = v * v * two_over_vc[k]                  # 2V/c
         rates[X_LAG1, k] = lag[LAG_B1] * rate * (lag[LAG_A1] * alpha_qs[k] - states[X_LAG1, k])
         rates[X_LAG2, k] = lag[LAG_B2] * rate * (lag[LAG_A2] * alpha_qs[k] - states[X_LAG2, k])
         # alpha_dot of the section: pitch rate plus the plunge acceleration's turn of the inflow
-        alpha_dot = pitch_rate_radps[k] + u_x[k] * hddot_mps2[k] / (v * v)
-        f_target = static_fraction(ae_p - tau2 * alpha_dot / rate, polar)
-        rates[X_ATTACHED, k] = rate / tau1 * (f_target - f)
+        alpha_dot = pitch_rate_radps[k] + u_x[k] * hddot_mps2[k] * iv * iv
+        f_target = static_fraction(ae_p - half_tau2 * c * iv * alpha_dot, polar)   # tau2 in units of c/(2V)
+        rates[X_ATTACHED, k] = rate * inv_tau1 * (f_target - f)
     return iterations

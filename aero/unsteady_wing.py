@@ -15,12 +15,11 @@ from aero.flow import held_fixed_strip_air_velocity
 from aero.geometry import ChordLaw
 from aero.kinematics import FlapKinematics
 from aero.lag import lag_coefficients
+from aero.loads import twist_rate_at_stations
 from aero.polar import MembranePolar, static_fraction
-from aero.twist import TwistTable
+from aero.twist import TwistTable, downstroke_weight_rate
 from aero.unsteady import N_STATES, U_MAX_ITER, U_TAU1, U_TAU2, U_TOL, unsteady_strip_loads
 from aero.wing import WingPair
-
-TWIST_RATE_STEP = 1e-4   # central difference step of the twist rate, fraction of the flap period
 
 
 class UnsteadyWingPair(WingPair):
@@ -51,13 +50,21 @@ class UnsteadyWingPair(WingPair):
         self.states = np.zeros((N_STATES, n))
         self.correction = np.zeros(n)
         self._t = None
-        self._scratch = np.zeros((4, n))
+        self._scratch = np.zeros((6, n))
         self.iterations = 0
 
     def twist_rate_radps(self, t_s: float) -> np.ndarray:
-        """d theta_gt / dt at the stations (2N,), rad/s, by a central difference."""
-        h = TWIST_RATE_STEP * self.kinematics.period_s
-        return (self.twist_rad(t_s + h) - self.twist_rad(t_s - h)) / (2.0 * h)
+        """d theta_gt / dt at the stations (2N,), rad/s: the exact time
+        derivative of the interpolated, blended table."""
+        k, tw = self.kinematics, self.twist_table
+        phi, phi_dot, _ = k.state(t_s)
+        phase = float(k.phase(t_s))
+        w = float(tw.downstroke_weight(phase))
+        w_rate = downstroke_weight_rate(phase, tw.top_phase, tw.bottom_phase, tw.blend_fraction) * k.freq_hz
+        out = np.empty(self.n_stations)
+        twist_rate_at_stations(float(phi), float(phi_dot), w, w_rate, self.phi_down, self.table_down, self.phi_up,
+                               self.table_up, out)
+        return out
 
     def evaluate_unsteady(self, u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray,
                           pitch_rate_radps: np.ndarray, hddot_mps2: np.ndarray,

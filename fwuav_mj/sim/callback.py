@@ -21,6 +21,7 @@ from aero.unsteady_wing import UnsteadyWingPair
 from aero.wing import WingPair
 from fwuav_mj.sim import kernel as K
 from fwuav_mj.sim import layout as L
+from fwuav_mj.sim import native
 from fwuav_mj.sim.index import VehicleIndex, dof_chain
 from fwuav_mj.vehicle import Vehicle
 
@@ -117,16 +118,6 @@ class AeroCallback:
         if d is self.data:  # another model's step is not ours to load
             self._kernel(d.time, *self._args)
 
-    def act_dyn(self, m: mujoco.MjModel, d: mujoco.MjData, actuator_id: int) -> float:
-        """MuJoCo's act_dyn callback: the aero states' rates into act_dot.
-
-        mj_forward computes the passive forces (our kernel, which leaves the
-        rates in ``rates``) before the actuation, so the rates belong to the
-        same state; with actdim > 1 the callback writes act_dot itself."""
-        if d is self.data:
-            np.copyto(self._act_dot, self._rates_flat)
-        return 0.0
-
     def start_run(self) -> None:
         """A run starts from the data's state: the unsteady states at rest for
         its flow (settle_states) and the run's section extremes
@@ -161,7 +152,11 @@ class AeroCallback:
                 "process-global); run simulations one after another or in separate processes")
         mujoco.set_mjcb_passive(self)
         if self.unsteady:
-            mujoco.set_mjcb_act_dyn(self.act_dyn)
+            # mj_forward computes the passive forces (our kernel, which leaves the rates in
+            # ``rates``) before the actuation, so the rates belong to the same state; with
+            # actdim > 1 the act_dyn callback writes act_dot itself (native: fwuav_mj.sim.native)
+            native.point_at(self.data._address, self._act_dot, self._rates_flat)
+            mujoco.set_mjcb_act_dyn(native.act_dyn_pointer())
         self.installed = True
 
     def remove(self) -> None:
@@ -169,8 +164,10 @@ class AeroCallback:
         if self.installed:
             if mujoco.get_mjcb_passive() is self:
                 mujoco.set_mjcb_passive(None)
-            if self.unsteady and mujoco.get_mjcb_act_dyn() == self.act_dyn:   # the same bound method
-                mujoco.set_mjcb_act_dyn(None)
+            if self.unsteady:
+                native.clear()
+                if native.is_ours(mujoco.get_mjcb_act_dyn()):
+                    mujoco.set_mjcb_act_dyn(None)
             self.installed = False
 
     def __enter__(self) -> AeroCallback:

@@ -34,7 +34,6 @@ import aero.loads
 import aero.polar
 import aero.twist
 import aero.unsteady
-import aero.unsteady_wing
 from aero.kinematics import flap_state
 from aero.loads import fuselage_drag, strip_loads, tail_lift, twist_at_stations
 from aero.twist import downstroke_weight
@@ -49,8 +48,7 @@ def _drop_stale_cache() -> None:
     the aero kernels it calls (aero.loads, .kinematics, .twist) or in the buffer
     layout (fwuav_mj.sim.layout) would load stale machine code. Keep a hash of those sources beside the cache and
     drop the cache when it changes."""
-    modules = (aero.loads, aero.kinematics, aero.twist, aero.polar, aero.unsteady, aero.unsteady_wing, section_kernel,
-               unsteady_kernel, L)
+    modules = (aero.loads, aero.kinematics, aero.twist, aero.polar, aero.unsteady, section_kernel, unsteady_kernel, L)
     sources = [Path(m.__file__) for m in modules] + [Path(__file__)]
     digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
     cache = Path(__file__).parent / "__pycache__"

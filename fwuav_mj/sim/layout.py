@@ -54,8 +54,8 @@ N_STAT = 6
 S_UX, S_UZ, S_TWIST, S_FX, S_FZ, S_AMZ, S_GAMMA, S_AI, S_AE, S_V, S_HDDOT = range(11)
 # the unsteady model's rows: quasi-steady angle, section c_l, section pitch
 # rate (nose up, rad/s), and scratch for its twist rate and lifting line
-S_AQS, S_CL, S_PITCH_RATE, S_TWIST_B, S_SCRATCH = 11, 12, 13, 14, 15   # S_SCRATCH: 4 rows
-N_ST = 19
+S_AQS, S_CL, S_PITCH_RATE, S_TWIST_B, S_SCRATCH = 11, 12, 13, 14, 15   # S_SCRATCH: 6 rows
+N_ST = 21
 
 # -- scalar outputs ``sc`` (N_SC,) --------------------------------------------
 C_PHI, C_PHI_DOT, C_PHI_DDOT, C_W_DOWN, C_TAIL_ANGLE, C_TAIL_LIFT, C_TAIL_SPEED = range(7)

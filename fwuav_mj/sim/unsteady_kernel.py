@@ -12,10 +12,9 @@ import numpy as np
 from numba import njit
 
 from aero.kinematics import flap_state
-from aero.loads import twist_at_stations
-from aero.twist import downstroke_weight
+from aero.loads import twist_rate_at_stations
+from aero.twist import downstroke_weight, downstroke_weight_rate
 from aero.unsteady import N_STATES, unsteady_strip_loads
-from aero.unsteady_wing import TWIST_RATE_STEP
 from fwuav_mj.sim import layout as L
 
 
@@ -37,28 +36,27 @@ def unsteady_strip_state(t: float, act: np.ndarray, userdata: np.ndarray, ints: 
         stat[L.T_CHORD], stat[L.T_WIDTH], prm[L.P_RHO], unst[L.U_POLAR:L.U_LAG], unst[L.U_LAG:L.U_SOLVER],
         unst[L.U_SOLVER:], userdata[ints[L.H_WARM]:ints[L.H_WARM] + n], st[L.S_FX], st[L.S_FZ], st[L.S_AMZ],
         st[L.S_GAMMA], st[L.S_AI], st[L.S_AE], st[L.S_V], st[L.S_AQS], st[L.S_CL], rates,
-        st[L.S_SCRATCH:L.S_SCRATCH + 4])
+        st[L.S_SCRATCH:L.S_SCRATCH + 6])
 
 
 @njit(cache=True, inline="always")
 def section_pitch_rate(t: float, prm: np.ndarray, stat: np.ndarray, pose: np.ndarray, tw_grid: np.ndarray,
                        tw_tab: np.ndarray, n_dn: int, n_up: int, nh: int, st: np.ndarray) -> None:
     """Each section's nose-up pitch rate (rad/s) into st[S_PITCH_RATE]: its
-    twist rate (a central difference of the twist table in time, as
-    aero.unsteady_wing) less the wing frame's rate about its span axis y."""
+    twist rate (aero.loads.twist_rate_at_stations, the exact time derivative
+    of the interpolated table, as aero.unsteady_wing) less the wing frame's
+    rate about its span axis y."""
     omega = prm[L.P_OMEGA]
-    h = TWIST_RATE_STEP * 2.0 * np.pi / omega
     a = prm[L.P_FOURIER:L.P_FOURIER + nh + 1]
     b = prm[L.P_FOURIER + nh + 1:L.P_FOURIER + 2 * nh + 1]
-    for j in range(2):
-        ts = t + h if j == 0 else t - h
-        phi_s = flap_state(ts, a, b, omega)[0]
-        w_s = downstroke_weight((ts * omega / (2.0 * np.pi)) % 1.0, prm[L.P_TOP], prm[L.P_BOT], prm[L.P_BLEND])
-        twist_at_stations(phi_s, w_s, tw_grid[0, :n_dn], tw_tab[0, :n_dn], tw_grid[1, :n_up], tw_tab[1, :n_up],
-                          st[L.S_TWIST_B] if j == 0 else st[L.S_SCRATCH])
+    phi, phi_dot, _ = flap_state(t, a, b, omega)
+    phase = (t * omega / (2.0 * np.pi)) % 1.0
+    w = downstroke_weight(phase, prm[L.P_TOP], prm[L.P_BOT], prm[L.P_BLEND])
+    w_rate = downstroke_weight_rate(phase, prm[L.P_TOP], prm[L.P_BOT], prm[L.P_BLEND]) * omega / (2.0 * np.pi)
+    rate = st[L.S_PITCH_RATE]
+    twist_rate_at_stations(phi, phi_dot, w, w_rate, tw_grid[0, :n_dn], tw_tab[0, :n_dn], tw_grid[1, :n_up],
+                           tw_tab[1, :n_up], rate)
     for k in range(stat.shape[1]):
-        w = 0 if stat[L.T_WING, k] == 0.0 else 1
-        omega_y = pose[w, 1] * pose[w, 12] + pose[w, 4] * pose[w, 13] + pose[w, 7] * pose[w, 14]
-        st[L.S_PITCH_RATE, k] = (st[L.S_TWIST_B, k] - st[L.S_SCRATCH, k]) / (2.0 * h) - omega_y
-
-
+        wing = 0 if stat[L.T_WING, k] == 0.0 else 1
+        omega_y = pose[wing, 1] * pose[wing, 12] + pose[wing, 4] * pose[wing, 13] + pose[wing, 7] * pose[wing, 14]
+        rate[k] -= omega_y
