@@ -27,7 +27,7 @@ run flew (its summary is printed) but its log could not be finished (the
 line on stderr says why; `fwuav recover` rewrites what was flushed)."""
 
 # FlightConfig fields that `fwuav fly` (and commands that fly a case) expose, in --help order.
-FLIGHT_OPTIONS = ("freq_hz", "speed_mps", "aoa_deg", "pitch_deg", "tail_pitch_deg", "with_tail", "duration_s",
+FLIGHT_OPTIONS = ("freq_hz", "speed_mps", "aoa_deg", "pitch_deg", "tail_pitch_deg", "with_tail", "with_fin", "duration_s",
                   "dt_s", "strips", "altitude_m", "integrator", "inertia", "pitch_damping_eq517",
                   "pitch_rate_damping_nms", "hold_altitude_m", "aero_model", "aero", "gravity")
 

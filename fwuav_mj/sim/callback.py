@@ -35,14 +35,17 @@ class AeroCallback:
 
     wing: the wing pair; model/data: the compiled vehicle; index: its ids;
     vehicle: the vehicle file; apply: the aero loads act on the model (False
-    evaluates them for logging only); rigid: the thesis' rigid model. Per-step
+    evaluates them for logging only); rigid: the thesis' rigid model;
+    lateral: the fin and the fuselage's side force (False: the thesis'
+    vehicle, no lateral aerodynamics besides the wings). Per-step
     outputs are kept in ``wrench`` (4, 9), ``stations`` (N_ST, 2N) and
     ``scalars`` (N_SC,) (rows in fwuav_mj.sim.layout).
     """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, index: VehicleIndex, wing: WingPair,
                  vehicle: Vehicle, wind_w: Sequence[float] | np.ndarray = (0.0, 0.0, 0.0), apply: bool = True,
-                 rigid: bool = False, pitch_rate_damping_nms: float = 0.0, eq517_extra_iyy_kgm2: float = 0.0) -> None:
+                 rigid: bool = False, pitch_rate_damping_nms: float = 0.0, eq517_extra_iyy_kgm2: float = 0.0,
+                 lateral: bool = True) -> None:
         self.model, self.data, self.wing = model, data, wing
         ix = index
         body_ids = (ix.root, ix.wing_left, ix.wing_right, ix.tail, ix.fuselage)
@@ -73,6 +76,11 @@ class AeroCallback:
         self.prm, self.stat = sv["prm"], sv["stat"]
         _fill_parameters(self.prm, vehicle, wing, wind_w, apply, rigid, pitch_rate_damping_nms,
                          eq517_extra_iyy_kgm2)
+        if lateral:   # the fin (on the tail, if any) and the fuselage's side force
+            fin = vehicle.fin
+            self.prm[L.P_FIN_AREA], self.prm[L.P_FIN_CLA] = fin.area_m2, fin.lift_slope_per_rad
+            self.prm[L.P_FIN_AC_X], self.prm[L.P_FIN_AC_Z] = fin.ac_from_hinge_m, fin.ac_height_m
+            self.prm[L.P_FUS_SIDE] = vehicle.fuselage.side_force_area_m2
         _fill_hinges(self.prm, model, (ix.wing_left, ix.wing_right))
         if self.unsteady:
             self.prm[L.P_MODEL] = L.MODEL_UNSTEADY

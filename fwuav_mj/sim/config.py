@@ -80,6 +80,9 @@ class FlightConfig:
     duration_s: float = _spec("s", *limits.DURATION_S, low_open=True, option="--duration", metavar="S",
                               help="simulated time")
     with_tail: bool = _spec(option="--no-tail", help="fly without the tail", default=True)
+    with_fin: bool = _spec(option="--no-fin", default=True,
+                           help="no fin and no fuselage side force: the thesis' vehicle, whose only lateral "
+                                "aerodynamics are the wings'")
     pitch_deg: float | None = _spec("deg", *limits.ANGLE_DEG, option="--pitch", metavar="DEG", default=None,
                                     help="initial pitch theta0 (default: equal to alpha0, as the thesis)")
     tail_pitch_deg: float | None = _spec("deg", -45.0, 45.0, option="--tail-pitch", metavar="DEG", default=None,

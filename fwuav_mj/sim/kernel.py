@@ -37,8 +37,10 @@ import aero.unsteady
 from aero.kinematics import flap_state
 from aero.loads import fuselage_drag, strip_loads, tail_lift, twist_at_stations
 from aero.twist import downstroke_weight
+from fwuav_mj.sim import lateral_kernel, rigid_motion, section_kernel, unsteady_kernel
 from fwuav_mj.sim import layout as L
-from fwuav_mj.sim import section_kernel, unsteady_kernel
+from fwuav_mj.sim.lateral_kernel import fin_wrench, fuselage_side_force
+from fwuav_mj.sim.rigid_motion import point_velocity
 from fwuav_mj.sim.section_kernel import section_extremes
 from fwuav_mj.sim.unsteady_kernel import unsteady_strip_state
 
@@ -48,7 +50,8 @@ def _drop_stale_cache() -> None:
     the aero kernels it calls (aero.loads, .kinematics, .twist) or in the buffer
     layout (fwuav_mj.sim.layout) would load stale machine code. Keep a hash of those sources beside the cache and
     drop the cache when it changes."""
-    modules = (aero.loads, aero.kinematics, aero.twist, aero.polar, aero.unsteady, section_kernel, unsteady_kernel, L)
+    modules = (aero.loads, aero.kinematics, aero.twist, aero.polar, aero.unsteady, lateral_kernel, rigid_motion,
+               section_kernel, unsteady_kernel, L)
     sources = [Path(m.__file__) for m in modules] + [Path(__file__)]
     digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
     cache = Path(__file__).parent / "__pycache__"
@@ -74,15 +77,6 @@ def needs_compiling() -> bool:
         return False
     cache = Path(__file__).parent / "__pycache__"
     return not any(cache.glob("kernel.vehicle_loads-*.nbi"))
-
-
-@njit(cache=True)
-def _point_velocity(cvel: np.ndarray, b: int, com: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
-    w0, w1, w2 = cvel[b, 0], cvel[b, 1], cvel[b, 2]
-    r0, r1, r2 = p[0] - com[0], p[1] - com[1], p[2] - com[2]
-    out[0] = cvel[b, 3] + w1 * r2 - w2 * r1
-    out[1] = cvel[b, 4] + w2 * r0 - w0 * r2
-    out[2] = cvel[b, 5] + w0 * r1 - w1 * r0
 
 
 @njit(cache=True)
@@ -129,7 +123,7 @@ def wing_poses(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nda
             for i in range(3):
                 pose[w, 9 + i] = xpos[b, i]
                 pose[w, 12 + i] = cvel[b, i]
-            _point_velocity(cvel, b, com, xpos[b], pose[w, 15:18])
+            point_velocity(cvel, b, com, xpos[b], pose[w, 15:18])
         else:
             bf = ids[L.I_FUS]
             Rf = xmat[bf]
@@ -143,7 +137,7 @@ def wing_poses(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nda
                 pose[w, 9 + i] = xpos[bf, i] + Rf[3 * i] * hinge[0] + Rf[3 * i + 1] * hinge[1] + Rf[3 * i + 2] * hinge[2]
                 pose[w, 12 + i] = cvel[bf, i] + phi_dot * (Rf[3 * i] * axis[0] + Rf[3 * i + 1] * axis[1]
                                                             + Rf[3 * i + 2] * axis[2])
-            _point_velocity(cvel, bf, com, pose[w, 9:12], pose[w, 15:18])
+            point_velocity(cvel, bf, com, pose[w, 9:12], pose[w, 15:18])
 
 
 @njit(cache=True)
@@ -224,7 +218,7 @@ def tail_wrench(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nd
     R = xmat[bt]
     for i in range(3):
         p[i] = xpos[bt, i] + R[3 * i] * prm[L.P_TAIL_AC_X]
-    _point_velocity(cvel, bt, com, p, v)
+    point_velocity(cvel, bt, com, p, v)
     a0, a1, a2 = wind[0] - v[0], wind[1] - v[1], wind[2] - v[2]
     ux = R[0] * a0 + R[3] * a1 + R[6] * a2
     uz = R[2] * a0 + R[5] * a1 + R[8] * a2
@@ -247,7 +241,7 @@ def fuselage_wrench(xpos: np.ndarray, cvel: np.ndarray, com: np.ndarray, ids: np
     p, v, u = scratch[0:3], scratch[3:6], scratch[6:9]
     for i in range(3):
         p[i] = xpos[bf, i]
-    _point_velocity(cvel, bf, com, p, v)
+    point_velocity(cvel, bf, com, p, v)
     for i in range(3):
         u[i] = wind[i] - v[i]
     fuselage_drag(u, prm[L.P_RHO], prm[L.P_FUS_CDA], v)
@@ -350,7 +344,9 @@ def vehicle_loads(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray
     section_extremes(prm, stat, st, sc)
     wing_wrenches(xmat, xpos, ids, prm, stat, st, pose, sc[L.C_PHI], sc[L.C_PHI_DDOT], wrench, sc)
     tail_wrench(xpos, xmat, cvel, com, ids, prm, wind, wrench, sc, scratch)
+    fin_wrench(xpos, xmat, cvel, com, ids, prm, wind, wrench, sc, scratch)
     fuselage_wrench(xpos, cvel, com, ids, prm, wind, wrench, scratch)
+    fuselage_side_force(xmat, ids, prm, wrench, scratch)
     extra_moments(xmat, cvel, ids, prm, wrench)
     if prm[L.P_APPLY] != 0.0:
         for row in range(L.N_WRENCH):

@@ -41,7 +41,9 @@ P_AERO = 33               # 0: no aerodynamic loads (strips, added mass, tail, f
 P_EQ517_IYY = 34          # eq 5.17 on: the I_yy added to the rigid body (else 0)
 P_MODEL = 35              # the aerodynamic model: MODEL_THESIS or MODEL_UNSTEADY
 P_STALL_ALPHA0, P_STALL_RANGE = 36, 37   # the section's zero-lift angle and static stall angle from it, rad
-P_FOURIER = 38            # a0, a1..an, b1..bn follow
+# the fin on the tail body (area 0: none) and the fuselage's side force from sideslip (0: none)
+P_FIN_AREA, P_FIN_CLA, P_FIN_AC_X, P_FIN_AC_Z, P_FUS_SIDE = 38, 39, 40, 41, 42
+P_FOURIER = 43            # a0, a1..an, b1..bn follow
 MODEL_THESIS, MODEL_UNSTEADY = 0.0, 1.0
 MAX_HARMONICS = MAX_FLAP_HARMONICS
 N_PRM = P_FOURIER + 1 + 2 * MAX_HARMONICS
@@ -67,7 +69,8 @@ C_LL_ITER = 9                 # the unsteady lifting line's iterations in this e
 C_MAX_CL, C_MAX_AE, C_STALLED = 10, 11, 12
 C_RUN_MAX_CL, C_RUN_MAX_AE, C_RUN_STALLED_SUM, C_RUN_EVALS = 13, 14, 15, 16
 RUN_SCALARS = slice(C_RUN_MAX_CL, C_RUN_EVALS + 1)
-N_SC = 17
+C_FIN_ANGLE, C_FIN_LIFT = 17, 18   # the fin's local sideslip angle (rad, air from the left +) and side force (N, left +)
+N_SC = 19
 
 # -- one /wings/strips log sample (N_STRIP_LOG, 2N): lift per span (N/m),
 # alpha_e (rad), Gamma (m^2/s), twist (rad), section c_l, the wake lag's

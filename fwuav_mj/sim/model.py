@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -18,6 +19,9 @@ from fwuav_mj.sim.index import AERO_STATES_ACTUATOR
 from fwuav_mj.vehicle import Vehicle, model_dir
 from fwuav_mj.vehicle.aero_model import chord_law
 from fwuav_mj.vehicle.mass import rot_y, vehicle_inertia, vehicle_parts
+
+if TYPE_CHECKING:
+    from fwuav_mj.sim.config import FlightConfig
 
 MODEL_DIR = model_dir("cleo11")
 VEHICLE_XML = MODEL_DIR / "cleo11.xml"
@@ -53,6 +57,15 @@ def tail_planform_vertices(area_m2: float, aspect_ratio: float, thickness_m: flo
     return np.asarray([(x, y, z) for x, y in pts for z in (-0.5 * thickness_m, 0.5 * thickness_m)])
 
 
+def fin_planform_vertices(area_m2: float, aspect_ratio: float, thickness_m: float) -> np.ndarray:
+    """Triangular fin as a thin slab, tail frame: its root along the tail
+    chord from the hinge aft, its tip above the root's trailing end."""
+    height = np.sqrt(aspect_ratio * area_m2)
+    root = 2.0 * area_m2 / height
+    pts = [(0.0, 0.0), (-root, 0.0), (-root, height)]
+    return np.asarray([(x, y, z) for x, z in pts for y in (-0.5 * thickness_m, 0.5 * thickness_m)])
+
+
 def _set_inertial(body: mujoco.MjsBody, mass_kg: float, com_m: Sequence[float] | np.ndarray,
                   inertia_kgm2: np.ndarray) -> None:
     body.explicitinertial = True
@@ -79,6 +92,14 @@ class ModelOptions:
     pitch_damping_eq517: bool = False
     # the unsteady aerodynamic model's states (0: none, the thesis model)
     aero_states: int = 0
+    with_fin: bool = True      # draw the fin on the tail (its aerodynamics: fwuav_mj.sim.lateral_kernel)
+
+    @classmethod
+    def for_flight(cls, config: FlightConfig, aero_states: int = 0) -> ModelOptions:
+        """The options of a flight's model: its config, the scene (floor,
+        light, sky; no contacts) so that the logged MJCF renders as it is."""
+        return cls(timestep_s=config.dt_s, with_tail=config.with_tail, scene=True, inertia=config.inertia.value,
+                   pitch_damping_eq517=config.pitch_damping_eq517, aero_states=aero_states, with_fin=config.with_fin)
 
 
 
@@ -157,6 +178,11 @@ def build_spec(vehicle: Vehicle, options: ModelOptions = ModelOptions()) -> mujo
         # in its own (tail) frame.
         R = rot_y(-np.radians(t.setting_deg))
         spec.add_mesh(name="tail", uservert=tail_planform_vertices(t.area_m2, t.aspect_ratio, t.thickness_m).ravel().tolist())
+        if options.with_fin:   # drawn only: its mass is the tail's, its aerodynamics the kernel's
+            f = vehicle.fin
+            spec.add_mesh(name="fin", uservert=fin_planform_vertices(f.area_m2, f.aspect_ratio, t.thickness_m).ravel().tolist())
+            tail.add_geom(default=spec.find_default("visual"), name="fin_plate", type=mujoco.mjtGeom.mjGEOM_MESH,
+                          meshname="fin", material="tail_film")
         if rigid:  # welded at its setting, its mass in the one rigid body
             spec.delete(spec.actuator("tail_pitch"))
             spec.delete(spec.joint("tail_pitch"))

@@ -64,11 +64,7 @@ class Simulation:
         self.wing = wing_pair(vehicle, config.freq_hz, config.strips)
         self.rigid = config.rigid              # the thesis' rigid-body model (wings posed, not driven)
         self.has_tail = config.with_tail
-        # The scene (floor, light, sky; no contacts) so the logged MJCF renders as it is.
-        self.spec = build_spec(vehicle, ModelOptions(timestep_s=config.dt_s, with_tail=config.with_tail,
-                                                     scene=True, inertia=config.inertia.value,
-                                                     pitch_damping_eq517=config.pitch_damping_eq517,
-                                                     aero_states=aero_state_count(self.wing)))
+        self.spec = build_spec(vehicle, ModelOptions.for_flight(config, aero_state_count(self.wing)))
         self.spec.option.integrator = _MJ_INTEGRATORS[config.integrator]
         self.model = self.spec.compile()
         if not config.gravity:
@@ -79,7 +75,7 @@ class Simulation:
         self.callback = AeroCallback(
             self.model, self.data, self.index, self.wing, vehicle, apply=config.aero, rigid=self.rigid,
             pitch_rate_damping_nms=config.pitch_rate_damping_nms,
-            eq517_extra_iyy_kgm2=vehicle.vehicle.inertia_yy_kgm2 if config.pitch_damping_eq517 else 0.0)
+            eq517_extra_iyy_kgm2=vehicle.vehicle.inertia_yy_kgm2 if config.pitch_damping_eq517 else 0.0, lateral=config.with_fin)
         setting = config.tail_pitch_deg if config.tail_pitch_deg is not None else vehicle.tail.setting_deg
         self.tail_setting_rad = math.radians(setting)
         self.status: str | None = None

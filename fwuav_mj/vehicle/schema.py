@@ -97,10 +97,22 @@ class Tail:
 
 
 @dataclass(frozen=True)
+class Fin:
+    """The vertical fin on the tail body (fwuav_mj.sim.lateral_kernel); its
+    mass is part of the tail's."""
+    area_m2: float = _p("m^2", 0.0, 1.0, low_open=True)
+    aspect_ratio: float = _p("1", 0.1, 10.0)
+    lift_slope_per_rad: float = _p("1/rad", 0.0, 10.0)
+    ac_from_hinge_m: float = _p("m", 0.0, 1.0)
+    ac_height_m: float = _p("m", 0.0, 1.0)
+
+
+@dataclass(frozen=True)
 class Fuselage:
     mass_kg: float = _p("kg", 0.0, 10.0, low_open=True)
     length_m: float = _p("m", 0.0, 5.0, low_open=True)
     drag_area_m2: float = _p("m^2", 0.0, 1.0)
+    side_force_area_m2: float = _p("m^2", 0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -180,6 +192,7 @@ SECTIONS = {
     "wing": Wing,
     "twist": Twist,
     "tail": Tail,
+    "fin": Fin,
     "fuselage": Fuselage,
     "vehicle": VehicleInertia,
     "rigid": Rigid,
@@ -216,6 +229,7 @@ class Vehicle:
     wing: Wing
     twist: Twist
     tail: Tail
+    fin: Fin
     fuselage: Fuselage
     vehicle: VehicleInertia
     rigid: Rigid
