@@ -30,6 +30,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     config_option(p, "speed_mps", dest="speed", help="initial guess of V (default the thesis' 6 m/s)")
     config_option(p, "inertia", default="multibody")
     config_option(p, "aero_model")
+    config_option(p, "with_fin")
+    p.add_argument("--longitudinal", action="store_true",
+                   help="the longitudinal states only (V, alpha, q, theta), as the thesis; default: all states")
     p.add_argument("--json", metavar="PATH", help="write the result as JSON")
 
 
@@ -50,7 +53,8 @@ def run(args: argparse.Namespace) -> int:
     if args.speed is not None:
         c = vehicle.cases["trim-3hz"]
         x0 = np.array([args.speed, math.radians(c.aoa_deg), 0.0, math.radians(c.aoa_deg)])
-    res = find_trim(vehicle, args.freq, args.tail_pitch, args.inertia, x0=x0)
+    res = find_trim(vehicle, args.freq, args.tail_pitch, args.inertia, x0=x0, lateral=not args.longitudinal,
+                    with_fin=args.with_fin is not False)
     d = res.to_dict()
     print(f"trim at {args.freq:g} Hz ({args.inertia}): {'converged' if res.converged else 'NOT converged'} in "
           f"{res.iterations} Newton steps, residual {res.residual:.2e}")
@@ -65,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
         mu = complex(*m["multiplier"])
         extra = f", period {m['period_s']:.2f} s" if m["period_s"] else ""
         tc = f"{m['time_constant_s']:.3f} s" if m["time_constant_s"] is not None else "n/a"
-        print(f"  {m['label']:<13} mu = {mu.real:+.4f} {mu.imag:+.4f}j  |mu| {m['modulus']:.4f}  "
+        print(f"  {m['label']:<18} mu = {mu.real:+.4f} {mu.imag:+.4f}j  |mu| {m['modulus']:.4f}  "
               f"time constant {tc}{extra}")
     if len(lag) > SHOWN_LAG_MODES:
         print(f"  ... and {len(lag) - SHOWN_LAG_MODES} faster aero lag modes (all in --json)")

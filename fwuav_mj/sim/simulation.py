@@ -119,20 +119,22 @@ class Simulation:
         mujoco.mj_forward(m, d)
         self.callback.start_run()   # the unsteady states at rest for this flow; section extremes anew
 
-    def set_state(self, airspeed_mps: float, aoa_rad: float, pitch_rad: float,
-                  pitch_rate_radps: float = 0.0) -> None:
-        """The state at t = 0 (top of the stroke, wings on the flap law) with
-        the whole vehicle's centre of mass at airspeed V and angle of attack
-        alpha, the fuselage at pitch theta and nose-up pitch rate q; wings
-        level, no sideslip. Used by the periodic trim (one cycle from here)."""
+    def set_state(self, airspeed_mps: float, aoa_rad: float, pitch_rad: float, pitch_rate_radps: float = 0.0,
+                  lateral: Sequence[float] | None = None) -> None:
+        """The state at t = 0 (top of the stroke, wings on the flap law): the CoM at airspeed V, AoA alpha, the
+        fuselage at pitch theta, nose-up pitch rate q, heading 0; lateral: (sideslip beta, roll rate p, yaw rate
+        r, roll phi), rad and rad/s, aerospace signs (frames.py), None: level, no sideslip. For the trim."""
         m, d, ix = self.model, self.data, self.index
         self.reset()
-        gamma = pitch_rad - aoa_rad
-        d.qpos[ix.quat()] = quat_from_euler(0.0, pitch_rad, 0.0)
-        d.qvel[ix.angular_velocity()] = (0.0, -pitch_rate_radps, 0.0)   # body y is left
+        beta, p, r, phi = lateral if lateral is not None else (0.0, 0.0, 0.0, 0.0)
+        d.qpos[ix.quat()] = quat_from_euler(phi, pitch_rad, 0.0)
+        d.qvel[ix.angular_velocity()] = (p, -pitch_rate_radps, -r if r else 0.0)   # body y left, z up
         mujoco.mj_forward(m, d)
         mujoco.mj_subtreeVel(m, d)
-        target = airspeed_mps * np.array([math.cos(gamma), 0.0, math.sin(gamma)])
+        gamma, ca, cb = pitch_rad - aoa_rad, math.cos(aoa_rad), math.cos(beta)
+        v_b = airspeed_mps * np.array([ca * cb, -math.sin(beta), -math.sin(aoa_rad) * cb])   # body x nose, y left, z up
+        target = (airspeed_mps * np.array([math.cos(gamma), 0.0, math.sin(gamma)]) if lateral is None
+                  else d.xmat[ix.fuselage].reshape(3, 3) @ v_b)
         d.qvel[ix.velocity()] += target - d.subtree_linvel[ix.fuselage]
         mujoco.mj_forward(m, d)
         self.callback.start_run()

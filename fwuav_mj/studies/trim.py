@@ -43,8 +43,12 @@ from fwuav_mj.sim.simulation import Simulation
 from fwuav_mj.vehicle import Vehicle
 
 STATE_NAMES = ("airspeed_mps", "aoa_rad", "q_radps", "pitch_rad")
+LATERAL_NAMES = ("sideslip_rad", "roll_rate_radps", "yaw_rate_radps", "roll_rad")
 # Newton tolerance and finite-difference steps per state (m/s, rad, rad/s, rad).
 FD_STEPS = np.array([1e-4, 1e-5, 1e-4, 1e-5])
+LATERAL_FD_STEPS = np.array([1e-5, 1e-4, 1e-4, 1e-5])
+# heading and altitude feed back into nothing (no wind field, constant density): multipliers exactly 1
+NEUTRAL_MODES = ("heading (neutral)", "altitude (neutral)")
 AERO_FD_STEP = 1e-6          # the aero states: lag angles (rad) and attached fractions (-)
 TRIM_LIFTING_LINE_TOLERANCE, TRIM_LIFTING_LINE_ITERATIONS = 1e-10, 60
 
@@ -60,6 +64,7 @@ class TrimResult:
     modes: list = field(default_factory=list)
     freq_hz: float = 0.0
     converged: bool = True
+    n_body: int = 4                 # body states in ``state``: 4 longitudinal, 8 with the lateral ones
 
     @property
     def stable(self) -> bool | None:
@@ -71,8 +76,8 @@ class TrimResult:
     def to_dict(self) -> dict:
         return dict(freq_hz=self.freq_hz, converged=self.converged, residual=self.residual,
                     iterations=self.iterations,
-                    trim_state=dict(zip(STATE_NAMES, map(float, self.state[:4]))),
-                    aero_states=int(self.state.size - 4),
+                    trim_state=dict(zip((STATE_NAMES + LATERAL_NAMES)[:self.n_body], map(float, self.state))),
+                    aero_states=int(self.state.size - self.n_body),
                     **self.means,
                     floquet_multipliers=[[float(m.real), float(m.imag)] for m in self.multipliers],
                     stable=self.stable, modes=self.modes)
@@ -81,32 +86,35 @@ class TrimResult:
 class CycleMap:
     """The one-cycle map P of a vehicle configuration (one Simulation, reused)."""
 
-    def __init__(self, vehicle: Vehicle, config: FlightConfig) -> None:
+    def __init__(self, vehicle: Vehicle, config: FlightConfig, lateral: bool = True) -> None:
         self.sim = Simulation(vehicle, config)
+        self.n_body = 8 if lateral else 4        # (V, alpha, q, theta[, beta, p, r, phi])
         self.period_s = 1.0 / config.freq_hz
         self.steps = int(round(self.period_s / config.dt_s))
         if abs(self.steps * config.dt_s - self.period_s) > 1e-9 * self.period_s:
             raise ValueError("CycleMap: dt must divide the flap period (see exact_dt)")
         self.evaluations = 0
         self.aero = self.sim.callback.aero_state_slice     # the aero states in d.act (empty: thesis model)
-        self.size = 4 + (self.aero.stop - self.aero.start)
+        self.size = self.n_body + (self.aero.stop - self.aero.start)
 
     def fd_steps(self, scale: float = 1.0) -> np.ndarray:
         """Finite-difference steps of every state."""
-        return np.concatenate([FD_STEPS, np.full(self.size - 4, AERO_FD_STEP)]) * scale
+        lateral = LATERAL_FD_STEPS if self.n_body == 8 else np.zeros(0)
+        return np.concatenate([FD_STEPS, lateral, np.full(self.size - self.n_body, AERO_FD_STEP)]) * scale
 
-    def rest_state(self, x4: Sequence[float] | np.ndarray) -> np.ndarray:
-        """The full state for body state x4 with the aero states at rest."""
-        self.set_state(np.concatenate([x4, np.zeros(self.size - 4)]), settle=True)
-        return np.concatenate([x4, self.sim.data.act[self.aero]])
+    def rest_state(self, x_body: Sequence[float] | np.ndarray) -> np.ndarray:
+        """The full state for the body state with the aero states at rest."""
+        self.set_state(np.concatenate([x_body, np.zeros(self.size - self.n_body)]), settle=True)
+        return np.concatenate([x_body, self.sim.data.act[self.aero]])
 
     def set_state(self, x: Sequence[float] | np.ndarray, settle: bool = False) -> None:
         """Start of a cycle at t = 0 with state x (see module docstring); the
         aero states from x, or at rest for the flow (settle)."""
         V, alpha, q, theta = (float(v) for v in x[:4])
-        self.sim.set_state(airspeed_mps=V, aoa_rad=alpha, pitch_rad=theta, pitch_rate_radps=q)
-        if self.size > 4 and not settle:
-            self.sim.data.act[self.aero] = x[4:]
+        lateral = tuple(float(v) for v in x[4:8]) if self.n_body == 8 else None
+        self.sim.set_state(airspeed_mps=V, aoa_rad=alpha, pitch_rad=theta, pitch_rate_radps=q, lateral=lateral)
+        if self.size > self.n_body and not settle:
+            self.sim.data.act[self.aero] = x[self.n_body:]
             mujoco.mj_forward(self.sim.model, self.sim.data)
 
     def measure(self) -> np.ndarray:
@@ -116,9 +124,12 @@ class CycleMap:
         mujoco.mj_subtreeVel(m, d)
         R = rotation_from_quat(d.xquat[sim.index.fuselage])
         a = air_data(d.subtree_linvel[sim.index.fuselage], R)
-        pitch = euler_from_rotation(R)[1]
-        q = -d.qvel[sim.index.angular_velocity()][1]
-        return np.concatenate([[a["airspeed_mps"], a["aoa_rad"], q, pitch], d.act[self.aero]])
+        roll, pitch, _ = euler_from_rotation(R)
+        w = d.qvel[sim.index.angular_velocity()]          # body: p = w_x, q = -w_y, r = -w_z (y left, z up)
+        body = [a["airspeed_mps"], a["aoa_rad"], -w[1], pitch]
+        if self.n_body == 8:
+            body += [a["sideslip_rad"], w[0], -w[2], roll]
+        return np.concatenate([body, d.act[self.aero]])
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         self.set_state(x)
@@ -164,22 +175,34 @@ def exact_dt(freq_hz: float, dt_s: float) -> float:
     return 1.0 / (freq_hz * max(1, round(1.0 / (freq_hz * dt_s))))
 
 
-def label_modes(multipliers: np.ndarray, period_s: float, body: np.ndarray | None = None) -> list[dict]:
-    """Name the Floquet modes: of those whose eigenvector is mostly body
-    state (``body``: that share per mode, all 1 without aero states), the
-    slowest pair phugoid, the others short period; the rest aero lag."""
+def label_modes(multipliers: np.ndarray, period_s: float, classes: Sequence[str] | None = None) -> list[dict]:
+    """Name the Floquet modes by their class (``classes``: "longitudinal",
+    "lateral" or "aero" per mode, from its eigenvector; all longitudinal
+    without): longitudinal, the slowest pair phugoid and the others short
+    period; lateral, an oscillatory pair Dutch roll, the slowest real mode
+    spiral and the fastest roll subsidence; aero, aero lag."""
     mus = list(multipliers)
-    body = np.ones(len(mus)) if body is None else body
+    classes = ["longitudinal"] * len(mus) if classes is None else list(classes)
     order = sorted(range(len(mus)), key=lambda i: -abs(mus[i]))
+    lateral_real = [i for i in order if classes[i] == "lateral" and abs(mus[i].imag) <= 1e-12]
     out = []
-    body_rank = 0
+    longitudinal_rank = 0
     for i in order:
         mu = mus[i]
         mag = abs(mu)
         ang = math.atan2(mu.imag, mu.real)
-        if body[i] >= 0.5:
-            label = "phugoid" if body_rank < 2 else "short period"
-            body_rank += 1
+        if classes[i] == "longitudinal":
+            label = "phugoid" if longitudinal_rank < 2 else "short period"
+            longitudinal_rank += 1
+        elif classes[i] == "lateral":
+            if abs(mu.imag) > 1e-12:
+                label = "Dutch roll"
+            elif i == lateral_real[0]:
+                label = "spiral"
+            elif i == lateral_real[-1]:
+                label = "roll subsidence"
+            else:
+                label = "lateral"
         else:
             label = "aero lag"
         mode = dict(multiplier=[float(mu.real), float(mu.imag)], modulus=float(mag), label=label)
@@ -190,29 +213,49 @@ def label_modes(multipliers: np.ndarray, period_s: float, body: np.ndarray | Non
     return out
 
 
+def mode_classes(vecs: np.ndarray, n_body: int) -> list[str]:
+    """The class of each eigenvector (columns of vecs): which part outweighs
+    the others, each state in units of a typical change: the body's FD
+    steps; a lag angle like alpha; an attached fraction as its change for
+    that alpha near stall (f falls by ~1 over ~0.05 rad)."""
+    n = (vecs.shape[0] - n_body) // 3
+    lateral = LATERAL_FD_STEPS if n_body == 8 else np.zeros(0)
+    scale = np.concatenate([FD_STEPS, lateral, np.full(2 * n, FD_STEPS[1]), np.full(n, 20.0 * FD_STEPS[1])])
+    w = np.abs(vecs) / scale[:, None]
+    weights = np.vstack([np.linalg.norm(w[:4], axis=0),
+                         np.linalg.norm(w[4:n_body], axis=0) if n_body > 4 else np.zeros(w.shape[1]),
+                         w[n_body:].max(axis=0) if n else np.zeros(w.shape[1])])
+    return [("longitudinal", "lateral", "aero")[k] for k in np.argmax(weights, axis=0)]
+
+
 def find_trim(vehicle: Vehicle, freq_hz: float, tail_pitch_deg: float | None = None, inertia: str = "multibody",
               dt_s: float = 1e-3, x0: np.ndarray | None = None, tol: float = 1e-9, max_iter: int = 30,
-              fd_scale: float = 1.0, case: str = "trim-3hz", log: Callable[[str], object] | None = None) -> TrimResult:
+              fd_scale: float = 1.0, case: str = "trim-3hz", log: Callable[[str], object] | None = None,
+              lateral: bool = True, with_fin: bool = True) -> TrimResult:
     """Periodic trim at freq_hz by Newton shooting (module docstring), with the
     timestep nearest dt_s that divides the flap period.
 
     x0: starting state; default the thesis' initial conditions of the case
     (V0, alpha0 = theta0, q = 0). tol: on the max abs residual of P(x) - x.
     fd_scale scales FD_STEPS (for checks of the multipliers' sensitivity).
+    lateral: the full state (the lateral states too; False: longitudinal
+    only, as the thesis). with_fin: the fin and fuselage side force.
     """
     if vehicle.aero_model == "unsteady":   # a smooth one-cycle map (module docstring)
         vehicle = dataclasses.replace(vehicle, unsteady=dataclasses.replace(
             vehicle.unsteady, lifting_line_tolerance=TRIM_LIFTING_LINE_TOLERANCE,
             lifting_line_max_iterations=TRIM_LIFTING_LINE_ITERATIONS))
     cfg = FlightConfig.from_case(vehicle, case, freq_hz=freq_hz, tail_pitch_deg=tail_pitch_deg, inertia=inertia,
-                                 dt_s=exact_dt(freq_hz, dt_s), duration_s=1.0)
-    cmap = CycleMap(vehicle, cfg)
+                                 dt_s=exact_dt(freq_hz, dt_s), duration_s=1.0, with_fin=with_fin)
+    cmap = CycleMap(vehicle, cfg, lateral)
     if x0 is None:
         x0 = np.array([cfg.speed_mps, math.radians(cfg.aoa_deg), 0.0, math.radians(cfg.initial_pitch_deg)])
     x = np.asarray(x0, dtype=float)
     steps = cmap.fd_steps(fd_scale)
     converged = False
     with cmap.sim:
+        if x.size < cmap.n_body:            # a longitudinal start: wings level, no sideslip
+            x = np.concatenate([x, np.zeros(cmap.n_body - x.size)])
         if x.size < cmap.size:
             x = cmap.rest_state(x)
         it = 0
@@ -228,22 +271,21 @@ def find_trim(vehicle: Vehicle, freq_hz: float, tail_pitch_deg: float | None = N
             J = cmap.jacobian(x, steps)
             dx = np.linalg.solve(J - np.eye(cmap.size), -r)
             # damp large steps far from the orbit (the first cycles from the thesis start)
-            limit = np.concatenate([[1.0, 0.1, 1.0, 0.1], np.full(cmap.size - 4, 0.1)])
+            limit = np.concatenate([[1.0, 0.1, 1.0, 0.1], [0.1, 1.0, 1.0, 0.1][:cmap.n_body - 4],
+                                    np.full(cmap.size - cmap.n_body, 0.1)])
             scale = min(1.0, float(np.min(limit / np.maximum(np.abs(dx), 1e-300))))
             x = x + scale * dx
         residual = float(np.max(np.abs(cmap(x) - x)))
         M = cmap.jacobian(x, steps)
         means = cmap.cycle_means(x)
     if cmap.size == 4:
-        mus, body = np.linalg.eigvals(M), None
+        mus, classes = np.linalg.eigvals(M), None
     else:
         mus, vecs = np.linalg.eig(M)
-        # each state in units of a typical change: the body's FD steps; a lag angle like alpha; an
-        # attached fraction as its change for that alpha near stall (f falls by ~1 over ~0.05 rad)
-        n = (cmap.size - 4) // 3
-        scale = np.concatenate([FD_STEPS, np.full(2 * n, FD_STEPS[1]), np.full(n, 20.0 * FD_STEPS[1])])
-        w = np.abs(vecs) / scale[:, None]
-        b = np.linalg.norm(w[:4], axis=0)
-        body = b / (b + w[4:].max(axis=0))
+        classes = mode_classes(vecs, cmap.n_body)
+    modes = label_modes(mus, cmap.period_s, classes)
+    if cmap.n_body == 8:
+        modes += [dict(multiplier=[1.0, 0.0], modulus=1.0, label=name, time_constant_s=None, period_s=None,
+                       kind="neutral") for name in NEUTRAL_MODES]
     return TrimResult(state=x, residual=residual, iterations=it, monodromy=M, multipliers=mus, means=means,
-                      modes=label_modes(mus, cmap.period_s, body), freq_hz=freq_hz, converged=converged)
+                      modes=modes, freq_hz=freq_hz, converged=converged, n_body=cmap.n_body)

@@ -71,18 +71,18 @@ def test_multipliers_predict_the_phugoid(vehicle, trim3):
     cmap = CycleMap(vehicle, cfg)
     x = trim3.state.copy()
     x[0] += 0.2
-    mu = max(abs(m) for m in trim3.multipliers)
+    mu = max(m["modulus"] for m in trim3.modes if m["label"] == "phugoid")
     devs = []
     with cmap.sim:
         for _ in range(31):
-            devs.append(np.linalg.norm((x - trim3.state) / np.array([1.0, 0.1, 1.0, 0.1])))
+            devs.append(np.linalg.norm((x - trim3.state)[:4] / np.array([1.0, 0.1, 1.0, 0.1])))
             x = cmap(x)
     assert 0.5 < devs[30] / (devs[0] * mu ** 30) < 2.0
 
 
 def test_trim_json_and_modes(tmp_path):
     """`fwuav trim --freq 3 --json` has the keys of docs/validation.md; multipliers are
-    [re, im] pairs, modes carry labels phugoid and short period."""
+    [re, im] pairs, modes carry the longitudinal and lateral labels."""
     out = tmp_path / "t.json"
     r = subprocess.run([sys.executable, "-m", "fwuav_mj.cli", "trim", "--freq", "3", "--json", str(out)],
                        capture_output=True, text=True, timeout=300)
@@ -92,7 +92,10 @@ def test_trim_json_and_modes(tmp_path):
                 "mean_tail_angle_deg", "mean_power_W", "floquet_multipliers", "stable", "modes"):
         assert key in d
     assert all(len(m) == 2 for m in d["floquet_multipliers"])
-    assert {m["label"] for m in d["modes"]} == {"phugoid", "short period"}
+    labels = {m["label"] for m in d["modes"]}
+    assert {"phugoid", "short period", "Dutch roll", "spiral", "roll subsidence"} <= labels
+    assert labels <= {"phugoid", "short period", "Dutch roll", "spiral", "roll subsidence", "lateral",
+                      "heading (neutral)", "altitude (neutral)"}
     assert d["stable"] == all(math.hypot(*m) < 1 for m in d["floquet_multipliers"])
 
 

@@ -1,5 +1,6 @@
 """The periodic trim with the unsteady model: its lag and stall states are
-part of the orbit and of the monodromy matrix (fwuav_mj.studies.trim)."""
+part of the orbit and of the monodromy matrix (fwuav_mj.studies.trim; the
+longitudinal states here, to keep the shooting small)."""
 from __future__ import annotations
 
 import dataclasses
@@ -22,7 +23,7 @@ def vehicle():
 
 @pytest.fixture(scope="module")
 def trim(vehicle):
-    return find_trim(vehicle, 4.7, dt_s=2e-3)
+    return find_trim(vehicle, 4.7, dt_s=2e-3, lateral=False)
 
 
 def test_orbit_includes_the_aero_states(trim):
@@ -41,7 +42,7 @@ def test_one_cycle_from_the_orbit_returns_to_it(vehicle, trim):
     from fwuav_mj.studies.trim import exact_dt
     cfg = FlightConfig.from_case(vehicle, "trim-3hz", freq_hz=4.7, dt_s=exact_dt(4.7, 2e-3), duration_s=1.0)
     cmap = CycleMap(dataclasses.replace(vehicle, unsteady=dataclasses.replace(
-        vehicle.unsteady, lifting_line_tolerance=1e-10, lifting_line_max_iterations=60)), cfg)
+        vehicle.unsteady, lifting_line_tolerance=1e-10, lifting_line_max_iterations=60)), cfg, lateral=False)
     with cmap.sim:
         np.testing.assert_allclose(cmap(trim.state), trim.state, rtol=0, atol=1e-9)
 
