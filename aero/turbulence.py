@@ -145,3 +145,46 @@ def one_minus_cosine(x_m: float | np.ndarray, amplitude_mps: float, half_length_
     x = np.asarray(x_m, dtype=float)
     inside = (x >= 0.0) & (x <= 2.0 * d)
     return np.where(inside, 0.5 * amplitude_mps * (1.0 - np.cos(np.pi * x / d)), 0.0)
+
+
+@dataclass(frozen=True)
+class WindField:
+    """The wind a flight flies through, world axes (x forward along the
+    initial flight path, y left, z up), m/s: a steady wind plus a frozen
+    field sampled along world x from x0_m every step_m (None: steady only).
+    at(x) is what the MuJoCo kernel interpolates (fwuav_mj.sim.wind_kernel)."""
+    steady_w_mps: tuple = (0.0, 0.0, 0.0)
+    x0_m: float = 0.0
+    step_m: float = 1.0
+    samples_w_mps: np.ndarray | None = None      # (n >= 2, 3)
+
+    def at(self, x_m: float | np.ndarray) -> np.ndarray:
+        """The wind at world x (any shape), (..., 3) m/s: linear, held at the ends."""
+        x = np.asarray(x_m, dtype=float)
+        out = np.broadcast_to(np.asarray(self.steady_w_mps, dtype=float), x.shape + (3,)).copy()
+        if self.samples_w_mps is not None:
+            n = self.samples_w_mps.shape[0]
+            s = np.clip((x - self.x0_m) / self.step_m, 0.0, n - 1)
+            i = np.minimum(s.astype(int), n - 2)
+            t = (s - i)[..., None]
+            out += (1.0 - t) * self.samples_w_mps[i] + t * self.samples_w_mps[i + 1]
+        return out
+
+
+def wind_field(steady_w_mps: tuple = (0.0, 0.0, 0.0), turbulence: str | None = None, altitude_m: float = 100.0,
+               x0_m: float = -20.0, length_m: float = 1000.0, seed: int = 0, gust_mps: float = 0.0,
+               gust_half_length_m: float = 10.0, gust_start_m: float = 50.0, step_m: float = 0.5) -> WindField:
+    """A flight's wind: steady, plus Dryden turbulence of a severity
+    (light, moderate, severe; its u, v, w along world x, y, z), plus a
+    vertical 1-cosine gust starting at world x = gust_start_m, over world x
+    from x0_m for length_m. Seeded: the same arguments give the same field."""
+    if turbulence is None and gust_mps == 0.0:
+        return WindField(tuple(float(w) for w in steady_w_mps))
+    x = x0_m + step_m * np.arange(int(length_m / step_m) + 2)
+    samples = np.zeros((x.size, 3))
+    if turbulence is not None:
+        scales = dryden_low_altitude(altitude_m, turbulence)
+        samples += dryden_field(scales, (x.size - 1) * step_m, step_m, seed)[:x.size]
+    if gust_mps != 0.0:
+        samples[:, 2] += one_minus_cosine(x - gust_start_m, gust_mps, gust_half_length_m)
+    return WindField(tuple(float(w) for w in steady_w_mps), float(x0_m), float(step_m), samples)

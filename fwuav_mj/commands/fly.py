@@ -6,6 +6,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 from fwuav_mj.commands.common import bounded, config_option, config_overrides, field_default, vehicle_input, write_json
+from fwuav_mj.sim.config import WIND_MAX_MPS
 
 if TYPE_CHECKING:
     from fwuav_mj.sim.result import FlightSummary
@@ -29,7 +30,8 @@ line on stderr says why; `fwuav recover` rewrites what was flushed)."""
 # FlightConfig fields that `fwuav fly` (and commands that fly a case) expose, in --help order.
 FLIGHT_OPTIONS = ("freq_hz", "speed_mps", "aoa_deg", "pitch_deg", "tail_pitch_deg", "with_tail", "with_fin", "duration_s",
                   "dt_s", "strips", "altitude_m", "integrator", "inertia", "pitch_damping_eq517",
-                  "pitch_rate_damping_nms", "hold_altitude_m", "aero_model", "aero", "gravity")
+                  "pitch_rate_damping_nms", "hold_altitude_m", "aero_model", "aero", "gravity", "turbulence", "seed",
+                  "gust_mps", "gust_length_m", "gust_start_m")
 
 
 def case_names() -> str:
@@ -47,6 +49,10 @@ def add_flight_arguments(p: argparse.ArgumentParser, duration_default_help: str 
     p.add_argument("--case", default="trim-3hz", metavar="NAME",
                    help=f"flight case of the vehicle file: {case_names()} (default trim-3hz)")
     p.add_argument("--vehicle", metavar="PATH", help="vehicle file (default models/cleo11/cleo11.toml)")
+    p.add_argument("--wind", nargs=3, dest="wind_w_mps", metavar=("X", "Y", "Z"),
+                   type=bounded("wind", -WIND_MAX_MPS, WIND_MAX_MPS, "m/s"),
+                   help=f"a steady wind, world axes (x along the initial flight path, y left, z up), each in "
+                        f"[{-WIND_MAX_MPS:g}, {WIND_MAX_MPS:g}] m/s (default none)")
     for name in FLIGHT_OPTIONS:
         if name == "hold_altitude_m":
             config_option(p, name, nargs="?", const=_HOLD_START)
@@ -60,6 +66,8 @@ def flight_overrides(args: argparse.Namespace) -> dict:
     """FlightConfig overrides of the flight options (``--hold-altitude``
     without a value holds the start altitude)."""
     overrides = config_overrides(args, FLIGHT_OPTIONS)
+    if getattr(args, "wind_w_mps", None) is not None:
+        overrides["wind_w_mps"] = tuple(args.wind_w_mps)
     if getattr(args, "hold_altitude_m", None) == _HOLD_START:
         overrides["hold_altitude_m"] = overrides.get("altitude_m", field_default("altitude_m"))
     return overrides

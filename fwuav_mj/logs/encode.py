@@ -108,7 +108,8 @@ def encode_batch(ctx: LogContext, layouts: dict[str, MessageLayout], num_raw: np
     if len(num_raw):
         cols = numbers_from_rows(num_raw, ctx)
         t_ns = _ns(num_raw[:, 0])
-        for topic, name in (("/state", "State"), ("/wings", "Wings"), ("/tail", "Tail"), ("/control", "Control")):
+        for topic, name in (("/state", "State"), ("/wings", "Wings"), ("/tail", "Tail"), ("/control", "Control"),
+                            ("/wind", "Wind")):
             if (name == "Tail" and not ctx.has_tail) or (name == "Control" and not ctx.has_controller):
                 continue
             out.append((topic, t_ns, layouts[name].encode(cols[name])))
@@ -129,7 +130,7 @@ def layouts_for(ctx: LogContext, names: Iterable[str]) -> dict[str, MessageLayou
 
 
 def numbers_from_rows(raw: np.ndarray, ctx: LogContext) -> dict:
-    """Columns of the State, Wings, Tail and Control messages for recorder
+    """Columns of the State, Wings, Tail, Control and Wind messages for recorder
     rows (n, WIDTH); the physics comes from fwuav_mj.sim.derived."""
     col = lambda name: column(raw, name)
     dv = attitude_and_air_data(raw)
@@ -166,4 +167,6 @@ def numbers_from_rows(raw: np.ndarray, ctx: LogContext) -> dict:
         actuator_torque_Nm=col("actuator_force")[:, 4])
     control = dict(t_s=raw[:, 0], altitude_ref_m=ctl[:, 0], altitude_error_m=ctl[:, 1],
                    pitch_cmd_deg=deg(ctl[:, 2]), tail_cmd_deg=deg(ctl[:, 3]), altitude_integral_m_s=ctl[:, 4])
-    return dict(State=state, Wings=wings, Tail=tail, Control=control)
+    wind = dict(t_s=raw[:, 0], wind_w_mps=sc[:, L.C_WIND:L.C_WIND + 3],
+                wind_b_mps=to_b(sc[:, L.C_WIND:L.C_WIND + 3]))
+    return dict(State=state, Wings=wings, Tail=tail, Control=control, Wind=wind)

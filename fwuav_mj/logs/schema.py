@@ -49,6 +49,9 @@ MESSAGES = {
         ("moment_Nm", None), ("speed_mps", None), ("force_b_N", 3),
         ("command_deg", None), ("actuator_torque_Nm", None),
     ],
+    "Wind": [
+        ("t_s", None), ("wind_w_mps", 3), ("wind_b_mps", 3),
+    ],
     "Control": [
         ("t_s", None), ("altitude_ref_m", None), ("altitude_error_m", None), ("pitch_cmd_deg", None),
         ("tail_cmd_deg", None), ("altitude_integral_m_s", None),

@@ -81,7 +81,7 @@ class McapSink:
         strip_samples (start, stop) of strip samples (fwuav_mj.logs.encode)."""
         from fwuav_mj.logs.encode import encode_batch, layouts_for
         if self._layouts is None:
-            self._layouts = layouts_for(self.context, ("State", "Wings", "WingStrips", "Tail", "Control"))
+            self._layouts = layouts_for(self.context, ("State", "Wings", "WingStrips", "Tail", "Control", "Wind"))
         b, s = self.buffers, slice(*strip_samples)
         for topic, t_ns, payload in encode_batch(self.context, self._layouts, b.rows[slice(*num_rows)],
                                                  b.rows[slice(*tf_rows)], b.strip_t_s[s], b.strips[s]):

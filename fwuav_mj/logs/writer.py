@@ -58,7 +58,7 @@ if TYPE_CHECKING:
 
 LIBRARY = f"fwuav-mj {__version__}"
 TOPICS = {"/state": "State", "/wings": "Wings", "/wings/strips": "WingStrips", "/tail": "Tail",
-          "/control": "Control"}
+          "/control": "Control", "/wind": "Wind"}
 FOXGLOVE_TOPICS = {"/tf": FrameTransforms, "/scene": SceneUpdate}
 
 

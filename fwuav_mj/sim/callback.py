@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from aero.polar import PL_ALPHA0, static_fraction
+from aero.turbulence import WindField
 from aero.unsteady import N_STATES, X_ATTACHED, X_LAG1, X_LAG2
 from aero.unsteady_wing import UnsteadyWingPair
 from aero.wing import WingPair
@@ -34,7 +35,8 @@ class AeroCallback:
     """Aerodynamic loads of one vehicle model, ready to install.
 
     wing: the wing pair; model/data: the compiled vehicle; index: its ids;
-    vehicle: the vehicle file; apply: the aero loads act on the model (False
+    vehicle: the vehicle file; wind: the air it flies through (steady and a
+    frozen field, aero.turbulence.WindField); apply: the aero loads act on the model (False
     evaluates them for logging only); rigid: the thesis' rigid model;
     lateral: the fin and the fuselage's side force (False: the thesis'
     vehicle, no lateral aerodynamics besides the wings). Per-step
@@ -43,7 +45,7 @@ class AeroCallback:
     """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, index: VehicleIndex, wing: WingPair,
-                 vehicle: Vehicle, wind_w: Sequence[float] | np.ndarray = (0.0, 0.0, 0.0), apply: bool = True,
+                 vehicle: Vehicle, wind: WindField = WindField(), apply: bool = True,
                  rigid: bool = False, pitch_rate_damping_nms: float = 0.0, eq517_extra_iyy_kgm2: float = 0.0,
                  lateral: bool = True) -> None:
         self.model, self.data, self.wing = model, data, wing
@@ -53,8 +55,9 @@ class AeroCallback:
         wing_targets = (ix.fuselage, ix.fuselage) if rigid else (ix.wing_left, ix.wing_right)
         chains = np.stack([dof_chain(model, b) for b in (*wing_targets, ix.tail, ix.fuselage)])
         kin = wing.kinematics
+        samples = wind.samples_w_mps
         self.layout = L.KernelLayout(wing.n_stations, wing.phi_down.size, wing.phi_up.size,
-                                     len(kin.fourier_b_rad), model.nv)
+                                     len(kin.fourier_b_rad), model.nv, 0 if samples is None else samples.shape[0])
         self.unsteady = isinstance(wing, UnsteadyWingPair)
         self._act_slice = slice(0, 0)
         if self.unsteady:
@@ -74,8 +77,11 @@ class AeroCallback:
             sv["twist_grid"][s, :grid.size] = grid
             sv["twist_table"][s, :grid.size] = tab
         self.prm, self.stat = sv["prm"], sv["stat"]
-        _fill_parameters(self.prm, vehicle, wing, wind_w, apply, rigid, pitch_rate_damping_nms,
+        _fill_parameters(self.prm, vehicle, wing, wind.steady_w_mps, apply, rigid, pitch_rate_damping_nms,
                          eq517_extra_iyy_kgm2)
+        if samples is not None:   # the frozen field along world x (fwuav_mj.sim.wind_kernel)
+            sv["wind_field"][:] = samples
+            self.prm[L.P_FIELD_X0], self.prm[L.P_FIELD_STEP] = wind.x0_m, wind.step_m
         if lateral:   # the fin (on the tail, if any) and the fuselage's side force
             fin = vehicle.fin
             self.prm[L.P_FIN_AREA], self.prm[L.P_FIN_CLA] = fin.area_m2, fin.lift_slope_per_rad

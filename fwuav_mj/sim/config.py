@@ -15,6 +15,7 @@ from enum import Enum, StrEnum
 from typing import Any
 
 from aero.errors import check_range
+from aero.turbulence import WindField, wind_field
 from fwuav_mj.errors import InputError
 from fwuav_mj.vehicle import Vehicle, limits
 
@@ -43,11 +44,20 @@ class AeroModel(StrEnum):
     UNSTEADY = "unsteady"
 
 
+class Turbulence(StrEnum):
+    """Dryden turbulence of MIL-F-8785C at low altitude (aero.turbulence)."""
+    NONE = "none"
+    LIGHT = "light"
+    MODERATE = "moderate"
+    SEVERE = "severe"
+
+
 # RK4 treats the servos' damping explicitly: the fuselage rolling against
 # both flap servos (roll inertia ~3e-4 kg m^2, 2 x 1.2 N m s/rad) decays at
 # ~7600 /s, stable for dt < 2.8 / 7600 s.
 RK4_MAX_DT_S = 2.5e-4
 MAX_DT_S = 0.005
+WIND_MAX_MPS = 20.0        # each component of a steady wind (a 335 g ornithopter flies at 7 m/s)
 MIN_DT_S = 1e-5            # 3600 s at 1e-5 s is 3.6e8 steps, over an hour of wall time; finer is no use
 MIN_STEPS_PER_CYCLE = 40   # fewer steps per flap cycle diverge (15 Hz at dt 4.9 ms, 20 Hz at 5 ms)
 
@@ -112,6 +122,19 @@ class FlightConfig:
                                           default=0.0,
                                           help="a pitch-rate damping moment -c q, as the thesis added to its "
                                                "tail-less case (section 5.1.3; its form is not given there)")
+    turbulence: Turbulence = _spec(option="--turbulence", default=Turbulence.NONE,
+                                   help="Dryden turbulence (MIL-F-8785C, low altitude, at the start altitude), "
+                                        "frozen along the flight path: none, light, moderate or severe")
+    seed: int = _spec("", 0, 2 ** 31 - 1, integer=True, option="--seed", metavar="N", default=0,
+                      help="seed of the turbulence (the same seed, the same air)")
+    gust_mps: float = _spec("m/s", -10.0, 10.0, option="--gust", metavar="MPS", default=0.0,
+                            help="a vertical 1-cosine gust of this peak (MIL-F-8785C discrete gust), up +")
+    gust_length_m: float = _spec("m", 0.0, 500.0, low_open=True, option="--gust-length", metavar="M", default=10.0,
+                                 help="the gust's half length d_m (it is 2 d_m long)")
+    gust_start_m: float = _spec("m", 0.0, 1e5, option="--gust-start", metavar="M", default=50.0,
+                                help="where along the initial flight path (world x) the gust begins")
+    wind_w_mps: tuple = _spec(default=(0.0, 0.0, 0.0),
+                              help="a steady wind, world axes (x along the initial flight path, y left, z up)")
     hold_altitude_m: float | None = _spec("m", 0.0, 1e5, low_open=True, option="--hold-altitude", metavar="M",
                                           default=None,
                                           help="hold this altitude with the tail (PI on altitude and pitch; "
@@ -123,6 +146,12 @@ class FlightConfig:
         object.__setattr__(self, "integrator", _enum(Integrator, "integrator", self.integrator))
         object.__setattr__(self, "inertia", _enum(Inertia, "inertia", self.inertia))
         object.__setattr__(self, "aero_model", _enum(AeroModel, "aero", self.aero_model))
+        object.__setattr__(self, "turbulence", _enum(Turbulence, "turbulence", self.turbulence))
+        wind = tuple(self.wind_w_mps) if isinstance(self.wind_w_mps, (list, tuple)) else ()
+        if len(wind) != 3:
+            raise InputError(f"wind: three components (x, y, z) in m/s, got {self.wind_w_mps!r}")
+        object.__setattr__(self, "wind_w_mps", tuple(check_range("wind", w, -WIND_MAX_MPS, WIND_MAX_MPS, "m/s")
+                                                     for w in wind))
         if self.hold_altitude_m is not None and (not self.with_tail or self.rigid):
             raise InputError("hold-altitude: needs the tail servo (a tailed multibody case)")
         if self.pitch_damping_eq517 and not self.rigid:
@@ -194,3 +223,14 @@ def _enum(cls: type[Enum], name: str, value: object) -> Enum:
 
 
 _FIELDS = {f.name: f for f in dataclasses.fields(FlightConfig)}
+
+
+def flight_wind(config: FlightConfig) -> WindField:
+    """The air a flight flies through (aero.turbulence.wind_field): the
+    steady wind, the turbulence at the start altitude and the gust, over the
+    distance the flight can cover (1.5 x its speed, or 10 m/s, times its
+    duration, from 20 m behind the start)."""
+    turbulence = None if config.turbulence is Turbulence.NONE else config.turbulence.value
+    length = 1.5 * max(config.speed_mps, 10.0) * config.duration_s + 100.0
+    return wind_field(config.wind_w_mps, turbulence, config.altitude_m, -20.0, length, config.seed, config.gust_mps,
+                      config.gust_length_m, config.gust_start_m)

@@ -47,11 +47,13 @@ def attitude_and_air_data(raw: np.ndarray) -> dict:
     """Reported attitude and air data of recorder rows (n, WIDTH).
 
     Returns arrays (n,) unless noted: R_b_to_w (n, 3, 3), roll/pitch/yaw_rad,
-    airspeed_mps, aoa_rad, sideslip_rad, flight_path_rad, vel_b_mps (n, 3).
+    airspeed_mps, aoa_rad, sideslip_rad, flight_path_rad, vel_b_mps (n, 3);
+    the air data relative to the wind the kernel found at the fuselage.
     """
     R = rotations_from_quats(column(raw, "quat_wxyz"))
     roll, pitch, yaw = eulers_from_rotations(R)
-    air = air_data_batch(column(raw, "com_vel_w_mps"), R)
+    wind = column(raw, "aero_scalars")[:, L.C_WIND:L.C_WIND + 3]     # at the fuselage origin, world
+    air = air_data_batch(column(raw, "com_vel_w_mps"), R, wind)
     return dict(R_b_to_w=R, roll_rad=roll, pitch_rad=pitch, yaw_rad=yaw, **air)
 
 

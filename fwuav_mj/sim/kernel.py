@@ -37,12 +37,13 @@ import aero.unsteady
 from aero.kinematics import flap_state
 from aero.loads import fuselage_drag, strip_loads, tail_lift, twist_at_stations
 from aero.twist import downstroke_weight
-from fwuav_mj.sim import lateral_kernel, rigid_motion, section_kernel, unsteady_kernel
+from fwuav_mj.sim import lateral_kernel, rigid_motion, section_kernel, unsteady_kernel, wind_kernel
 from fwuav_mj.sim import layout as L
 from fwuav_mj.sim.lateral_kernel import fin_wrench, fuselage_side_force
 from fwuav_mj.sim.rigid_motion import point_velocity
 from fwuav_mj.sim.section_kernel import section_extremes
 from fwuav_mj.sim.unsteady_kernel import unsteady_strip_state
+from fwuav_mj.sim.wind_kernel import wind_at
 
 
 def _drop_stale_cache() -> None:
@@ -51,7 +52,7 @@ def _drop_stale_cache() -> None:
     layout (fwuav_mj.sim.layout) would load stale machine code. Keep a hash of those sources beside the cache and
     drop the cache when it changes."""
     modules = (aero.loads, aero.kinematics, aero.twist, aero.polar, aero.unsteady, lateral_kernel, rigid_motion,
-               section_kernel, unsteady_kernel, L)
+               section_kernel, unsteady_kernel, wind_kernel, L)
     sources = [Path(m.__file__) for m in modules] + [Path(__file__)]
     digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
     cache = Path(__file__).parent / "__pycache__"
@@ -141,17 +142,21 @@ def wing_poses(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nda
 
 
 @njit(cache=True)
-def strip_air_velocity(pose: np.ndarray, stat: np.ndarray, wind: np.ndarray, u_x: np.ndarray, u_z: np.ndarray) -> None:
+def strip_air_velocity(pose: np.ndarray, stat: np.ndarray, prm: np.ndarray, field: np.ndarray, u_x: np.ndarray,
+                       u_z: np.ndarray) -> None:
     """Air velocity at every strip in its wing frame (chordwise u_x, normal u_z).
 
     Strip quarter-chord points sit at (r_x, r_y, 0) in their wing frame; a
-    point p of a wing moves with v_origin + omega x (p - origin).
+    point p of a wing moves with v_origin + omega x (p - origin). The wind is
+    the one at the strip's own position (fwuav_mj.sim.wind_kernel).
     """
+    wind = np.empty(3)
     for k in range(stat.shape[1]):
         w = 0 if stat[L.T_WING, k] == 0.0 else 1
         R = pose[w, 0:9]
         rx, ry = stat[L.T_RX, k], stat[L.T_RY, k]
         r0, r1, r2 = R[0] * rx + R[1] * ry, R[3] * rx + R[4] * ry, R[6] * rx + R[7] * ry   # p - origin, world
+        wind_at(prm, field, pose[w, 9] + r0, wind)
         w0, w1, w2 = pose[w, 12], pose[w, 13], pose[w, 14]
         a0 = wind[0] - (pose[w, 15] + w1 * r2 - w2 * r1)
         a1 = wind[1] - (pose[w, 16] + w2 * r0 - w0 * r2)
@@ -201,7 +206,7 @@ def wing_wrenches(xmat: np.ndarray, xpos: np.ndarray, ids: np.ndarray, prm: np.n
 
 @njit(cache=True, inline="always")
 def tail_wrench(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.ndarray, ids: np.ndarray, prm: np.ndarray,
-                wind: np.ndarray, wrench: np.ndarray, sc: np.ndarray, scratch: np.ndarray) -> None:
+                field: np.ndarray, wrench: np.ndarray, sc: np.ndarray, scratch: np.ndarray) -> None:
     """The tail's lift at its aerodynamic centre from its own local air
     velocity (thesis eqs 5.11-5.15, docs/model.md), and its angle, signed lift
     and speed in sc; zeros without a tail."""
@@ -214,11 +219,12 @@ def tail_wrench(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nd
     bt = ids[L.I_TAIL]
     if bt < 0:
         return
-    p, v, f = scratch[0:3], scratch[3:6], scratch[9:11]
+    p, v, f, wind = scratch[0:3], scratch[3:6], scratch[9:11], scratch[11:14]
     R = xmat[bt]
     for i in range(3):
         p[i] = xpos[bt, i] + R[3 * i] * prm[L.P_TAIL_AC_X]
     point_velocity(cvel, bt, com, p, v)
+    wind_at(prm, field, p[0], wind)
     a0, a1, a2 = wind[0] - v[0], wind[1] - v[1], wind[2] - v[2]
     ux = R[0] * a0 + R[3] * a1 + R[6] * a2
     uz = R[2] * a0 + R[5] * a1 + R[8] * a2
@@ -234,14 +240,17 @@ def tail_wrench(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nd
 
 
 @njit(cache=True, inline="always")
-def fuselage_wrench(xpos: np.ndarray, cvel: np.ndarray, com: np.ndarray, ids: np.ndarray, prm: np.ndarray, wind: np.ndarray,
-                    wrench: np.ndarray, scratch: np.ndarray) -> None:
-    """Fuselage drag (thesis eq 5.1) at the fuselage body's origin."""
+def fuselage_wrench(xpos: np.ndarray, cvel: np.ndarray, com: np.ndarray, ids: np.ndarray, prm: np.ndarray, field: np.ndarray,
+                    wrench: np.ndarray, sc: np.ndarray, scratch: np.ndarray) -> None:
+    """Fuselage drag (thesis eq 5.1) at the fuselage body's origin; the wind
+    there into sc[C_WIND:C_WIND + 3] (the air data's reference)."""
     bf = ids[L.I_FUS]
     p, v, u = scratch[0:3], scratch[3:6], scratch[6:9]
     for i in range(3):
         p[i] = xpos[bf, i]
     point_velocity(cvel, bf, com, p, v)
+    wind = sc[L.C_WIND:L.C_WIND + 3]
+    wind_at(prm, field, p[0], wind)
     for i in range(3):
         u[i] = wind[i] - v[i]
     fuselage_drag(u, prm[L.P_RHO], prm[L.P_FUS_CDA], v)
@@ -298,7 +307,8 @@ def strip_state(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, 
     w_down = downstroke_weight(phase, prm[L.P_TOP], prm[L.P_BOT], prm[L.P_BLEND])
     sc[L.C_PHI], sc[L.C_PHI_DOT], sc[L.C_PHI_DDOT], sc[L.C_W_DOWN] = phi, phi_dot, phi_ddot, w_down
     wing_poses(xpos, xmat, cvel, com, ids, prm, phi, phi_dot, pose)
-    strip_air_velocity(pose, stat, prm[L.P_WIND_X:L.P_WIND_Z + 1], st[L.S_UX], st[L.S_UZ])
+    field = static[ints[L.H_WIND]:ints[L.H_WIND_END]].reshape((-1, 3))
+    strip_air_velocity(pose, stat, prm, field, st[L.S_UX], st[L.S_UZ])
     n_dn, n_up = ints[L.H_N_PHI_DOWN], ints[L.H_N_PHI_UP]
     twist_at_stations(phi, w_down, tw_grid[0, :n_dn], tw_tab[0, :n_dn], tw_grid[1, :n_up],
                       tw_tab[1, :n_up], st[L.S_TWIST])
@@ -337,15 +347,15 @@ def vehicle_loads(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray
     st = out[ints[L.H_ST]:ints[L.H_SC]].reshape((L.N_ST, n))
     sc = out[ints[L.H_SC]:ints[L.H_RATES]]
     com = subtree_com[ids[L.I_ROOT]]
-    wind = prm[L.P_WIND_X:L.P_WIND_Z + 1]
+    field = static[ints[L.H_WIND]:ints[L.H_WIND_END]].reshape((-1, 3))
     pose = np.empty((2, 18))
-    scratch = np.empty(11)   # points, velocities, air velocity, tail force: no allocation per part
+    scratch = np.empty(14)   # points, velocities, air velocity, tail force, wind: no allocation per part
     stat = strip_state(t, xpos, xmat, cvel, com, act, userdata, ints, static, out, st, sc, pose)
     section_extremes(prm, stat, st, sc)
     wing_wrenches(xmat, xpos, ids, prm, stat, st, pose, sc[L.C_PHI], sc[L.C_PHI_DDOT], wrench, sc)
-    tail_wrench(xpos, xmat, cvel, com, ids, prm, wind, wrench, sc, scratch)
-    fin_wrench(xpos, xmat, cvel, com, ids, prm, wind, wrench, sc, scratch)
-    fuselage_wrench(xpos, cvel, com, ids, prm, wind, wrench, scratch)
+    tail_wrench(xpos, xmat, cvel, com, ids, prm, field, wrench, sc, scratch)
+    fin_wrench(xpos, xmat, cvel, com, ids, prm, field, wrench, sc, scratch)
+    fuselage_wrench(xpos, cvel, com, ids, prm, field, wrench, sc, scratch)
     fuselage_side_force(xmat, ids, prm, wrench, scratch)
     extra_moments(xmat, cvel, ids, prm, wrench)
     if prm[L.P_APPLY] != 0.0:

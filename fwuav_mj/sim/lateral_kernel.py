@@ -23,11 +23,12 @@ from numba import njit
 from aero.loads import tail_lift
 from fwuav_mj.sim import layout as L
 from fwuav_mj.sim.rigid_motion import point_velocity
+from fwuav_mj.sim.wind_kernel import wind_at
 
 
 @njit(cache=True, inline="always")
 def fin_wrench(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.ndarray, ids: np.ndarray,
-               prm: np.ndarray, wind: np.ndarray, wrench: np.ndarray, sc: np.ndarray, scratch: np.ndarray) -> None:
+               prm: np.ndarray, field: np.ndarray, wrench: np.ndarray, sc: np.ndarray, scratch: np.ndarray) -> None:
     """The fin's lift into the tail's wrench row (module docstring); its
     sideslip angle and side force in sc."""
     sc[L.C_FIN_ANGLE] = 0.0
@@ -35,11 +36,12 @@ def fin_wrench(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nda
     bt = ids[L.I_TAIL]
     if bt < 0 or prm[L.P_FIN_AREA] == 0.0:
         return
-    p, v, f = scratch[0:3], scratch[3:6], scratch[9:11]
+    p, v, f, wind = scratch[0:3], scratch[3:6], scratch[9:11], scratch[11:14]
     R = xmat[bt]
     for i in range(3):
         p[i] = xpos[bt, i] - R[3 * i] * prm[L.P_FIN_AC_X] + R[3 * i + 2] * prm[L.P_FIN_AC_Z]
     point_velocity(cvel, bt, com, p, v)
+    wind_at(prm, field, p[0], wind)
     a0, a1, a2 = wind[0] - v[0], wind[1] - v[1], wind[2] - v[2]
     ux = R[0] * a0 + R[3] * a1 + R[6] * a2
     uy = R[1] * a0 + R[4] * a1 + R[7] * a2

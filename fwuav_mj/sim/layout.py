@@ -43,7 +43,9 @@ P_MODEL = 35              # the aerodynamic model: MODEL_THESIS or MODEL_UNSTEAD
 P_STALL_ALPHA0, P_STALL_RANGE = 36, 37   # the section's zero-lift angle and static stall angle from it, rad
 # the fin on the tail body (area 0: none) and the fuselage's side force from sideslip (0: none)
 P_FIN_AREA, P_FIN_CLA, P_FIN_AC_X, P_FIN_AC_Z, P_FUS_SIDE = 38, 39, 40, 41, 42
-P_FOURIER = 43            # a0, a1..an, b1..bn follow
+# the frozen wind field along world x (static block "wind_field", (n, 3) m/s): its first x and step, m
+P_FIELD_X0, P_FIELD_STEP = 43, 44
+P_FOURIER = 45            # a0, a1..an, b1..bn follow
 MODEL_THESIS, MODEL_UNSTEADY = 0.0, 1.0
 MAX_HARMONICS = MAX_FLAP_HARMONICS
 N_PRM = P_FOURIER + 1 + 2 * MAX_HARMONICS
@@ -70,7 +72,8 @@ C_MAX_CL, C_MAX_AE, C_STALLED = 10, 11, 12
 C_RUN_MAX_CL, C_RUN_MAX_AE, C_RUN_STALLED_SUM, C_RUN_EVALS = 13, 14, 15, 16
 RUN_SCALARS = slice(C_RUN_MAX_CL, C_RUN_EVALS + 1)
 C_FIN_ANGLE, C_FIN_LIFT = 17, 18   # the fin's local sideslip angle (rad, air from the left +) and side force (N, left +)
-N_SC = 19
+C_WIND = 19                   # 3: the wind at the fuselage origin, world, m/s (what the air data are relative to)
+N_SC = 22
 
 # -- one /wings/strips log sample (N_STRIP_LOG, 2N): lift per span (N/m),
 # alpha_e (rad), Gamma (m^2/s), twist (rad), section c_l, the wake lag's
@@ -86,14 +89,14 @@ WRENCH_SIZE = N_WRENCH * WRENCH_WIDTH
 # -- the ``ints`` header, then body ids, then dof chains ---------------------
 (H_N_STATIONS, H_N_PHI_MAX, H_N_PHI_DOWN, H_N_PHI_UP, H_N_HARM, H_NV,
  H_STAT, H_G, H_W, H_GRID, H_TABLE, H_UNST, H_STATIC_END, H_ST, H_SC, H_RATES, H_WARM, H_OUT_END,
- H_ACT) = range(19)
-N_HEADER = 19              # H_ACT: first activation of the unsteady states in d.act (-1: none)
+ H_ACT, H_WIND, H_WIND_END) = range(21)
+N_HEADER = 21              # H_ACT: first activation of the unsteady states in d.act (-1: none)
 # H_WARM: where the unsteady lifting line keeps its warm start (angle corrections, 2N) in
 # d.userdata, so that it is MuJoCo state too (mj_getState with mjSTATE_INTEGRATION, mj_resetData)
 I_ROOT, I_WING_L, I_WING_R, I_TAIL, I_FUS = range(5)   # I_TAIL < 0: no tail
 N_IDS = 5
 
-STATIC_BLOCKS = ("prm", "stat", "g_halves", "w_halves", "twist_grid", "twist_table", "unsteady")
+STATIC_BLOCKS = ("prm", "stat", "g_halves", "w_halves", "twist_grid", "twist_table", "unsteady", "wind_field")
 OUT_BLOCKS = ("wrench", "stations", "scalars", "rates")
 # the "unsteady" block: aero.polar's vector, the lag's, the solver's
 U_POLAR, U_LAG, U_SOLVER = 0, N_POLAR, N_POLAR + N_LAG
@@ -123,6 +126,7 @@ class KernelLayout:
     n_phi_up: int
     n_harmonics: int
     nv: int
+    n_wind: int = 0          # samples of the frozen wind field (0: a steady wind only)
 
     def __post_init__(self) -> None:
         if self.n_harmonics > MAX_HARMONICS:
@@ -135,7 +139,8 @@ class KernelLayout:
     def static_shapes(self) -> dict:
         n, half = self.n_stations, self.n_stations // 2
         return dict(prm=(N_PRM,), stat=(N_STAT, n), g_halves=(2, half, half), w_halves=(2, half, half),
-                    twist_grid=(2, self.n_phi), twist_table=(2, self.n_phi, n), unsteady=(N_UNSTEADY_BLOCK,))
+                    twist_grid=(2, self.n_phi), twist_table=(2, self.n_phi, n), unsteady=(N_UNSTEADY_BLOCK,),
+                    wind_field=(self.n_wind, 3))
 
     def out_shapes(self) -> dict:
         return dict(wrench=(N_WRENCH, WRENCH_WIDTH), stations=(N_ST, self.n_stations), scalars=(N_SC,),
@@ -168,6 +173,7 @@ class KernelLayout:
         header[H_GRID], header[H_TABLE], header[H_UNST] = (st["twist_grid"][0], st["twist_table"][0],
                                                             st["unsteady"][0])
         header[H_STATIC_END] = st["unsteady"][1]
+        header[H_WIND], header[H_WIND_END] = st["wind_field"]
         header[H_ST], header[H_SC], header[H_RATES] = ot["stations"][0], ot["scalars"][0], ot["rates"][0]
         header[H_OUT_END] = ot["rates"][1]
         header[H_WARM] = 0 if act_adr >= 0 else -1   # the lifting line's warm start: d.userdata[0:2N]

@@ -23,7 +23,7 @@ import numpy as np
 from aero.kinematics import flap_state
 from fwuav_mj.sim import recorder as recording
 from fwuav_mj.sim.callback import AeroCallback
-from fwuav_mj.sim.config import FlightConfig, Integrator
+from fwuav_mj.sim.config import FlightConfig, Integrator, flight_wind
 from fwuav_mj.sim.control import TERMS, AltitudeHold
 from fwuav_mj.sim.frames import pitch_from_quat, quat_from_euler
 from fwuav_mj.sim.index import VehicleIndex
@@ -72,8 +72,9 @@ class Simulation:
         self.data = mujoco.MjData(self.model)
         self.index = VehicleIndex.from_model(self.model)
         self.kin = self.wing.kinematics
+        self.wind = flight_wind(config)
         self.callback = AeroCallback(
-            self.model, self.data, self.index, self.wing, vehicle, apply=config.aero, rigid=self.rigid,
+            self.model, self.data, self.index, self.wing, vehicle, self.wind, apply=config.aero, rigid=self.rigid,
             pitch_rate_damping_nms=config.pitch_rate_damping_nms,
             eq517_extra_iyy_kgm2=vehicle.vehicle.inertia_yy_kgm2 if config.pitch_damping_eq517 else 0.0, lateral=config.with_fin)
         setting = config.tail_pitch_deg if config.tail_pitch_deg is not None else vehicle.tail.setting_deg
@@ -112,6 +113,7 @@ class Simulation:
         self._zero_internal_momentum()
         # Free joint: linear velocity in world axes, angular in body axes.
         d.qvel[ix.velocity()] += c.speed_mps * np.array([math.cos(gamma), 0.0, math.sin(gamma)])
+        d.qvel[ix.velocity()] += self.wind.at(0.0)   # V0 is the airspeed: the ground speed carries the wind
         self.controller = None
         if c.hold_altitude_m is not None:
             self.controller = AltitudeHold(c.hold_altitude_m, theta, self.tail_setting_rad, 1.0 / c.freq_hz)

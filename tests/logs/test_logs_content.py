@@ -36,8 +36,8 @@ from fwuav_mj.logs.writer import FlightLogger
 from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.simulation import Simulation
 
-OWN_TOPICS = {"/state": "State", "/wings": "Wings", "/wings/strips": "WingStrips", "/tail": "Tail"}
-ALL_TOPICS = {"/state", "/wings", "/wings/strips", "/tail", "/tf", "/scene"}
+OWN_TOPICS = {"/state": "State", "/wings": "Wings", "/wings/strips": "WingStrips", "/tail": "Tail", "/wind": "Wind"}
+ALL_TOPICS = {"/state", "/wings", "/wings/strips", "/tail", "/wind", "/tf", "/scene"}
 CHILDREN = ("wing_left", "wing_right", "tail")
 DT = 1e-3
 
@@ -118,9 +118,9 @@ def test_logged_state_equals_in_memory_results(vehicle, tmp_path, background):
 
 def test_topics_schemas_and_encodings(flown):
     """docs/logs.md: topics exactly /state, /wings,
-    /wings/strips, /tail, /tf, /scene; protobuf everywhere; /tf is
+    /wings/strips, /tail, /wind, /tf, /scene; protobuf everywhere; /tf is
     foxglove.FrameTransforms, /scene foxglove.SceneUpdate, the own topics
-    fwuav.State, fwuav.Wings, fwuav.WingStrips, fwuav.Tail; the file is
+    fwuav.State, fwuav.Wings, fwuav.WingStrips, fwuav.Tail, fwuav.Wind; the file is
     indexed (seeking reader's summary) and /scene has exactly one message."""
     with open(flown["path"], "rb") as fh:
         summary = make_reader(fh).get_summary()
