@@ -151,12 +151,15 @@ def strip_air_velocity(pose: np.ndarray, stat: np.ndarray, prm: np.ndarray, fiel
     the one at the strip's own position (fwuav_mj.sim.wind_kernel).
     """
     wind = np.empty(3)
+    wind_at(prm, field, 0.0, wind)                 # the steady wind (a field varies it per strip)
+    per_strip = field.shape[0] > 0
     for k in range(stat.shape[1]):
         w = 0 if stat[L.T_WING, k] == 0.0 else 1
         R = pose[w, 0:9]
         rx, ry = stat[L.T_RX, k], stat[L.T_RY, k]
         r0, r1, r2 = R[0] * rx + R[1] * ry, R[3] * rx + R[4] * ry, R[6] * rx + R[7] * ry   # p - origin, world
-        wind_at(prm, field, pose[w, 9] + r0, wind)
+        if per_strip:
+            wind_at(prm, field, pose[w, 9] + r0, wind)
         w0, w1, w2 = pose[w, 12], pose[w, 13], pose[w, 14]
         a0 = wind[0] - (pose[w, 15] + w1 * r2 - w2 * r1)
         a1 = wind[1] - (pose[w, 16] + w2 * r0 - w0 * r2)
