@@ -215,6 +215,18 @@ def build_rows() -> None:
     row("fly-rk4-dt-0.001", "fly", "--integrator", "rk4", "--dt", "0.001", expect=("dt", "rk4"))
     row("fly-integrator-euler", "fly", "--integrator", "euler", expect="--integrator")
     row("fly-inertia-soft", "fly", "--inertia", "soft", expect="--inertia")
+    # the unsteady model, the wind and the trim's new options
+    row("fly-aero-foo", "fly", "--aero", "foo", expect="--aero")
+    row("forces-aero-foo", "forces", "--aero", "foo", expect="--aero")
+    row("fly-turbulence-strong", "fly", "--turbulence", "strong", expect="--turbulence")
+    for value in ("-1", "1.5"):
+        row(f"fly-seed-{value}", "fly", "--seed", value, expect=("--seed", value))
+    row("fly-gust-11", "fly", "--gust", "11", expect=("--gust", "11"))
+    row("fly-gust-length-0", "fly", "--gust-length", "0", expect=("--gust-length", "0"))
+    row("fly-wind-21", "fly", "--wind", "0", "21", "0", expect=("--wind", "21"))
+    row("fly-wind-abc", "fly", "--wind", "a", "b", "c", expect="--wind")
+    row("fly-wind-two", "fly", "--wind", "1", "2", expect="--wind")
+    row("validate-aero-foo", "validate", "--aero", "foo", expect="--aero")
     row("fly-log-rate-0", "fly", "--log-rate", "0", expect="--log-rate")
     row("fly-strip-rate-0", "fly", "--strip-rate", "0", expect="--strip-rate")
     row("fly-tf-rate--1", "fly", "--tf-rate", "-1", expect="--tf-rate")
