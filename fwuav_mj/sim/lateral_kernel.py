@@ -46,7 +46,9 @@ def fin_wrench(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nda
     ux = R[0] * a0 + R[3] * a1 + R[6] * a2
     uy = R[1] * a0 + R[4] * a1 + R[7] * a2
     # tail_lift in the fin's plane: (u_x, u_y) for (u_x, u_z); force (x, y) of the tail frame
-    beta = tail_lift(ux, uy, prm[L.P_RHO], prm[L.P_FIN_AREA], 0.0, prm[L.P_FIN_CLA], prm[L.P_TAIL_AV], f)
+    # a rudder deflection (the all-moving fin) adds C_La,f delta_r to the fin's lift coefficient
+    beta = tail_lift(ux, uy, prm[L.P_RHO], prm[L.P_FIN_AREA], prm[L.P_FIN_CLA] * prm[L.P_RUDDER], prm[L.P_FIN_CLA],
+                     prm[L.P_TAIL_AV], f)
     sc[L.C_FIN_ANGLE] = beta
     sc[L.C_FIN_LIFT] = f[1]
     aero = prm[L.P_AERO]
