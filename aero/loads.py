@@ -28,6 +28,19 @@ from numba import njit
 QUARTER_PI = 0.25 * math.pi
 
 
+@njit(cache=True, inline="always")
+def table_interval(grid: np.ndarray, phi_rad: float) -> tuple[int, float]:
+    """(i, t): phi_rad lies t of the way from grid[i] to grid[i + 1] of an
+    ascending grid, clamped to its ends (t = 0 at the first node, 1 at the last)."""
+    m = grid.shape[0]
+    if phi_rad <= grid[0]:
+        return 0, 0.0
+    if phi_rad >= grid[m - 1]:
+        return m - 2, 1.0
+    i = np.searchsorted(grid, phi_rad) - 1
+    return i, (phi_rad - grid[i]) / (grid[i + 1] - grid[i])
+
+
 @njit(cache=True)
 def twist_at_stations(phi_rad: float, w_down: float, phi_down: np.ndarray, table_down: np.ndarray,
                       phi_up: np.ndarray, table_up: np.ndarray, out: np.ndarray) -> None:
@@ -42,14 +55,7 @@ def twist_at_stations(phi_rad: float, w_down: float, phi_down: np.ndarray, table
         grid = phi_down if s == 0 else phi_up
         tab = table_down if s == 0 else table_up
         weight = w_down if s == 0 else 1.0 - w_down
-        m = grid.shape[0]
-        if phi_rad <= grid[0]:
-            i, t = 0, 0.0
-        elif phi_rad >= grid[m - 1]:
-            i, t = m - 2, 1.0
-        else:
-            i = np.searchsorted(grid, phi_rad) - 1
-            t = (phi_rad - grid[i]) / (grid[i + 1] - grid[i])
+        i, t = table_interval(grid, phi_rad)
         for k in range(n):
             v = (1.0 - t) * tab[i, k] + t * tab[i + 1, k]
             if s == 0:
@@ -73,15 +79,8 @@ def twist_rate_at_stations(phi_rad: float, phi_dot_radps: float, w_down: float, 
         tab = table_down if s == 0 else table_up
         weight = w_down if s == 0 else 1.0 - w_down
         sign = 1.0 if s == 0 else -1.0
-        m = grid.shape[0]
-        inside = grid[0] < phi_rad < grid[m - 1]
-        if phi_rad <= grid[0]:
-            i, t = 0, 0.0
-        elif phi_rad >= grid[m - 1]:
-            i, t = m - 2, 1.0
-        else:
-            i = np.searchsorted(grid, phi_rad) - 1
-            t = (phi_rad - grid[i]) / (grid[i + 1] - grid[i])
+        inside = grid[0] < phi_rad < grid[grid.shape[0] - 1]
+        i, t = table_interval(grid, phi_rad)
         dphi = phi_dot_radps / (grid[i + 1] - grid[i]) if inside else 0.0
         for k in range(n):
             value = (1.0 - t) * tab[i, k] + t * tab[i + 1, k]
