@@ -40,7 +40,7 @@ from aero.twist import downstroke_weight
 from fwuav_mj.sim import lateral_kernel, rigid_motion, section_kernel, unsteady_kernel, wind_kernel
 from fwuav_mj.sim import layout as L
 from fwuav_mj.sim.lateral_kernel import fin_wrench, fuselage_side_force
-from fwuav_mj.sim.rigid_motion import point_velocity
+from fwuav_mj.sim.rigid_motion import add_force_at, point_velocity
 from fwuav_mj.sim.section_kernel import section_extremes
 from fwuav_mj.sim.unsteady_kernel import unsteady_strip_state
 from fwuav_mj.sim.wind_kernel import wind_at
@@ -385,11 +385,4 @@ def _rigid_wing_terms(Rf: np.ndarray, x_cg: np.ndarray, R: np.ndarray, prm: np.n
     row[4] -= dz * (zb2 * F0 - zb0 * F2)
     row[5] -= dz * (zb0 * F1 - zb1 * F0)
     f = -prm[L.P_WING_MASS] * prm[L.P_WING_CG_R] * phi_ddot
-    fx, fy, fz = f * zb0, f * zb1, f * zb2
-    c0, c1, c2 = x_cg[0] - row[6], x_cg[1] - row[7], x_cg[2] - row[8]   # CG - hinge
-    row[0] += fx
-    row[1] += fy
-    row[2] += fz
-    row[3] += c1 * fz - c2 * fy
-    row[4] += c2 * fx - c0 * fz
-    row[5] += c0 * fy - c1 * fx
+    add_force_at(row, x_cg[0], x_cg[1], x_cg[2], f * zb0, f * zb1, f * zb2)

@@ -22,7 +22,7 @@ from numba import njit
 
 from aero.loads import tail_lift
 from fwuav_mj.sim import layout as L
-from fwuav_mj.sim.rigid_motion import point_velocity
+from fwuav_mj.sim.rigid_motion import add_force_at, point_velocity
 from fwuav_mj.sim.wind_kernel import wind_at
 
 
@@ -52,17 +52,8 @@ def fin_wrench(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nda
     sc[L.C_FIN_ANGLE] = beta
     sc[L.C_FIN_LIFT] = f[1]
     aero = prm[L.P_AERO]
-    row = wrench[L.W_TAIL]
-    fw0 = aero * (R[0] * f[0] + R[1] * f[1])
-    fw1 = aero * (R[3] * f[0] + R[4] * f[1])
-    fw2 = aero * (R[6] * f[0] + R[7] * f[1])
-    r0, r1, r2 = p[0] - row[6], p[1] - row[7], p[2] - row[8]     # fin point - the row's point
-    row[0] += fw0
-    row[1] += fw1
-    row[2] += fw2
-    row[3] += r1 * fw2 - r2 * fw1
-    row[4] += r2 * fw0 - r0 * fw2
-    row[5] += r0 * fw1 - r1 * fw0
+    add_force_at(wrench[L.W_TAIL], p[0], p[1], p[2], aero * (R[0] * f[0] + R[1] * f[1]),
+                 aero * (R[3] * f[0] + R[4] * f[1]), aero * (R[6] * f[0] + R[7] * f[1]))
 
 
 @njit(cache=True, inline="always")

@@ -1,4 +1,5 @@
-"""The velocity of a point of a MuJoCo body, for the numba kernels.
+"""Rigid-body kinematics and statics for the numba kernels: a body point's
+velocity, and a force added at a point to a wrench row.
 
 cvel[b] = [omega; v] in world axes, v being the velocity of the point of b at
 subtree_com[body_rootid[b]] (docs/mujoco_conventions.md): a point p of b
@@ -18,3 +19,16 @@ def point_velocity(cvel: np.ndarray, b: int, com: np.ndarray, p: np.ndarray, out
     out[0] = cvel[b, 3] + w1 * r2 - w2 * r1
     out[1] = cvel[b, 4] + w2 * r0 - w0 * r2
     out[2] = cvel[b, 5] + w0 * r1 - w1 * r0
+
+
+@njit(cache=True, inline="always")
+def add_force_at(row: np.ndarray, p0: float, p1: float, p2: float, f0: float, f1: float, f2: float) -> None:
+    """A wrench row (force 0:3, torque 3:6 about the point 6:9; world) plus
+    the force f at the point p: f into the force, (p - point) x f into the torque."""
+    r0, r1, r2 = p0 - row[6], p1 - row[7], p2 - row[8]
+    row[0] += f0
+    row[1] += f1
+    row[2] += f2
+    row[3] += r1 * f2 - r2 * f1
+    row[4] += r2 * f0 - r0 * f2
+    row[5] += r0 * f1 - r1 * f0
