@@ -324,7 +324,7 @@ def strip_state(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, 
                     prm[L.P_RHO], prm[L.P_CD0], hddot, st[L.S_FX], st[L.S_FZ], st[L.S_AMZ], st[L.S_GAMMA],
                     st[L.S_AI], st[L.S_AE], st[L.S_V])
         return stat
-    unsteady_strip_state(t, act, userdata, ints, static, out, st, sc, stat, pose, tw_grid, tw_tab, n_dn, n_up, nh, g_halves,
+    unsteady_strip_state(t, act, userdata, ints, static, out, st, sc, stat, pose, tw_grid, tw_tab, n_dn, n_up, g_halves,
                          w_halves, hddot)
     return stat
 

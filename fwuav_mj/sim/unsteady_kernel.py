@@ -11,9 +11,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from aero.kinematics import flap_state
 from aero.loads import twist_rate_at_stations
-from aero.twist import downstroke_weight, downstroke_weight_rate
+from aero.twist import downstroke_weight_rate
 from aero.unsteady import N_STATES, unsteady_strip_loads
 from fwuav_mj.sim import layout as L
 
@@ -21,13 +20,13 @@ from fwuav_mj.sim import layout as L
 @njit(cache=True, inline="always")
 def unsteady_strip_state(t: float, act: np.ndarray, userdata: np.ndarray, ints: np.ndarray, static: np.ndarray, out: np.ndarray,
                          st: np.ndarray, sc: np.ndarray, stat: np.ndarray, pose: np.ndarray, tw_grid: np.ndarray,
-                         tw_tab: np.ndarray, n_dn: int, n_up: int, nh: int, g_halves: np.ndarray,
+                         tw_tab: np.ndarray, n_dn: int, n_up: int, g_halves: np.ndarray,
                          w_halves: np.ndarray, hddot: np.ndarray) -> None:
     """Strip loads and state rates of the unsteady model into st, sc and the
     rates block, from the air velocities and twist already in st."""
     n = ints[L.H_N_STATIONS]
     prm = static[:L.N_PRM]
-    section_pitch_rate(t, prm, stat, pose, tw_grid, tw_tab, n_dn, n_up, nh, st)
+    section_pitch_rate(t, prm, stat, pose, tw_grid, tw_tab, n_dn, n_up, sc, st)
     unst = static[ints[L.H_UNST]:ints[L.H_STATIC_END]]
     states = act[ints[L.H_ACT]:ints[L.H_ACT] + N_STATES * n].reshape((N_STATES, n))
     rates = out[ints[L.H_RATES]:ints[L.H_OUT_END]].reshape((N_STATES, n))
@@ -41,21 +40,18 @@ def unsteady_strip_state(t: float, act: np.ndarray, userdata: np.ndarray, ints: 
 
 @njit(cache=True, inline="always")
 def section_pitch_rate(t: float, prm: np.ndarray, stat: np.ndarray, pose: np.ndarray, tw_grid: np.ndarray,
-                       tw_tab: np.ndarray, n_dn: int, n_up: int, nh: int, st: np.ndarray) -> None:
+                       tw_tab: np.ndarray, n_dn: int, n_up: int, sc: np.ndarray, st: np.ndarray) -> None:
     """Each section's nose-up pitch rate (rad/s) into st[S_PITCH_RATE]: its
     twist rate (aero.loads.twist_rate_at_stations, the exact time derivative
     of the interpolated table, as aero.unsteady_wing) less the wing frame's
-    rate about its span axis y."""
+    rate about its span axis y. The flap state and the blend weight are the
+    ones strip_state left in sc."""
     omega = prm[L.P_OMEGA]
-    a = prm[L.P_FOURIER:L.P_FOURIER + nh + 1]
-    b = prm[L.P_FOURIER + nh + 1:L.P_FOURIER + 2 * nh + 1]
-    phi, phi_dot, _ = flap_state(t, a, b, omega)
     phase = (t * omega / (2.0 * np.pi)) % 1.0
-    w = downstroke_weight(phase, prm[L.P_TOP], prm[L.P_BOT], prm[L.P_BLEND])
     w_rate = downstroke_weight_rate(phase, prm[L.P_TOP], prm[L.P_BOT], prm[L.P_BLEND]) * omega / (2.0 * np.pi)
     rate = st[L.S_PITCH_RATE]
-    twist_rate_at_stations(phi, phi_dot, w, w_rate, tw_grid[0, :n_dn], tw_tab[0, :n_dn], tw_grid[1, :n_up],
-                           tw_tab[1, :n_up], rate)
+    twist_rate_at_stations(sc[L.C_PHI], sc[L.C_PHI_DOT], sc[L.C_W_DOWN], w_rate, tw_grid[0, :n_dn], tw_tab[0, :n_dn],
+                           tw_grid[1, :n_up], tw_tab[1, :n_up], rate)
     for k in range(stat.shape[1]):
         wing = 0 if stat[L.T_WING, k] == 0.0 else 1
         omega_y = pose[wing, 1] * pose[wing, 12] + pose[wing, 4] * pose[wing, 13] + pose[wing, 7] * pose[wing, 14]
