@@ -56,12 +56,15 @@ N_UNSTEADY = 4
 KAPPA = 0.2
 
 
-@njit(cache=True)
-def quasi_steady_states(alpha_qs_rad: float, f: float, lag: np.ndarray, x: np.ndarray) -> None:
-    """The states at rest for a held alpha_qs and attached fraction f: x (3,)."""
-    x[X_LAG1] = lag[LAG_A1] * alpha_qs_rad
-    x[X_LAG2] = lag[LAG_A2] * alpha_qs_rad
-    x[X_ATTACHED] = f
+def rest_states(alpha_qs_rad: np.ndarray, alpha_e_rad: np.ndarray, lag: np.ndarray, polar: np.ndarray,
+                states: np.ndarray) -> None:
+    """The states at rest for held inputs (every rate zero) into states
+    (N_STATES, 2N): lag states A_i alpha_qs and f = f_static(alpha_e - alpha0)
+    for alpha_qs, alpha_e (2N,), rad. alpha_e depends on the states, so
+    callers alternate this with an evaluation to a fixed point."""
+    states[X_LAG1] = lag[LAG_A1] * alpha_qs_rad
+    states[X_LAG2] = lag[LAG_A2] * alpha_qs_rad
+    states[X_ATTACHED] = [static_fraction(a - polar[PL_ALPHA0], polar) for a in alpha_e_rad]
 
 
 @njit(cache=True)

@@ -16,9 +16,9 @@ from aero.geometry import ChordLaw
 from aero.kinematics import FlapKinematics
 from aero.lag import lag_coefficients
 from aero.loads import twist_rate_at_stations
-from aero.polar import MembranePolar, static_fraction
+from aero.polar import MembranePolar
 from aero.twist import TwistTable, downstroke_weight_rate
-from aero.unsteady import N_STATES, U_MAX_ITER, U_TAU1, U_TAU2, U_TOL, unsteady_strip_loads
+from aero.unsteady import N_STATES, U_MAX_ITER, U_TAU1, U_TAU2, U_TOL, rest_states, unsteady_strip_loads
 from aero.wing import WingPair
 
 
@@ -103,10 +103,7 @@ class UnsteadyWingPair(WingPair):
         values and f at f_static (fixed-point passes)."""
         for _ in range(passes):
             out = self._held(t_s, speed_mps, aoa_rad, self.states)
-            self.states[0] = self.lag[0] * out["alpha_qs"]
-            self.states[1] = self.lag[1] * out["alpha_qs"]
-            ap = out["alpha_e"] - self.polar_vec[1]
-            self.states[2] = [static_fraction(a, self.polar_vec) for a in ap]
+            rest_states(out["alpha_qs"], out["alpha_e"], self.lag, self.polar_vec, self.states)
 
     def held_loads(self, t_s: float, speed_mps: float, aoa_rad: float, substeps: int = 4) -> dict[str, np.ndarray]:
         """Loads at t_s with the body held; integrates the states from the

@@ -15,9 +15,8 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from aero.polar import PL_ALPHA0, static_fraction
 from aero.turbulence import WindField
-from aero.unsteady import N_STATES, X_ATTACHED, X_LAG1, X_LAG2
+from aero.unsteady import N_STATES, rest_states
 from aero.unsteady_wing import UnsteadyWingPair
 from aero.wing import WingPair
 from fwuav_mj.sim import kernel as K
@@ -147,13 +146,9 @@ class AeroCallback:
             return
         n = self.wing.n_stations
         states = self.data.act[self._act_slice].reshape(N_STATES, n)
-        lag, polar = self.wing.lag, self.wing.polar_vec
         for _ in range(passes):
             self.compute()
-            aqs = self.stations[L.S_AQS]
-            states[X_LAG1] = lag[0] * aqs
-            states[X_LAG2] = lag[1] * aqs
-            states[X_ATTACHED] = [static_fraction(a - polar[PL_ALPHA0], polar) for a in self.stations[L.S_AE]]
+            rest_states(self.stations[L.S_AQS], self.stations[L.S_AE], self.wing.lag, self.wing.polar_vec, states)
         self.data.act[self._act_slice] = states.reshape(-1)
         mujoco.mj_forward(self.model, self.data)
 
