@@ -444,6 +444,18 @@ def steady_check(planform: Planform, mesh: Mesh, speed_mps: float = 7.0, aoa_deg
     return result
 
 
+def _study_plan(planform: Planform, base: Mesh) -> tuple[tuple, tuple, dict[str, list[int]]]:
+    """The convergence study's points (highest and lowest reduced frequency) and each parameter's levels."""
+    hard = max(planform.points, key=lambda p: reduced_frequency(planform, p[0], p[1]))
+    easy = min(planform.points, key=lambda p: reduced_frequency(planform, p[0], p[1]))
+    levels = {
+        "chordwise": sorted({3, 5, 8, base.chordwise}),
+        "spanwise": sorted({8, 12, 16, base.spanwise}),
+        "steps_per_cycle": sorted({40, 80, 120, base.steps_per_cycle}),
+    }
+    return hard, easy, levels
+
+
 def convergence_study(planform: Planform, base: Mesh, tolerance: float = 0.02) -> tuple[list[dict[str, Any]], Mesh, str]:
     """Mesh / time-step study at the highest reduced frequency, one parameter at a time about `base`.
 
@@ -452,13 +464,7 @@ def convergence_study(planform: Planform, base: Mesh, tolerance: float = 0.02) -
     lift or thrust by more than `tolerance` is raised to that level in the returned setting. A time-step check at the
     lowest reduced frequency (steps per cycle doubled) follows, because there the wake panels are longest.
     """
-    hard = max(planform.points, key=lambda p: reduced_frequency(planform, p[0], p[1]))
-    easy = min(planform.points, key=lambda p: reduced_frequency(planform, p[0], p[1]))
-    levels = {
-        "chordwise": sorted({3, 5, 8, base.chordwise}),
-        "spanwise": sorted({8, 12, 16, base.spanwise}),
-        "steps_per_cycle": sorted({40, 80, 120, base.steps_per_cycle}),
-    }
+    hard, easy, levels = _study_plan(planform, base)
     runs: list[tuple[tuple[float, float, float], Mesh, str]] = []
     for field, values in levels.items():
         runs += [(hard, replace(base, **{field: v}), f"{field} study") for v in values]
@@ -527,13 +533,7 @@ def summarize_convergence(
     planform: Planform, base: Mesh, table: list[dict[str, Any]], tolerance: float = 0.02
 ) -> tuple[Mesh, str]:
     """The chosen setting and a one-paragraph summary of the convergence table (see convergence_study)."""
-    hard = max(planform.points, key=lambda p: reduced_frequency(planform, p[0], p[1]))
-    easy = min(planform.points, key=lambda p: reduced_frequency(planform, p[0], p[1]))
-    levels = {
-        "chordwise": sorted({3, 5, 8, base.chordwise}),
-        "spanwise": sorted({8, 12, 16, base.spanwise}),
-        "steps_per_cycle": sorted({40, 80, 120, base.steps_per_cycle}),
-    }
+    hard, easy, levels = _study_plan(planform, base)
     seen = {
         (
             (r["point"]["freq_hz"], r["point"]["speed_mps"], r["point"]["aoa_deg"]),
