@@ -150,8 +150,7 @@ def strip_air_velocity(pose: np.ndarray, stat: np.ndarray, prm: np.ndarray, fiel
     point p of a wing moves with v_origin + omega x (p - origin). The wind is
     the one at the strip's own position (fwuav_mj.sim.wind_kernel).
     """
-    wind = np.empty(3)
-    wind_at(prm, field, 0.0, wind)                 # the steady wind (a field varies it per strip)
+    wx, wy, wz = wind_at(prm, field, 0.0)          # the steady wind (a field varies it per strip)
     per_strip = field.shape[0] > 0
     for k in range(stat.shape[1]):
         w = 0 if stat[L.T_WING, k] == 0.0 else 1
@@ -159,11 +158,11 @@ def strip_air_velocity(pose: np.ndarray, stat: np.ndarray, prm: np.ndarray, fiel
         rx, ry = stat[L.T_RX, k], stat[L.T_RY, k]
         r0, r1, r2 = R[0] * rx + R[1] * ry, R[3] * rx + R[4] * ry, R[6] * rx + R[7] * ry   # p - origin, world
         if per_strip:
-            wind_at(prm, field, pose[w, 9] + r0, wind)
+            wx, wy, wz = wind_at(prm, field, pose[w, 9] + r0)
         w0, w1, w2 = pose[w, 12], pose[w, 13], pose[w, 14]
-        a0 = wind[0] - (pose[w, 15] + w1 * r2 - w2 * r1)
-        a1 = wind[1] - (pose[w, 16] + w2 * r0 - w0 * r2)
-        a2 = wind[2] - (pose[w, 17] + w0 * r1 - w1 * r0)
+        a0 = wx - (pose[w, 15] + w1 * r2 - w2 * r1)
+        a1 = wy - (pose[w, 16] + w2 * r0 - w0 * r2)
+        a2 = wz - (pose[w, 17] + w0 * r1 - w1 * r0)
         # R^T (world -> wing frame); keep chordwise (x) and normal (z).
         u_x[k] = R[0] * a0 + R[3] * a1 + R[6] * a2
         u_z[k] = R[2] * a0 + R[5] * a1 + R[8] * a2
@@ -222,13 +221,13 @@ def tail_wrench(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nd
     bt = ids[L.I_TAIL]
     if bt < 0:
         return
-    p, v, f, wind = scratch[0:3], scratch[3:6], scratch[9:11], scratch[11:14]
+    p, v, f = scratch[0:3], scratch[3:6], scratch[9:11]
     R = xmat[bt]
     for i in range(3):
         p[i] = xpos[bt, i] + R[3 * i] * prm[L.P_TAIL_AC_X]
     point_velocity(cvel, bt, com, p, v)
-    wind_at(prm, field, p[0], wind)
-    a0, a1, a2 = wind[0] - v[0], wind[1] - v[1], wind[2] - v[2]
+    wx, wy, wz = wind_at(prm, field, p[0])
+    a0, a1, a2 = wx - v[0], wy - v[1], wz - v[2]
     ux = R[0] * a0 + R[3] * a1 + R[6] * a2
     uz = R[2] * a0 + R[5] * a1 + R[8] * a2
     sc[L.C_TAIL_ANGLE] = tail_lift(ux, uz, prm[L.P_RHO], prm[L.P_TAIL_AREA], prm[L.P_TAIL_CL0],
@@ -253,7 +252,7 @@ def fuselage_wrench(xpos: np.ndarray, cvel: np.ndarray, com: np.ndarray, ids: np
         p[i] = xpos[bf, i]
     point_velocity(cvel, bf, com, p, v)
     wind = sc[L.C_WIND:L.C_WIND + 3]
-    wind_at(prm, field, p[0], wind)
+    wind[0], wind[1], wind[2] = wind_at(prm, field, p[0])
     for i in range(3):
         u[i] = wind[i] - v[i]
     fuselage_drag(u, prm[L.P_RHO], prm[L.P_FUS_CDA], v)
@@ -352,7 +351,7 @@ def vehicle_loads(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray
     com = subtree_com[ids[L.I_ROOT]]
     field = static[ints[L.H_WIND]:ints[L.H_WIND_END]].reshape((-1, 3))
     pose = np.empty((2, 18))
-    scratch = np.empty(14)   # points, velocities, air velocity, tail force, wind: no allocation per part
+    scratch = np.empty(11)   # points, velocities, air velocity, tail force: no allocation per part
     stat = strip_state(t, xpos, xmat, cvel, com, act, userdata, ints, static, out, st, sc, pose)
     section_extremes(prm, stat, st, sc)
     wing_wrenches(xmat, xpos, ids, prm, stat, st, pose, sc[L.C_PHI], sc[L.C_PHI_DDOT], wrench, sc)

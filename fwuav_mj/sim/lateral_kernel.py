@@ -36,13 +36,13 @@ def fin_wrench(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nda
     bt = ids[L.I_TAIL]
     if bt < 0 or prm[L.P_FIN_AREA] == 0.0:
         return
-    p, v, f, wind = scratch[0:3], scratch[3:6], scratch[9:11], scratch[11:14]
+    p, v, f = scratch[0:3], scratch[3:6], scratch[9:11]
     R = xmat[bt]
     for i in range(3):
         p[i] = xpos[bt, i] - R[3 * i] * prm[L.P_FIN_AC_X] + R[3 * i + 2] * prm[L.P_FIN_AC_Z]
     point_velocity(cvel, bt, com, p, v)
-    wind_at(prm, field, p[0], wind)
-    a0, a1, a2 = wind[0] - v[0], wind[1] - v[1], wind[2] - v[2]
+    wx, wy, wz = wind_at(prm, field, p[0])
+    a0, a1, a2 = wx - v[0], wy - v[1], wz - v[2]
     ux = R[0] * a0 + R[3] * a1 + R[6] * a2
     uy = R[1] * a0 + R[4] * a1 + R[7] * a2
     # tail_lift in the fin's plane: (u_x, u_y) for (u_x, u_z); force (x, y) of the tail frame

@@ -12,14 +12,12 @@ from fwuav_mj.sim import layout as L
 
 
 @njit(cache=True, inline="always")
-def wind_at(prm: np.ndarray, field: np.ndarray, x_m: float, out: np.ndarray) -> None:
-    """The wind (3,) at world x = x_m into out, m/s."""
-    out[0] = prm[L.P_WIND_X]
-    out[1] = prm[L.P_WIND_Y]
-    out[2] = prm[L.P_WIND_Z]
+def wind_at(prm: np.ndarray, field: np.ndarray, x_m: float) -> tuple[float, float, float]:
+    """The wind (x, y, z) at world x = x_m, m/s (scalars: no array per call)."""
+    w0, w1, w2 = prm[L.P_WIND_X], prm[L.P_WIND_Y], prm[L.P_WIND_Z]
     n = field.shape[0]
     if n == 0:
-        return
+        return w0, w1, w2
     s = (x_m - prm[L.P_FIELD_X0]) / prm[L.P_FIELD_STEP]
     if s <= 0.0:
         i, t = 0, 0.0
@@ -28,5 +26,5 @@ def wind_at(prm: np.ndarray, field: np.ndarray, x_m: float, out: np.ndarray) -> 
     else:
         i = int(s)
         t = s - i
-    for k in range(3):
-        out[k] += (1.0 - t) * field[i, k] + t * field[i + 1, k]
+    return (w0 + ((1.0 - t) * field[i, 0] + t * field[i + 1, 0]), w1 + ((1.0 - t) * field[i, 1] + t * field[i + 1, 1]),
+            w2 + ((1.0 - t) * field[i, 2] + t * field[i + 1, 2]))
