@@ -17,20 +17,22 @@ from aero.errors import check_range
 
 @njit(cache=True)
 def flap_state(t_s: float, fourier_a: np.ndarray, fourier_b: np.ndarray,
-               omega_radps: float) -> tuple[float, float, float]:
+               omega_radps: float, phase0_rad: float = 0.0) -> tuple[float, float, float]:
     """(phi_w, phi_w_dot, phi_w_ddot) of eq 3.1 at one time, rad, rad/s, rad/s^2.
 
     fourier_a: (a0, a1, ..., an); fourier_b: (b1, ..., bn); float arrays.
-    The one implementation of the series: FlapKinematics and the MuJoCo
-    callback both call it.
+    The law is evaluated at the flap phase omega t_s + phase0_rad (rad):
+    t_s is the time since the frequency was last set (FlapClock), 0 phase
+    the top of the stroke. The one implementation of the series:
+    FlapKinematics and the MuJoCo callback both call it.
     """
     phi = fourier_a[0]
     rate = 0.0
     acc = 0.0
     for k in range(1, fourier_a.shape[0]):
         kw = k * omega_radps
-        c = np.cos(kw * t_s)
-        s = np.sin(kw * t_s)
+        c = np.cos(kw * t_s + k * phase0_rad)
+        s = np.sin(kw * t_s + k * phase0_rad)
         a = fourier_a[k]
         b = fourier_b[k - 1]
         phi += a * c + b * s
@@ -40,10 +42,38 @@ def flap_state(t_s: float, fourier_a: np.ndarray, fourier_b: np.ndarray,
 
 
 @njit(cache=True)
+def cycle_phase(t_s: float, omega_radps: float, phase0_rad: float = 0.0) -> float:
+    """The flap cycle's phase in [0, 1) at the flap phase omega t_s + phase0_rad (flap_state)."""
+    return ((t_s * omega_radps + phase0_rad) / (2.0 * np.pi)) % 1.0
+
+
+@njit(cache=True)
 def _flap_state_array(t_s: np.ndarray, fourier_a: np.ndarray, fourier_b: np.ndarray, omega_radps: float,
                       out: np.ndarray) -> None:
     for i in range(t_s.shape[0]):
         out[0, i], out[1, i], out[2, i] = flap_state(t_s[i], fourier_a, fourier_b, omega_radps)
+
+
+@dataclass
+class FlapClock:
+    """The flap phase of a law whose frequency may change in flight (a throttle).
+
+    theta(t) = phase0_rad + omega_radps (t - t0_s), rad: continuous when
+    retime() changes the frequency at t, so the wings never jump. With t0 = 0
+    and phase0 = 0 it is omega t, bit for bit.
+    """
+    omega_radps: float
+    t0_s: float = 0.0
+    phase0_rad: float = 0.0
+
+    def flap_time(self, t_s: float) -> float:
+        """Time since the frequency was last set, s (flap_state's t_s)."""
+        return t_s - self.t0_s
+
+    def retime(self, t_s: float, omega_radps: float) -> None:
+        """Flap at omega_radps from time t_s on, continuing the phase."""
+        self.phase0_rad = (self.phase0_rad + self.omega_radps * (t_s - self.t0_s)) % (2.0 * np.pi)
+        self.t0_s, self.omega_radps = t_s, omega_radps
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
+from aero.kinematics import FlapClock
 from aero.turbulence import WindField
 from aero.unsteady import N_STATES, rest_states
 from aero.unsteady_wing import UnsteadyWingPair
@@ -117,6 +118,15 @@ class AeroCallback:
     def apply(self) -> bool:
         """Whether the aerodynamic loads act on the model."""
         return self.prm[L.P_AERO] != 0.0
+
+    def set_flap_clock(self, clock: FlapClock) -> None:
+        """The flap law's clock (frequency and phase) the kernel flaps by."""
+        self.prm[L.P_OMEGA], self.prm[L.P_FLAP_T0], self.prm[L.P_FLAP_PHASE0] = (
+            clock.omega_radps, clock.t0_s, clock.phase0_rad)
+
+    def set_rudder(self, deflection_rad: float) -> None:
+        """The all-moving fin's deflection, rad (+ pushes the tail left, nose right)."""
+        self.prm[L.P_RUDDER] = deflection_rad
 
     def compute(self) -> None:
         """Evaluate the loads at the data's current state, applying nothing."""

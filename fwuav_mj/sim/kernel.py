@@ -34,7 +34,7 @@ import aero.loads
 import aero.polar
 import aero.twist
 import aero.unsteady
-from aero.kinematics import flap_state
+from aero.kinematics import cycle_phase, flap_state
 from aero.loads import fuselage_drag, strip_loads, tail_lift, twist_at_stations
 from aero.twist import downstroke_weight
 from fwuav_mj.sim import lateral_kernel, rigid_motion, section_kernel, unsteady_kernel, wind_kernel
@@ -303,9 +303,10 @@ def strip_state(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, 
     tw_tab = static[ints[L.H_TABLE]:ints[L.H_UNST]].reshape((2, n_phi, n))
     ids = ints[L.N_HEADER:L.N_HEADER + L.N_IDS]
     nh = ints[L.H_N_HARM]
-    phi, phi_dot, phi_ddot = flap_state(t, prm[L.P_FOURIER:L.P_FOURIER + nh + 1],
-                                        prm[L.P_FOURIER + nh + 1:L.P_FOURIER + 2 * nh + 1], prm[L.P_OMEGA])
-    phase = (t * prm[L.P_OMEGA] / (2.0 * np.pi)) % 1.0
+    t_flap, phase0 = t - prm[L.P_FLAP_T0], prm[L.P_FLAP_PHASE0]
+    phi, phi_dot, phi_ddot = flap_state(t_flap, prm[L.P_FOURIER:L.P_FOURIER + nh + 1],
+                                        prm[L.P_FOURIER + nh + 1:L.P_FOURIER + 2 * nh + 1], prm[L.P_OMEGA], phase0)
+    phase = cycle_phase(t_flap, prm[L.P_OMEGA], phase0)
     w_down = downstroke_weight(phase, prm[L.P_TOP], prm[L.P_BOT], prm[L.P_BLEND])
     sc[L.C_PHI], sc[L.C_PHI_DOT], sc[L.C_PHI_DDOT], sc[L.C_W_DOWN] = phi, phi_dot, phi_ddot, w_down
     wing_poses(xpos, xmat, cvel, com, ids, prm, phi, phi_dot, pose)

@@ -46,7 +46,9 @@ P_FIN_AREA, P_FIN_CLA, P_FIN_AC_X, P_FIN_AC_Z, P_FUS_SIDE = 38, 39, 40, 41, 42
 # the frozen wind field along world x (static block "wind_field", (n, 3) m/s): its first x and step, m
 P_FIELD_X0, P_FIELD_STEP = 43, 44
 P_RUDDER = 45             # the all-moving fin's deflection (rad; + pushes the tail left, nose right); 0 unless commanded
-P_FOURIER = 46            # a0, a1..an, b1..bn follow
+# the flap clock (aero.kinematics.FlapClock): the law's phase is P_FLAP_PHASE0 + P_OMEGA (t - P_FLAP_T0)
+P_FLAP_T0, P_FLAP_PHASE0 = 46, 47
+P_FOURIER = 48            # a0, a1..an, b1..bn follow
 MODEL_THESIS, MODEL_UNSTEADY = 0.0, 1.0
 MAX_HARMONICS = MAX_FLAP_HARMONICS
 N_PRM = P_FOURIER + 1 + 2 * MAX_HARMONICS

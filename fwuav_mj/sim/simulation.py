@@ -20,7 +20,7 @@ from types import FrameType
 import mujoco
 import numpy as np
 
-from aero.kinematics import flap_state
+from aero.kinematics import FlapClock, flap_state
 from fwuav_mj.sim import recorder as recording
 from fwuav_mj.sim.callback import AeroCallback
 from fwuav_mj.sim.config import FlightConfig, Integrator, flight_wind
@@ -114,6 +114,8 @@ class Simulation:
         # Free joint: linear velocity in world axes, angular in body axes.
         d.qvel[ix.velocity()] += c.speed_mps * np.array([math.cos(gamma), 0.0, math.sin(gamma)])
         d.qvel[ix.velocity()] += self.wind.at(0.0)   # V0 is the airspeed: the ground speed carries the wind
+        self.flap_clock = FlapClock(self.kin.omega_radps)
+        self.callback.set_flap_clock(self.flap_clock)
         self.controller = None
         if c.hold_altitude_m is not None:
             self.controller = AltitudeHold(c.hold_altitude_m, theta, self.tail_setting_rad, 1.0 / c.freq_hz)
@@ -188,7 +190,9 @@ class Simulation:
         t_s; the rigid model's wings are posed instead (drawing and logs only:
         the aero kernel takes phi_w(t) itself)."""
         ix, d = self.index, self.data
-        phi, phi_dot, _ = flap_state(t_s, self.kin.a_array, self.kin.b_array, self.kin.omega_radps)
+        clock = self.flap_clock
+        phi, phi_dot, _ = flap_state(clock.flap_time(t_s), self.kin.a_array, self.kin.b_array, clock.omega_radps,
+                                     clock.phase0_rad)
         if self.rigid:
             d.qpos[ix.flap_qpos] = phi
             d.qvel[ix.flap_qvel] = phi_dot

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from aero.kinematics import cycle_phase
 from aero.loads import twist_rate_at_stations
 from aero.twist import downstroke_weight_rate
 from aero.unsteady import N_STATES, unsteady_strip_loads
@@ -47,7 +48,7 @@ def section_pitch_rate(t: float, prm: np.ndarray, stat: np.ndarray, pose: np.nda
     rate about its span axis y. The flap state and the blend weight are the
     ones strip_state left in sc."""
     omega = prm[L.P_OMEGA]
-    phase = (t * omega / (2.0 * np.pi)) % 1.0
+    phase = cycle_phase(t - prm[L.P_FLAP_T0], omega, prm[L.P_FLAP_PHASE0])
     w_rate = downstroke_weight_rate(phase, prm[L.P_TOP], prm[L.P_BOT], prm[L.P_BLEND]) * omega / (2.0 * np.pi)
     rate = st[L.S_PITCH_RATE]
     twist_rate_at_stations(sc[L.C_PHI], sc[L.C_PHI_DOT], sc[L.C_W_DOWN], w_rate, tw_grid[0, :n_dn], tw_tab[0, :n_dn],

@@ -22,7 +22,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fwuav_mj.sim import layout as L
 from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.frames import euler_from_quat
 from fwuav_mj.studies.trim import CycleMap, exact_dt, find_trim
@@ -47,12 +46,11 @@ class LateralDesign:
 
 def _cycle(cmap: CycleMap, x: np.ndarray, rudder_rad: float) -> tuple[np.ndarray, float]:
     """One cycle from x with the rudder held: (the next state, the heading after it)."""
-    prm = cmap.sim.callback.prm
-    prm[L.P_RUDDER] = rudder_rad
+    cmap.sim.callback.set_rudder(rudder_rad)
     try:
         nxt = cmap(x)
     finally:
-        prm[L.P_RUDDER] = 0.0
+        cmap.sim.callback.set_rudder(0.0)
     return nxt, euler_from_quat(cmap.sim.data.xquat[cmap.sim.index.fuselage])[2]
 
 
