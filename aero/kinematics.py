@@ -64,15 +64,23 @@ class FlapClock:
     """
     omega_radps: float
     t0_s: float = 0.0
-    phase0_rad: float = 0.0
+    phase0_rad: float = 0.0       # in [0, 2 pi)
+    turns: int = 0                # whole cycles flown before t0
 
     def flap_time(self, t_s: float) -> float:
         """Time since the frequency was last set, s (flap_state's t_s)."""
         return t_s - self.t0_s
 
+    def total_phase_rad(self, t_s: float) -> float:
+        """The phase flown since the start, rad (2 pi a cycle)."""
+        return 2.0 * np.pi * self.turns + self.phase0_rad + self.omega_radps * (t_s - self.t0_s)
+
     def retime(self, t_s: float, omega_radps: float) -> None:
         """Flap at omega_radps from time t_s on, continuing the phase."""
-        self.phase0_rad = (self.phase0_rad + self.omega_radps * (t_s - self.t0_s)) % (2.0 * np.pi)
+        phase = self.phase0_rad + self.omega_radps * (t_s - self.t0_s)
+        whole = int(phase // (2.0 * np.pi))
+        self.turns += whole
+        self.phase0_rad = phase - 2.0 * np.pi * whole
         self.t0_s, self.omega_radps = t_s, omega_radps
 
 

@@ -82,7 +82,11 @@ def fly(case: str = DEFAULT_CASE, vehicle: str | Path | Vehicle | None = None,
     if not isinstance(vehicle, Vehicle):
         vehicle = load_vehicle(vehicle)
     config = FlightConfig.from_case(vehicle, case, **overrides)
-    sim = Simulation(vehicle, config)
+    design = None
+    if config.autopilot:   # its gains from the trim at the flight's flap frequency (a few seconds)
+        from fwuav_mj.studies.autopilot_design import design_autopilot
+        design = design_autopilot(vehicle, config)
+    sim = Simulation(vehicle, config, autopilot=design)
     if memory_budget_gib is not None:
         sim.memory_budget_bytes = int(memory_budget_gib * 1024 ** 3)
     return fly_simulation(sim, options, progress)

@@ -23,14 +23,16 @@ Units: speeds m/s, angles deg (pitch and AoA nose up +, tail angle trailing
 edge down +), frequency Hz, times s. Means in the summary are over the last 5
 flap cycles (window_s). Status: ok, diverged, ground, interrupted.
 
-Exit status: 0 ok or ground, 1 diverged or interrupted, 2 bad input, 4 the
+Exit status: 0 ok or ground, 1 diverged, interrupted or off-target (the
+autopilot saturated or lost a target), 2 bad input, 4 the
 run flew (its summary is printed) but its log could not be finished (the
 line on stderr says why; `fwuav recover` rewrites what was flushed)."""
 
 # FlightConfig fields that `fwuav fly` (and commands that fly a case) expose, in --help order.
 FLIGHT_OPTIONS = ("freq_hz", "speed_mps", "aoa_deg", "pitch_deg", "tail_pitch_deg", "with_tail", "with_fin", "duration_s",
                   "dt_s", "strips", "altitude_m", "integrator", "inertia", "pitch_damping_eq517",
-                  "pitch_rate_damping_nms", "hold_altitude_m", "aero_model", "aero", "gravity", "turbulence", "seed",
+                  "pitch_rate_damping_nms", "hold_altitude_m", "autopilot", "target_altitude_m",
+                  "target_airspeed_mps", "target_heading_deg", "aero_model", "aero", "gravity", "turbulence", "seed",
                   "gust_mps", "gust_length_m", "gust_start_m")
 
 

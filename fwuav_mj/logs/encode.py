@@ -15,8 +15,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from fwuav_mj.logs.schema import MessageLayout
+from fwuav_mj.logs.schema import MessageLayout, logged_name
 from fwuav_mj.sim import layout as L
+from fwuav_mj.sim.autopilot import TERMS as CONTROL_TERMS
 from fwuav_mj.sim.derived import (
     MassModel,
     attitude_and_air_data,
@@ -163,10 +164,11 @@ def numbers_from_rows(raw: np.ndarray, ctx: LogContext) -> dict:
         t_s=raw[:, 0], angle_deg=deg(sc[:, L.C_TAIL_ANGLE]), joint_angle_deg=deg(col("tail_joint_rad")),
         lift_N=sc[:, L.C_TAIL_LIFT], moment_Nm=-to_b(moment_about_com[:, L.W_TAIL])[:, 1],
         speed_mps=sc[:, L.C_TAIL_SPEED], force_b_N=to_b(f[:, L.W_TAIL]),
-        command_deg=deg(ctl[:, 3]) if ctx.has_controller else deg(col("tail_joint_rad")),
+        command_deg=deg(ctl[:, CONTROL_TERMS.index("tail_cmd_rad")]) if ctx.has_controller
+        else deg(col("tail_joint_rad")),
         actuator_torque_Nm=col("actuator_force")[:, 4])
-    control = dict(t_s=raw[:, 0], altitude_ref_m=ctl[:, 0], altitude_error_m=ctl[:, 1],
-                   pitch_cmd_deg=deg(ctl[:, 2]), tail_cmd_deg=deg(ctl[:, 3]), altitude_integral_m_s=ctl[:, 4])
+    control = dict(t_s=raw[:, 0], **{logged_name(n): deg(ctl[:, i]) if n.endswith("_rad") else ctl[:, i]
+                                     for i, n in enumerate(CONTROL_TERMS)})
     wind = dict(t_s=raw[:, 0], wind_w_mps=sc[:, L.C_WIND:L.C_WIND + 3],
                 wind_b_mps=to_b(sc[:, L.C_WIND:L.C_WIND + 3]))
     return dict(State=state, Wings=wings, Tail=tail, Control=control, Wind=wind)

@@ -17,6 +17,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 
+from fwuav_mj.sim.autopilot import TERMS as CONTROL_TERMS
+
 if TYPE_CHECKING:
     from google.protobuf.message import Message
 
@@ -25,6 +27,11 @@ FILE_NAME = "fwuav/log.proto"
 
 # message -> [(field, length)], length None for a scalar double. Array lengths
 # that depend on the run ("strips", "nq") are filled in by MessageLayout.
+def logged_name(term: str) -> str:
+    """A controller term's field in the log: angles in degrees (``_rad`` -> ``_deg``)."""
+    return term[:-4] + "_deg" if term.endswith("_rad") else term
+
+
 MESSAGES = {
     "State": [
         ("t_s", None), ("position_w_m", 3), ("quat_wxyz", 4), ("euler_deg", 3),
@@ -52,10 +59,8 @@ MESSAGES = {
     "Wind": [
         ("t_s", None), ("wind_w_mps", 3), ("wind_b_mps", 3),
     ],
-    "Control": [
-        ("t_s", None), ("altitude_ref_m", None), ("altitude_error_m", None), ("pitch_cmd_deg", None),
-        ("tail_cmd_deg", None), ("altitude_integral_m_s", None),
-    ],
+    # the autopilot's terms (fwuav_mj.sim.autopilot.TERMS), angles in degrees
+    "Control": [("t_s", None)] + [(logged_name(n), None) for n in CONTROL_TERMS],
 }
 
 

@@ -78,7 +78,7 @@ class FlightConfig:
 
     pitch_deg None: theta0 = alpha0 (thesis). tail_pitch_deg None: the
     vehicle file's tail setting. strips None: the vehicle file's count.
-    hold_altitude_m: altitude held through the tail (fwuav_mj.sim.control).
+    hold_altitude_m: altitude held by the autopilot (fwuav_mj.sim.autopilot).
     """
     case: str | None = _spec(help="the vehicle file's case this run starts from")
     # The ranges are what the simulator flies (fwuav_mj.vehicle.limits).
@@ -137,8 +137,20 @@ class FlightConfig:
                               help="a steady wind, world axes (x along the initial flight path, y left, z up)")
     hold_altitude_m: float | None = _spec("m", 0.0, 1e5, low_open=True, option="--hold-altitude", metavar="M",
                                           default=None,
-                                          help="hold this altitude with the tail (PI on altitude and pitch; "
-                                               "without M: the start altitude)")
+                                          help="hold this altitude (the autopilot, --autopilot, with this "
+                                               "altitude target; without M: the start altitude)")
+    autopilot: bool = _spec(option="--autopilot", default=False,
+                            help="fly the autopilot: altitude and airspeed through the tail and the flap "
+                                 "frequency, wings level and heading through the rudder (LQR gains from the "
+                                 "periodic trim's one-cycle map)")
+    target_altitude_m: float | None = _spec("m", 0.0, 1e5, low_open=True, option="--target-altitude",
+                                            metavar="M", default=None,
+                                            help="the autopilot's altitude (default: the start altitude)")
+    target_airspeed_mps: float | None = _spec("m/s", 1.0, 30.0, option="--airspeed", metavar="MPS", default=None,
+                                              help="the autopilot's airspeed (default: the trim's at the flap "
+                                                   "frequency)")
+    target_heading_deg: float = _spec("deg", -180.0, 180.0, option="--heading", metavar="DEG", default=0.0,
+                                      help="the autopilot's heading, nose right + from the initial flight path (world x)")
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -152,8 +164,15 @@ class FlightConfig:
             raise InputError(f"wind: three components (x, y, z) in m/s, got {self.wind_w_mps!r}")
         object.__setattr__(self, "wind_w_mps", tuple(check_range("wind", w, -WIND_MAX_MPS, WIND_MAX_MPS, "m/s")
                                                      for w in wind))
-        if self.hold_altitude_m is not None and (not self.with_tail or self.rigid):
-            raise InputError("hold-altitude: needs the tail servo (a tailed multibody case)")
+        label = "hold-altitude" if self.hold_altitude_m is not None else "autopilot"
+        if self.hold_altitude_m is not None:
+            if self.target_altitude_m is not None and self.target_altitude_m != self.hold_altitude_m:
+                raise InputError("hold-altitude: give the altitude once (--hold-altitude or --target-altitude)")
+            object.__setattr__(self, "autopilot", True)
+            object.__setattr__(self, "target_altitude_m", self.hold_altitude_m)
+        if self.autopilot and (not self.with_tail or self.rigid or not self.with_fin):
+            raise InputError(f"{label}: the autopilot needs the tail servo and the fin (a tailed multibody case "
+                             "with its fin)")
         if self.pitch_damping_eq517 and not self.rigid:
             raise InputError("pitch-damping: eq 5.17 belongs to the rigid model (--inertia rigid)")
         if self.dt_s * self.freq_hz * MIN_STEPS_PER_CYCLE > 1.0 + 1e-9:
@@ -182,7 +201,8 @@ class FlightConfig:
             raise InputError(f"case: unknown case {case!r} (choose from {', '.join(cases)})")
         c = cases[case]
         base = dict(case=case, freq_hz=c.freq_hz, speed_mps=c.speed_mps, aoa_deg=c.aoa_deg,
-                    duration_s=c.duration_s, with_tail=c.tail, pitch_deg=c.pitch_deg, aero_model=vehicle.aero_model)
+                    duration_s=c.duration_s, with_tail=c.tail, pitch_deg=c.pitch_deg, aero_model=vehicle.aero_model,
+                    autopilot=bool(c.autopilot))
         unknown = set(overrides) - {f.name for f in dataclasses.fields(cls)}
         if unknown:
             raise InputError(f"{sorted(unknown)[0]}: not an input of a flight (FlightConfig fields: "

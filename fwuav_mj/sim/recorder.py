@@ -9,7 +9,7 @@ import numpy as np
 from numba import njit
 
 from fwuav_mj.sim import layout as L
-from fwuav_mj.sim.control import TERMS as CONTROL_TERMS
+from fwuav_mj.sim.autopilot import TERMS as CONTROL_TERMS
 from fwuav_mj.sim.index import ACTUATOR_ORDER
 
 # name -> width. Order is the column order.
@@ -26,7 +26,7 @@ CHANNELS = {
     "aero_scalars": L.N_SC,  # the kernel's scalars, columns C_* of fwuav_mj.sim.layout
     "wrench_w": L.WRENCH_SIZE,  # the kernel's wrench rows W_* (force, torque, point; world)
     "actuator_force": len(ACTUATOR_ORDER),  # N m, fwuav_mj.sim.index.ACTUATOR_ORDER (0 if absent)
-    "control": len(CONTROL_TERMS),     # the altitude hold's terms, fwuav_mj.sim.control.TERMS
+    "control": len(CONTROL_TERMS),     # the autopilot's terms, fwuav_mj.sim.autopilot.TERMS
 }
 
 

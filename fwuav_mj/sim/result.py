@@ -23,6 +23,7 @@ if TYPE_CHECKING:
     from fwuav_mj.sim.simulation import Simulation
 
 STATUS_OK, STATUS_DIVERGED, STATUS_GROUND, STATUS_INTERRUPTED = "ok", "diverged", "ground", "interrupted"
+STATUS_OFF_TARGET = "off-target"     # the autopilot saturated or lost a target (its message says which)
 
 
 def _finite_or_none(x: object) -> float | list | None:

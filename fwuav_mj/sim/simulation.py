@@ -11,28 +11,29 @@ docs/mujoco_conventions.md.
 from __future__ import annotations
 
 import math
-import signal
-import threading
 import time as _time
 from collections.abc import Sequence
-from types import FrameType
 
 import mujoco
 import numpy as np
 
 from aero.kinematics import FlapClock, flap_state
+from fwuav_mj.errors import InputError
 from fwuav_mj.sim import recorder as recording
+from fwuav_mj.sim.autopilot import TAIL_TERM, TERMS, Autopilot, AutopilotDesign, Targets
 from fwuav_mj.sim.callback import AeroCallback
 from fwuav_mj.sim.config import FlightConfig, Integrator, flight_wind
-from fwuav_mj.sim.control import TERMS, AltitudeHold
-from fwuav_mj.sim.frames import pitch_from_quat, quat_from_euler
+from fwuav_mj.sim.flight_state import CycleSampler, flight_state
+from fwuav_mj.sim.frames import quat_from_euler
 from fwuav_mj.sim.index import VehicleIndex
 from fwuav_mj.sim.memory import check_run_memory, run_bytes
 from fwuav_mj.sim.model import ModelOptions, build_spec
+from fwuav_mj.sim.momentum import zero_internal_momentum
 from fwuav_mj.sim.observer import EveryStep, StepObserver
 from fwuav_mj.sim.progress import FlightProgress
 from fwuav_mj.sim.recorder import History, Recorder
-from fwuav_mj.sim.result import STATUS_DIVERGED, STATUS_GROUND, STATUS_INTERRUPTED, STATUS_OK, FlightResult
+from fwuav_mj.sim.result import STATUS_DIVERGED, STATUS_GROUND, STATUS_INTERRUPTED, STATUS_OFF_TARGET, STATUS_OK, FlightResult
+from fwuav_mj.sim.run_guard import RunGuard
 from fwuav_mj.vehicle import Vehicle
 from fwuav_mj.vehicle.aero_model import aero_state_count, wing_pair
 
@@ -46,6 +47,9 @@ _BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQ
                  mujoco.mjtWarning.mjWARN_BADQVEL)
 _MJ_INTEGRATORS = {Integrator.IMPLICITFAST: mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
                    Integrator.RK4: mujoco.mjtIntegrator.mjINT_RK4}
+# A new tail command is reached by a ramp over this time (a servo does not step):
+# 1/7 of a 3 Hz cycle, within which the servo then follows to a fraction of a degree.
+TAIL_RAMP_S = 0.05
 _CHECK_EVERY = 10        # steps between divergence / ground / stop checks
 _PROGRESS_EVERY = 200    # steps between progress-bar updates
 
@@ -58,7 +62,7 @@ class Simulation:
     ``index`` holds the model's ids (fwuav_mj.sim.index.VehicleIndex).
     """
 
-    def __init__(self, vehicle: Vehicle, config: FlightConfig) -> None:
+    def __init__(self, vehicle: Vehicle, config: FlightConfig, autopilot: AutopilotDesign | None = None) -> None:
         vehicle = vehicle.for_model(config.aero_model.value)   # the model's own calibrated values
         self.vehicle, self.config = vehicle, config
         self.wing = wing_pair(vehicle, config.freq_hz, config.strips)
@@ -82,14 +86,18 @@ class Simulation:
         self.status: str | None = None
         self.message = ""
         self.recorder: Recorder | None = None
-        self.controller: AltitudeHold | None = None
-        self._stop_request = None
+        if config.autopilot and autopilot is None:
+            raise InputError("autopilot: the flight needs its design (fwuav_mj.studies.autopilot_design."
+                             "design_autopilot, or fwuav_mj.fly, which makes it)")
+        self.autopilot_design = autopilot if config.autopilot else None
+        self.controller: Autopilot | None = None
+        self._tail_ramp = (0.0, self.tail_setting_rad, self.tail_setting_rad)
+        self.guard = RunGuard()                       # the last run's stop request and MuJoCo warning
         self._control_row = np.zeros(len(TERMS))
         self._actuator_ids = self.index.actuator_ids()
         self._servo_ids = tuple(int(i) for i in self._actuator_ids)   # ACTUATOR_ORDER, -1 if absent
         self._model_xml: str | None = None
         self.memory_budget_bytes: int | None = None   # None: fwuav_mj.sim.memory's default
-        self.last_warning: str | None = None          # MuJoCo's last warning in a run
         self.reset()
 
     @property
@@ -110,15 +118,20 @@ class Simulation:
         d.qvel[ix.flap_qvel] = phi_dot
         if ix.tail_qpos is not None:
             d.qpos[ix.tail_qpos] = self.tail_setting_rad
-        self._zero_internal_momentum()
+        zero_internal_momentum(m, d, ix.free_dofs())
         # Free joint: linear velocity in world axes, angular in body axes.
         d.qvel[ix.velocity()] += c.speed_mps * np.array([math.cos(gamma), 0.0, math.sin(gamma)])
         d.qvel[ix.velocity()] += self.wind.at(0.0)   # V0 is the airspeed: the ground speed carries the wind
         self.flap_clock = FlapClock(self.kin.omega_radps)
         self.callback.set_flap_clock(self.flap_clock)
+        self._tail_ramp = (0.0, self.tail_setting_rad, self.tail_setting_rad)   # (t0, from, to)
+        self.callback.set_rudder(0.0)
         self.controller = None
-        if c.hold_altitude_m is not None:
-            self.controller = AltitudeHold(c.hold_altitude_m, theta, self.tail_setting_rad, 1.0 / c.freq_hz)
+        if self.autopilot_design is not None:
+            targets = Targets(c.target_altitude_m if c.target_altitude_m is not None else c.altitude_m,
+                              c.target_airspeed_mps if c.target_airspeed_mps is not None
+                              else float(self.autopilot_design.trim_state[0]), math.radians(c.target_heading_deg))
+            self.controller = Autopilot(self.autopilot_design, targets, c.dt_s)
         self.set_controls(0.0)
         mujoco.mj_forward(m, d)
         self.callback.start_run()   # the unsteady states at rest for this flow; section extremes anew
@@ -160,30 +173,6 @@ class Simulation:
         mujoco.mj_fwdPosition(m, d)
         mujoco.mj_fwdVelocity(m, d)
 
-    def _zero_internal_momentum(self) -> None:
-        """Free-joint velocity that cancels the flapping wings' momentum.
-
-        With the wings at phi_w_dot(0), the fuselage gets the velocity for
-        which the free dofs' generalized momentum M_ff v_f + M_fw v_w is zero:
-        the whole vehicle then starts neither moving nor rotating, and the
-        case's airspeed is added on top as a uniform translation.
-        """
-        m, d = self.model, self.data
-        f = self.index.free_dofs()
-        d.qvel[f] = 0.0
-        mujoco.mj_forward(m, d)
-        # MuJoCo's own products and Cholesky (deterministic C, not BLAS):
-        # M_fw v_w = (M [0; v_w])_f, then M_ff v_f = -M_fw v_w.
-        mv = np.zeros(m.nv)
-        mujoco.mj_mulM(m, d, mv, d.qvel)
-        M = np.zeros((m.nv, m.nv))
-        mujoco.mj_fullM(m, d, M)
-        chol = np.ascontiguousarray(M[f, f])
-        mujoco.mju_cholFactor(chol, 0.0)
-        v_f = np.zeros(6)
-        mujoco.mju_cholSolve(v_f, chol, -mv[f])
-        d.qvel[f] = v_f
-
     # -- controls ------------------------------------------------------------
     def set_controls(self, t_s: float) -> None:
         """Flap servo targets phi_w(t), phi_w_dot(t) and the tail command at
@@ -202,15 +191,25 @@ class Simulation:
         ctrl[left] = ctrl[right] = phi
         ctrl[left_rate] = ctrl[right_rate] = phi_dot
         if tail >= 0:
-            ctrl[tail] = self._tail_command()
+            ctrl[tail] = self.tail_command_rad(t_s)
 
-    def _tail_command(self) -> float:
-        """The tail setting now: fixed, or the altitude hold's command."""
-        if self.controller is None:
-            return self.tail_setting_rad
-        d, fid = self.data, self.index.fuselage
-        return self.controller.update(self.config.dt_s, d.subtree_com[fid][2], d.subtree_linvel[fid][2],
-                                      pitch_from_quat(d.xquat[fid]), -d.qvel[self.index.free_qvel + 4])
+    def tail_command_rad(self, t_s: float) -> float:
+        """The tail servo's target at t_s: the setting, or the last command
+        reached by a ramp over TAIL_RAMP_S from the target before it."""
+        t0, start, end = self._tail_ramp
+        return end if t_s - t0 >= TAIL_RAMP_S else start + (end - start) * (t_s - t0) / TAIL_RAMP_S
+
+    def set_commands(self, tail_rad: float, freq_hz: float, rudder_rad: float) -> None:
+        """The flight controls from now on: the tail setting (rad, trailing
+        edge down +), the flap frequency (Hz; the phase continues) and the
+        rudder (rad, the all-moving fin's deflection, + nose right)."""
+        t = self.data.time
+        self._tail_ramp = (t, self.tail_command_rad(t), tail_rad)
+        omega = 2.0 * math.pi * freq_hz
+        if omega != self.flap_clock.omega_radps:
+            self.flap_clock.retime(self.data.time, omega)
+            self.callback.set_flap_clock(self.flap_clock)
+        self.callback.set_rudder(rudder_rad)
 
     def model_xml(self) -> str:
         """The compiled model as MJCF text (computed once: the spec is fixed)."""
@@ -239,11 +238,26 @@ class Simulation:
     def _end_step(self) -> None:
         """Controls at d.time, then actuation, acceleration and integration."""
         m, d = self.model, self.data
+        if self.controller is not None:
+            self.controller.step(self)
         self.set_controls(d.time)
         if self.config.integrator is not Integrator.RK4:
             mujoco.mj_step2(m, d)
         else:
             mujoco.mj_step(m, d)
+
+    def sample_cycle(self, max_cycles: float = 2.0) -> np.ndarray:
+        """Step (the callback must be installed) to the next whole flap
+        cycle and return the flight state there (fwuav_mj.sim.flight_state,
+        interpolated between the steps around it)."""
+        sampler, clock, d = CycleSampler(self.config.dt_s), self.flap_clock, self.data
+        for _ in range(int(max_cycles * 2.0 * math.pi / (clock.omega_radps * self.config.dt_s)) + 2):
+            self._begin_step()
+            x = sampler.update(clock.total_phase_rad(d.time), clock.omega_radps, lambda: flight_state(self))
+            if x is not None:
+                return x
+            self._end_step()
+        raise RuntimeError("sample_cycle: no whole flap cycle within max_cycles")
 
     # -- running -------------------------------------------------------------
     def __enter__(self) -> Simulation:
@@ -268,45 +282,17 @@ class Simulation:
         own_callback = not self.callback.installed
         if own_callback:
             self.callback.install()
-        self._stop_request = None
-        handlers = self._catch_signals()
-        warn = self._catch_warnings()
         try:
-            return self._fly(progress, observer, self.config.duration_s if duration_s is None else duration_s)
+            with RunGuard() as self.guard:
+                return self._fly(progress, observer, self.config.duration_s if duration_s is None else duration_s)
         finally:
-            mujoco.set_mju_user_warning(warn)
-            for sig, old in handlers.items():
-                signal.signal(sig, old)
             if own_callback:
                 self.callback.remove()
 
-    def _catch_warnings(self) -> object:
-        """MuJoCo's warnings (an unstable step) go into the run's message
-        instead of stderr; returns the handler to restore."""
-        old = mujoco.get_mju_user_warning()
-        self.last_warning = None
-
-        def keep(message: str) -> None:
-            self.last_warning = str(message).strip()
-
-        mujoco.set_mju_user_warning(keep)
-        return old
-
-    def _catch_signals(self) -> dict:
-        """Ctrl-C and SIGTERM end the run cleanly at the next step check
-        (status 'interrupted'), never in the middle of a log write."""
-        if threading.current_thread() is not threading.main_thread():
-            return {}
-        old = {}
-
-        def request_stop(signum: int, frame: FrameType | None) -> None:
-            if self._stop_request is not None and signum == signal.SIGINT:
-                raise KeyboardInterrupt  # a second Ctrl-C: stop now
-            self._stop_request = signal.Signals(signum).name
-
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            old[sig] = signal.signal(sig, request_stop)
-        return old
+    @property
+    def last_warning(self) -> str | None:
+        """MuJoCo's last warning in the last run (None: none)."""
+        return self.guard.last_warning
 
     def steps(self, duration_s: float | None = None) -> int:
         """Steps of a run of duration_s (default: the config's)."""
@@ -354,6 +340,7 @@ class Simulation:
                     rec.next_segment()
                 if self.controller is not None:
                     ctl[:] = self.controller.terms
+                    ctl[TAIL_TERM] = self.tail_command_rad(d.time)    # the servo's target, on its ramp
                 rec.write(d.time, com, com_vel, fus_pos, quat, omega, d.qpos[ix.flap_qpos], d.qvel[ix.flap_qvel],
                           d.qpos[tail_q] if tail_q >= 0 else tail_fixed, cb.scalars, cb.wrench, d.actuator_force,
                           act_ids, ctl)
@@ -371,15 +358,18 @@ class Simulation:
             self.status, self.message = STATUS_INTERRUPTED, f"interrupted by the user at t = {d.time:.3f} s"
         finally:
             bar.close()
+        verdict = self.controller.verdict() if self.controller is not None else None
+        if verdict is not None and self.status == STATUS_OK:
+            self.status, self.message = STATUS_OFF_TARGET, verdict
         return FlightResult.from_recorder(rec, self, wall_time_s=_time.perf_counter() - wall0, history=history)
 
     def _check(self, warn0: int) -> bool:
         """Set status on divergence or ground contact; True to stop."""
         d, fid = self.data, self.index.fuselage
         t = d.time
-        if self._stop_request is not None:
+        if self.guard.stop_request is not None:
             self.status = STATUS_INTERRUPTED
-            self.message = f"interrupted ({self._stop_request}) at t = {t:.3f} s"
+            self.message = f"interrupted ({self.guard.stop_request}) at t = {t:.3f} s"
             return True
         warn = sum(d.warning[w].number for w in _BAD_WARNINGS)
         if warn > warn0 or not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):

@@ -246,7 +246,7 @@ def find_trim(vehicle: Vehicle, freq_hz: float, tail_pitch_deg: float | None = N
             vehicle.unsteady, lifting_line_tolerance=TRIM_LIFTING_LINE_TOLERANCE,
             lifting_line_max_iterations=TRIM_LIFTING_LINE_ITERATIONS))
     cfg = FlightConfig.from_case(vehicle, case, freq_hz=freq_hz, tail_pitch_deg=tail_pitch_deg, inertia=inertia,
-                                 dt_s=exact_dt(freq_hz, dt_s), duration_s=1.0, with_fin=with_fin)
+                                 dt_s=exact_dt(freq_hz, dt_s), duration_s=1.0, with_fin=with_fin, autopilot=False)
     cmap = CycleMap(vehicle, cfg, lateral)
     if x0 is None:
         x0 = np.array([cfg.speed_mps, math.radians(cfg.aoa_deg), 0.0, math.radians(cfg.initial_pitch_deg)])

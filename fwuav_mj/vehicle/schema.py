@@ -167,6 +167,27 @@ class Unsteady:
 
 
 @dataclass(frozen=True)
+class Autopilot:
+    """The autopilot's design weights and command limits
+    (fwuav_mj.studies.autopilot_design, fwuav_mj.sim.autopilot): Bryson's
+    rule, a state weighted by 1/typical^2 and a command by 1/authority^2."""
+    typical_airspeed_mps: float = _p("m/s", 0.0, 10.0, low_open=True)
+    typical_aoa_deg: float = _p("deg", 0.0, 30.0, low_open=True)
+    typical_rate_degps: float = _p("deg/s", 0.0, 1000.0, low_open=True)
+    typical_attitude_deg: float = _p("deg", 0.0, 45.0, low_open=True)
+    typical_altitude_m: float = _p("m", 0.0, 100.0, low_open=True)
+    typical_heading_deg: float = _p("deg", 0.0, 90.0, low_open=True)
+    integral_cycles: float = _p("1", 0.0, 1e4, low_open=True)
+    tail_authority_deg: float = _p("deg", 0.0, 45.0, low_open=True)
+    freq_authority_hz: float = _p("Hz", 0.0, 5.0, low_open=True)
+    rudder_authority_deg: float = _p("deg", 0.0, 45.0, low_open=True)
+    tail_range_deg: float = _p("deg", 0.0, 45.0, low_open=True)
+    freq_min_hz: float = _p("Hz", *limits.FREQ_HZ, low_open=True)
+    freq_max_hz: float = _p("Hz", *limits.FREQ_HZ, low_open=True)
+    rudder_max_deg: float = _p("deg", 0.0, 45.0, low_open=True)
+
+
+@dataclass(frozen=True)
 class Case:
     """A flight case: inputs and, where the thesis gives them, its results."""
     freq_hz: float = _p("Hz", *limits.FREQ_HZ, low_open=True)
@@ -176,6 +197,7 @@ class Case:
     tail: bool = _p("", kind=bool)
     # Optional entries (None when the file does not give them).
     pitch_deg: float | None = _p("deg", *limits.ANGLE_DEG)
+    autopilot: bool | None = _p("", kind=bool)
     expected: str | None = _p("", kind=str)
     thesis_airspeed_mps: float | None = _p("m/s", 0.0, 100.0)
     thesis_pitch_deg: float | None = _p("deg", -90.0, 90.0)
@@ -183,7 +205,7 @@ class Case:
     thesis_tail_angle_deg: float | None = _p("deg", -90.0, 90.0)
 
 
-CASE_OPTIONAL = {"pitch_deg", "expected", "thesis_airspeed_mps", "thesis_pitch_deg",
+CASE_OPTIONAL = {"pitch_deg", "autopilot", "expected", "thesis_airspeed_mps", "thesis_pitch_deg",
                   "thesis_aoa_deg", "thesis_tail_angle_deg"}
 
 SECTIONS = {
@@ -198,6 +220,7 @@ SECTIONS = {
     "rigid": Rigid,
     "actuators": Actuators,
     "unsteady": Unsteady,
+    "autopilot": Autopilot,
 }
 # The aerodynamic models, and the section that holds each one's own
 # calibrated values of shared parameters ("section.key" = { value, ... }).
@@ -235,6 +258,7 @@ class Vehicle:
     rigid: Rigid
     actuators: Actuators
     unsteady: Unsteady
+    autopilot: Autopilot
     cases: dict[str, Case]
     params: dict[str, Param]  # "section.key" -> Param, for reports and calibration
     # per aerodynamic model, its own calibrated values: {"twist.compliance": Param}

@@ -12,6 +12,7 @@ import pytest
 import fwuav_mj
 from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.simulation import Simulation
+from fwuav_mj.studies.autopilot_design import design_autopilot
 from fwuav_mj.studies.sweep import run_sweep, sweep_points, trim_map, write_csv
 from fwuav_mj.studies.trim import find_trim
 from fwuav_mj.vehicle import load_vehicle
@@ -100,12 +101,13 @@ def test_trim_json_and_modes(tmp_path):
 
 
 def test_altitude_hold_keeps_climb_case_level():
-    """the altitude hold keeps `climb-3.5hz` within 1 m of its start
-    altitude after 10 s; without it the case climbs out of that band."""
+    """the altitude hold (the autopilot, fwuav_mj.sim.autopilot) keeps
+    `climb-3.5hz` within 1 m of its start altitude after 10 s; without it
+    the case climbs out of that band."""
     vehicle = load_vehicle()
     free = Simulation(vehicle, FlightConfig.from_case(vehicle, "climb-3.5hz", duration_s=10.0)).run(progress=False)
     cfg = FlightConfig.from_case(vehicle, "climb-3.5hz", duration_s=10.0, hold_altitude_m=100.0)
-    res = Simulation(vehicle, cfg).run(progress=False)
+    res = Simulation(vehicle, cfg, autopilot=design_autopilot(vehicle, cfg)).run(progress=False)
     assert free.altitude_m[-1] - free.altitude_m[0] > 1.0           # the case leaves the band
     assert res.status == "ok"
     assert abs(res.altitude_m[-1] - res.altitude_m[0]) < 1.0
