@@ -173,9 +173,11 @@ class WindField:
 
 def wind_field(steady_w_mps: tuple = (0.0, 0.0, 0.0), turbulence: str | None = None, altitude_m: float = 100.0,
                x0_m: float = -20.0, length_m: float = 1000.0, seed: int = 0, gust_mps: float = 0.0,
-               gust_half_length_m: float = 10.0, gust_start_m: float = 50.0, step_m: float = 0.5) -> WindField:
+               gust_half_length_m: float = 10.0, gust_start_m: float = 50.0, step_m: float = 0.5,
+               intensity_scale: float = 1.0) -> WindField:
     """A flight's wind: steady, plus Dryden turbulence of a severity
-    (light, moderate, severe; its u, v, w along world x, y, z), plus a
+    (light, moderate, severe; its u, v, w along world x, y, z) with its
+    intensities times intensity_scale (the field is linear in them), plus a
     vertical 1-cosine gust starting at world x = gust_start_m, over world x
     from x0_m for length_m. Seeded: the same arguments give the same field."""
     if turbulence is None and gust_mps == 0.0:
@@ -184,7 +186,7 @@ def wind_field(steady_w_mps: tuple = (0.0, 0.0, 0.0), turbulence: str | None = N
     samples = np.zeros((x.size, 3))
     if turbulence is not None:
         scales = dryden_low_altitude(altitude_m, turbulence)
-        samples += dryden_field(scales, (x.size - 1) * step_m, step_m, seed)[:x.size]
+        samples += intensity_scale * dryden_field(scales, (x.size - 1) * step_m, step_m, seed)[:x.size]
     if gust_mps != 0.0:
         samples[:, 2] += one_minus_cosine(x - gust_start_m, gust_mps, gust_half_length_m)
     return WindField(tuple(float(w) for w in steady_w_mps), float(x0_m), float(step_m), samples)

@@ -32,7 +32,8 @@ line on stderr says why; `fwuav recover` rewrites what was flushed)."""
 FLIGHT_OPTIONS = ("freq_hz", "speed_mps", "aoa_deg", "pitch_deg", "tail_pitch_deg", "with_tail", "with_fin", "duration_s",
                   "dt_s", "strips", "altitude_m", "integrator", "inertia", "pitch_damping_eq517",
                   "pitch_rate_damping_nms", "hold_altitude_m", "autopilot", "target_altitude_m",
-                  "target_airspeed_mps", "target_heading_deg", "aero_model", "aero", "gravity", "turbulence", "seed",
+                  "target_airspeed_mps", "target_heading_deg", "aero_model", "aero", "gravity", "turbulence",
+                  "turbulence_scale", "seed",
                   "gust_mps", "gust_length_m", "gust_start_m")
 
 

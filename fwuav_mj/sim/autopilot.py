@@ -6,14 +6,15 @@ acts once a cycle, at the top of the stroke, on the state sampled there
 cycle. This is exactly the discrete system that the periodic trim's
 one-cycle map linearises to (fwuav_mj.studies.autopilot_design):
 
-    x_{k+1} = x* + A (x_k - x*) + B (u_k - u*),   u = (tail, f, rudder)
+    x_{k+1} = x* + A (x_k - x*) + B (u_k - u*) + B_prev (u_{k-1} - u*)
 
-with x the flight state (V, alpha, q, theta, beta, p, r, phi, h, psi). The
-gains are a discrete LQR on it with two integrators, of the altitude and the
-airspeed errors (per cycle), so that the vehicle holds its targets in a
-steady climb or off its trim speed:
+with x the flight state (V, alpha, q, theta, beta, p, r, phi, h, psi) and
+u = (tail, f, rudder); B_prev is the last command's share (the tail servo
+ramps from it, sim.commands). The gains are a discrete LQR on it with two
+integrators, of the altitude and the airspeed errors (per cycle), so that
+the vehicle holds its targets in a steady climb or off its trim speed:
 
-    u_k = u* - K [x_k - x_ref; sum_{j<k}(h_j - h_ref); sum_{j<k}(V_j - V_ref)]
+    u_k = u* - K [x_k - x_ref; u_{k-1} - u*; sum_{j<k}(h_j - h_ref); sum_{j<k}(V_j - V_ref)]
 
 The tail (trailing edge down +) and the flap frequency (a throttle; the flap
 clock keeps the phase continuous, aero.kinematics.FlapClock) share the
@@ -58,8 +59,10 @@ class AutopilotDesign:
 
     trim_state (N_FLIGHT_STATE,): x* (its altitude and heading entries are
     not used: the references replace them); trim_inputs (N_INPUTS,): u*
-    (rad, Hz, rad); gains (N_INPUTS, N_FLIGHT_STATE + N_INTEGRATORS);
-    lower, upper (N_INPUTS,): the command limits; A, B: the cycle model;
+    (rad, Hz, rad); gains (N_INPUTS, N_FLIGHT_STATE + N_INPUTS +
+    N_INTEGRATORS) on (x - x_ref, u_{k-1} - u*, integrators); lower, upper
+    (N_INPUTS,): the command limits; A, B, B_prev: the cycle model
+    (x_{k+1} - x* = A (x_k - x*) + B (u_k - u*) + B_prev (u_{k-1} - u*));
     closed_loop: the multipliers of the closed loop."""
     freq_hz: float
     trim_state: np.ndarray
@@ -69,6 +72,7 @@ class AutopilotDesign:
     upper: np.ndarray
     A: np.ndarray
     B: np.ndarray
+    B_prev: np.ndarray
     closed_loop: np.ndarray
 
     def to_dict(self) -> dict:
@@ -99,9 +103,10 @@ class Autopilot:
         self.longest_saturation_s = np.zeros(N_INPUTS)
         self._last_sample_t = None
         self.lost: str | None = None                  # the first target lost, and when
+        self._acquired: set[str] = set()              # the targets that have been inside their bands
         self.terms = np.zeros(N_TERMS)
         self.terms[:5:2] = targets.altitude_m, targets.airspeed_mps, targets.heading_rad
-        self.terms[7:10] = self.commands
+        self.terms[7:7 + N_INPUTS] = self.commands
 
     def reference(self) -> np.ndarray:
         """x_ref: the trim state at the targets."""
@@ -124,7 +129,7 @@ class Autopilot:
         d = self.design
         e = x - self.reference()
         e[X_PSI] = wrap_angle(e[X_PSI])
-        u = d.trim_inputs - d.gains @ np.concatenate([e, self.integrals])
+        u = d.trim_inputs - d.gains @ np.concatenate([e, self.commands - d.trim_inputs, self.integrals])
         limited = np.clip(u, d.lower, d.upper)
         at_limit = limited != u
         if not at_limit[U_TAIL] and not at_limit[U_FREQ]:      # no wind-up at the longitudinal limits
@@ -142,15 +147,17 @@ class Autopilot:
         return limited
 
     def _lost(self, e: np.ndarray, t_s: float) -> str | None:
-        """Which target the error e has lost at t_s, if any."""
-        if abs(e[X_H]) > LOST_ALTITUDE_M:
-            return f"altitude off by {e[X_H]:+.1f} m at t = {t_s:.1f} s (limit {LOST_ALTITUDE_M:g} m)"
-        if abs(e[X_PSI]) > LOST_HEADING_RAD:
-            return (f"heading off by {math.degrees(e[X_PSI]):+.1f} deg at t = {t_s:.1f} s "
-                    f"(limit {math.degrees(LOST_HEADING_RAD):g} deg)")
-        if t_s > SETTLE_S and abs(e[X_V]) > LOST_AIRSPEED_FRACTION * self.targets.airspeed_mps:
-            return (f"airspeed off by {e[X_V]:+.2f} m/s at t = {t_s:.1f} s "
-                    f"(limit {LOST_AIRSPEED_FRACTION:.0%} after {SETTLE_S:g} s)")
+        """Which target the error e has lost at t_s, if any: a target is lost
+        when its error leaves its band after having been inside it (a new
+        heading far from the start is not lost while the vehicle turns)."""
+        bands = ((X_H, LOST_ALTITUDE_M, "altitude", "m", 1.0),
+                 (X_PSI, LOST_HEADING_RAD, "heading", "deg", 180.0 / math.pi),
+                 (X_V, LOST_AIRSPEED_FRACTION * self.targets.airspeed_mps, "airspeed", "m/s", 1.0))
+        for i, band, name, unit, scale in bands:
+            if abs(e[i]) <= band:
+                self._acquired.add(name)
+            elif name in self._acquired and (i != X_V or t_s > SETTLE_S):
+                return f"{name} off by {e[i] * scale:+.1f} {unit} at t = {t_s:.1f} s (band {band * scale:.3g} {unit})"
         return None
 
     def verdict(self) -> str | None:

@@ -125,6 +125,9 @@ class FlightConfig:
     turbulence: Turbulence = _spec(option="--turbulence", default=Turbulence.NONE,
                                    help="Dryden turbulence (MIL-F-8785C, low altitude, at the start altitude), "
                                         "frozen along the flight path: none, light, moderate or severe")
+    turbulence_scale: float = _spec("", 0.0, 1.0, low_open=True, option="--turbulence-scale", metavar="X",
+                                    default=1.0, help="the turbulence's intensities times X (to find what a "
+                                                      "controller holds)")
     seed: int = _spec("", 0, 2 ** 31 - 1, integer=True, option="--seed", metavar="N", default=0,
                       help="seed of the turbulence (the same seed, the same air)")
     gust_mps: float = _spec("m/s", -10.0, 10.0, option="--gust", metavar="MPS", default=0.0,
@@ -253,4 +256,4 @@ def flight_wind(config: FlightConfig) -> WindField:
     turbulence = None if config.turbulence is Turbulence.NONE else config.turbulence.value
     length = 1.5 * max(config.speed_mps, 10.0) * config.duration_s + 100.0
     return wind_field(config.wind_w_mps, turbulence, config.altitude_m, -20.0, length, config.seed, config.gust_mps,
-                      config.gust_length_m, config.gust_start_m)
+                      config.gust_length_m, config.gust_start_m, intensity_scale=config.turbulence_scale)

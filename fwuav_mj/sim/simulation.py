@@ -22,6 +22,7 @@ from fwuav_mj.errors import InputError
 from fwuav_mj.sim import recorder as recording
 from fwuav_mj.sim.autopilot import TAIL_TERM, TERMS, Autopilot, AutopilotDesign, Targets
 from fwuav_mj.sim.callback import AeroCallback
+from fwuav_mj.sim.commands import Ramp
 from fwuav_mj.sim.config import FlightConfig, Integrator, flight_wind
 from fwuav_mj.sim.flight_state import CycleSampler, flight_state
 from fwuav_mj.sim.frames import quat_from_euler
@@ -47,9 +48,6 @@ _BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQ
                  mujoco.mjtWarning.mjWARN_BADQVEL)
 _MJ_INTEGRATORS = {Integrator.IMPLICITFAST: mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
                    Integrator.RK4: mujoco.mjtIntegrator.mjINT_RK4}
-# A new tail command is reached by a ramp over this time (a servo does not step):
-# 1/7 of a 3 Hz cycle, within which the servo then follows to a fraction of a degree.
-TAIL_RAMP_S = 0.05
 _CHECK_EVERY = 10        # steps between divergence / ground / stop checks
 _PROGRESS_EVERY = 200    # steps between progress-bar updates
 
@@ -91,7 +89,7 @@ class Simulation:
                              "design_autopilot, or fwuav_mj.fly, which makes it)")
         self.autopilot_design = autopilot if config.autopilot else None
         self.controller: Autopilot | None = None
-        self._tail_ramp = (0.0, self.tail_setting_rad, self.tail_setting_rad)
+        self._tail = Ramp(self.tail_setting_rad, self.tail_setting_rad)   # the tail servo's target
         self.guard = RunGuard()                       # the last run's stop request and MuJoCo warning
         self._control_row = np.zeros(len(TERMS))
         self._actuator_ids = self.index.actuator_ids()
@@ -124,7 +122,7 @@ class Simulation:
         d.qvel[ix.velocity()] += self.wind.at(0.0)   # V0 is the airspeed: the ground speed carries the wind
         self.flap_clock = FlapClock(self.kin.omega_radps)
         self.callback.set_flap_clock(self.flap_clock)
-        self._tail_ramp = (0.0, self.tail_setting_rad, self.tail_setting_rad)   # (t0, from, to)
+        self._tail.hold(self.tail_setting_rad)
         self.callback.set_rudder(0.0)
         self.controller = None
         if self.autopilot_design is not None:
@@ -191,25 +189,35 @@ class Simulation:
         ctrl[left] = ctrl[right] = phi
         ctrl[left_rate] = ctrl[right_rate] = phi_dot
         if tail >= 0:
-            ctrl[tail] = self.tail_command_rad(t_s)
+            ctrl[tail] = self._tail.at(t_s)
 
     def tail_command_rad(self, t_s: float) -> float:
-        """The tail servo's target at t_s: the setting, or the last command
-        reached by a ramp over TAIL_RAMP_S from the target before it."""
-        t0, start, end = self._tail_ramp
-        return end if t_s - t0 >= TAIL_RAMP_S else start + (end - start) * (t_s - t0) / TAIL_RAMP_S
+        """The tail servo's target at t_s: the setting, or the last command on its ramp (sim.commands)."""
+        return self._tail.at(t_s)
 
     def set_commands(self, tail_rad: float, freq_hz: float, rudder_rad: float) -> None:
         """The flight controls from now on: the tail setting (rad, trailing
-        edge down +), the flap frequency (Hz; the phase continues) and the
-        rudder (rad, the all-moving fin's deflection, + nose right)."""
+        edge down +, reached by a ramp: sim.commands), the flap frequency
+        (Hz; the phase continues) and the rudder (rad, the all-moving fin's
+        deflection, + nose right)."""
         t = self.data.time
-        self._tail_ramp = (t, self.tail_command_rad(t), tail_rad)
+        self._tail.retarget(t, tail_rad)
         omega = 2.0 * math.pi * freq_hz
         if omega != self.flap_clock.omega_radps:
-            self.flap_clock.retime(self.data.time, omega)
+            self.flap_clock.retime(t, omega)
             self.callback.set_flap_clock(self.flap_clock)
         self.callback.set_rudder(rudder_rad)
+
+    def hold_commands(self, tail_rad: float, freq_hz: float, rudder_rad: float) -> None:
+        """At the start of a cycle (after set_state): the commands as if held
+        long before, the tail on its servo's target (the autopilot's design
+        starts its cycles from the last cycle's commands)."""
+        m, d, ix = self.model, self.data, self.index
+        self.set_commands(tail_rad, freq_hz, rudder_rad)
+        self._tail.hold(tail_rad)
+        if ix.tail_qpos is not None:
+            d.qpos[ix.tail_qpos] = tail_rad
+        mujoco.mj_forward(m, d)
 
     def model_xml(self) -> str:
         """The compiled model as MJCF text (computed once: the spec is fixed)."""
@@ -288,11 +296,6 @@ class Simulation:
         finally:
             if own_callback:
                 self.callback.remove()
-
-    @property
-    def last_warning(self) -> str | None:
-        """MuJoCo's last warning in the last run (None: none)."""
-        return self.guard.last_warning
 
     def steps(self, duration_s: float | None = None) -> int:
         """Steps of a run of duration_s (default: the config's)."""
@@ -375,8 +378,8 @@ class Simulation:
         if warn > warn0 or not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
             self.status = STATUS_DIVERGED
             self.message = f"diverged at t = {t:.3f} s: MuJoCo state became non-finite (bad qacc/qpos/qvel)"
-            if self.last_warning:
-                self.message += f"; MuJoCo: {self.last_warning}"
+            if self.guard.last_warning:
+                self.message += f"; MuJoCo: {self.guard.last_warning}"
             return True
         omega = d.qvel[self.index.angular_velocity()]
         rate = float(np.sqrt(omega @ omega))

@@ -33,48 +33,65 @@ N_BODY = 8
 INPUT_STEPS = np.array([1e-4, 1e-4, 1e-4])          # rad, Hz, rad
 
 
-def _cycle(cmap: CycleMap, x_body: np.ndarray, altitude_m: float, u: np.ndarray) -> np.ndarray:
-    """The flight state after one cycle from body state x_body with commands u (rad, Hz, rad)."""
+def _cycle(cmap: CycleMap, x_body: np.ndarray, altitude_m: float, u_prev: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """The flight state after one cycle from body state x_body, the servos
+    on the last cycle's commands u_prev, with commands u (rad, Hz, rad)."""
     sim = cmap.sim
     cmap.set_state(x_body)
+    sim.hold_commands(*u_prev)
     sim.set_commands(*u)
     z = sim.sample_cycle()
     z[X_H] -= altitude_m
     return z
 
 
-def cycle_model(cmap: CycleMap, x_star: np.ndarray, u_star: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(A, B) of the one-cycle map at the trim (module docstring)."""
+def _column(cmap: CycleMap, altitude_m: float, x: np.ndarray, u_prev: np.ndarray, u: np.ndarray, which: int,
+            j: int, step: float) -> np.ndarray:
+    """Central difference of the cycle in argument ``which`` (0 x, 1 u_prev, 2 u), entry j."""
+    args = [x, u_prev, u]
+    plus, minus = [a.copy() for a in args], [a.copy() for a in args]
+    plus[which][j] += step
+    minus[which][j] -= step
+    return (_cycle(cmap, plus[0], altitude_m, plus[1], plus[2])
+            - _cycle(cmap, minus[0], altitude_m, minus[1], minus[2])) / (2 * step)
+
+
+def cycle_model(cmap: CycleMap, x_star: np.ndarray, u_star: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(A, B, B_prev) of the one-cycle map at the trim (module docstring):
+    x_{k+1} - x* = A (x_k - x*) + B (u_k - u*) + B_prev (u_{k-1} - u*)."""
     altitude = cmap.sim.config.altitude_m
     steps = cmap.fd_steps()[:N_BODY]
     A = np.eye(N_FLIGHT_STATE)
     B = np.zeros((N_FLIGHT_STATE, N_INPUTS))
+    B_prev = np.zeros((N_FLIGHT_STATE, N_INPUTS))
     for j in range(N_BODY):
-        e = np.zeros(N_BODY)
-        e[j] = steps[j]
-        A[:, j] = (_cycle(cmap, x_star + e, altitude, u_star) - _cycle(cmap, x_star - e, altitude, u_star)) / (2 * steps[j])
+        A[:, j] = _column(cmap, altitude, x_star, u_star, u_star, 0, j, steps[j])
     for j in range(N_INPUTS):
-        e = np.zeros(N_INPUTS)
-        e[j] = INPUT_STEPS[j]
-        B[:, j] = (_cycle(cmap, x_star, altitude, u_star + e) - _cycle(cmap, x_star, altitude, u_star - e)) / (2 * INPUT_STEPS[j])
+        B[:, j] = _column(cmap, altitude, x_star, u_star, u_star, 2, j, INPUT_STEPS[j])
+        B_prev[:, j] = _column(cmap, altitude, x_star, u_star, u_star, 1, j, INPUT_STEPS[j])
     A[X_H, X_H] = A[X_PSI, X_PSI] = 1.0      # altitude and heading carry over
-    return A, B
+    return A, B, B_prev
 
 
-def augmented(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The cycle model with the altitude and airspeed integrators appended (sums of the errors)."""
-    n = N_FLIGHT_STATE
-    Aa = np.eye(n + N_INTEGRATORS)
-    Aa[:n, :n] = A
-    Aa[n, X_H] = Aa[n + 1, X_V] = 1.0
-    return Aa, np.vstack([B, np.zeros((N_INTEGRATORS, B.shape[1]))])
+def augmented(A: np.ndarray, B: np.ndarray, B_prev: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The cycle model over (x, u_{k-1}, integrators): the last commands and
+    the altitude and airspeed integrators (sums of the errors) appended."""
+    n, m = N_FLIGHT_STATE, B.shape[1]
+    Aa = np.zeros((n + m + N_INTEGRATORS, n + m + N_INTEGRATORS))
+    Aa[:n, :n], Aa[:n, n:n + m] = A, B_prev
+    Aa[n + m:, n + m:] = np.eye(N_INTEGRATORS)
+    Aa[n + m, X_H] = Aa[n + m + 1, X_V] = 1.0
+    Ba = np.vstack([B, np.eye(m), np.zeros((N_INTEGRATORS, m))])
+    return Aa, Ba
 
 
-def lqr_gains(A: np.ndarray, B: np.ndarray, typical: np.ndarray, authority: np.ndarray) -> np.ndarray:
-    """Discrete LQR gains (N_INPUTS, N_FLIGHT_STATE + N_INTEGRATORS) with the altitude and airspeed integrators."""
+def lqr_gains(Aa: np.ndarray, Ba: np.ndarray, typical: np.ndarray, authority: np.ndarray) -> np.ndarray:
+    """Discrete LQR gains (N_INPUTS, size of Aa) on the augmented model;
+    typical: the states' (N_FLIGHT_STATE) then the integrators' (N_INTEGRATORS)."""
     from scipy.linalg import solve_discrete_are
-    Aa, Ba = augmented(A, B)
-    Q = np.diag(1.0 / np.asarray(typical) ** 2)
+    m = Ba.shape[1]
+    weights = 1.0 / np.asarray(typical) ** 2
+    Q = np.diag(np.concatenate([weights[:N_FLIGHT_STATE], np.zeros(m), weights[N_FLIGHT_STATE:]]))
     R = np.diag(1.0 / np.asarray(authority) ** 2)
     P = solve_discrete_are(Aa, Ba, Q, R)
     return np.linalg.solve(R + Ba.T @ P @ Ba, Ba.T @ P @ Aa)
@@ -96,7 +113,7 @@ def design_autopilot(vehicle: Vehicle, config: FlightConfig) -> AutopilotDesign:
     tail0 = cmap.sim.tail_setting_rad
     u_star = np.array([tail0, f, 0.0])
     with cmap.sim:
-        A, B = cycle_model(cmap, x_star, u_star)
+        A, B, B_prev = cycle_model(cmap, x_star, u_star)
     typical = np.array([ap.typical_airspeed_mps, math.radians(ap.typical_aoa_deg), math.radians(ap.typical_rate_degps),
                         math.radians(ap.typical_attitude_deg), math.radians(ap.typical_aoa_deg),
                         math.radians(ap.typical_rate_degps), math.radians(ap.typical_rate_degps),
@@ -106,11 +123,11 @@ def design_autopilot(vehicle: Vehicle, config: FlightConfig) -> AutopilotDesign:
     authority = np.empty(N_INPUTS)
     authority[U_TAIL], authority[U_FREQ] = math.radians(ap.tail_authority_deg), ap.freq_authority_hz
     authority[U_RUDDER] = math.radians(ap.rudder_authority_deg)
-    K = lqr_gains(A, B, typical, authority)
+    Aa, Ba = augmented(A, B, B_prev)
+    K = lqr_gains(Aa, Ba, typical, authority)
     lower = np.array([tail0 - math.radians(ap.tail_range_deg), ap.freq_min_hz, -math.radians(ap.rudder_max_deg)])
     upper = np.array([tail0 + math.radians(ap.tail_range_deg), ap.freq_max_hz, math.radians(ap.rudder_max_deg)])
     x_full = np.zeros(N_FLIGHT_STATE)
     x_full[:N_BODY] = x_star
-    Aa, Ba = augmented(A, B)
     closed = np.linalg.eigvals(Aa - Ba @ K)
-    return AutopilotDesign(f, x_full, u_star, K, lower, upper, A, B, closed)
+    return AutopilotDesign(f, x_full, u_star, K, lower, upper, A, B, B_prev, closed)

@@ -15,6 +15,7 @@ from aero.turbulence import (
     dryden_field,
     dryden_low_altitude,
     one_minus_cosine,
+    wind_field,
 )
 
 
@@ -81,6 +82,17 @@ def test_same_seed_same_field():
     a, b = (dryden_field(s, 500.0, 1.0, seed=7) for _ in range(2))
     np.testing.assert_array_equal(a, b)
     assert not np.array_equal(a, dryden_field(s, 500.0, 1.0, seed=8))
+
+
+def test_intensity_scale_scales_the_turbulence_only():
+    """intensity_scale multiplies the Dryden field (linear in its
+    intensities, so the same as scaling sigma_u, sigma_v, sigma_w) and
+    leaves the gust as it is; 1 is the standard's field exactly."""
+    kw = dict(turbulence="light", altitude_m=100.0, length_m=300.0, seed=3, gust_mps=1.5)
+    full, scaled = wind_field(**kw).samples_w_mps, wind_field(**kw, intensity_scale=0.25).samples_w_mps
+    gust = wind_field(gust_mps=1.5, length_m=300.0).samples_w_mps
+    np.testing.assert_allclose(scaled - gust, 0.25 * (full - gust), rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(wind_field(**kw, intensity_scale=1.0).samples_w_mps, full)
 
 
 def test_one_minus_cosine_gust():

@@ -81,13 +81,44 @@ def test_autopilot_holds_the_climb_case_level():
     assert np.max(np.abs(res.altitude_m[after] - res.altitude_m[0])) < 1.0
 
 
+def test_cycle_model_predicts_two_flown_cycles(vehicle, design):
+    """The cycle model with the last command's share predicts consecutive
+    flown cycles: from the trim, tail commands +2 mrad then -3 mrad (the
+    second cycle's tail ramps from the first's) and a rudder of 2 mrad give
+    the second cycle's deviation from the unperturbed flight as
+    A dz1 + B du2 + B_prev du1 within 2 % of its size (linearisation error
+    at these amplitudes)."""
+    from fwuav_mj.sim.simulation import Simulation
+    from fwuav_mj.studies.trim import exact_dt
+    cfg = FlightConfig.from_case(vehicle, "trim-3hz", dt_s=exact_dt(3.0, 1e-3), duration_s=1.0)
+    sim = Simulation(vehicle, cfg)
+    x, u0 = design.trim_state, design.trim_inputs
+
+    def two_cycles(du1, du2):
+        sim.set_state(x[0], x[1], x[3], x[2], lateral=(0.0, 0.0, 0.0, 0.0))
+        sim.hold_commands(*u0)
+        sim.set_commands(*(u0 + du1))
+        z1 = sim.sample_cycle()
+        sim.set_commands(*(u0 + du2))
+        return z1, sim.sample_cycle()
+
+    du1, du2 = np.array([2e-3, 0.0, 2e-3]), np.array([-3e-3, 0.0, 2e-3])
+    with sim:
+        nominal1, nominal2 = two_cycles(np.zeros(3), np.zeros(3))
+        z1, z2 = two_cycles(du1, du2)
+    dz1, dz2 = z1 - nominal1, z2 - nominal2
+    predicted = design.A @ dz1 + design.B @ du2 + design.B_prev @ du1
+    assert np.linalg.norm(predicted - dz2) < 0.02 * np.linalg.norm(dz2)
+
+
 def _toy_design(gain: float) -> AutopilotDesign:
     """A design with one gain, rudder per heading error, and unit limits."""
-    K = np.zeros((3, N_FLIGHT_STATE + 2))
+    K = np.zeros((3, N_FLIGHT_STATE + 3 + 2))
     K[U_RUDDER, X_PSI] = gain
     return AutopilotDesign(3.0, np.zeros(N_FLIGHT_STATE), np.array([0.0, 3.0, 0.0]), K,
                            np.array([-1.0, 2.8, -0.1]), np.array([1.0, 5.0, 0.1]), np.eye(N_FLIGHT_STATE),
-                           np.zeros((N_FLIGHT_STATE, 3)), np.zeros(N_FLIGHT_STATE + 2))
+                           np.zeros((N_FLIGHT_STATE, 3)), np.zeros((N_FLIGHT_STATE, 3)),
+                           np.zeros(N_FLIGHT_STATE + 5))
 
 
 def test_verdict_names_the_saturated_command():
@@ -106,10 +137,16 @@ def test_verdict_names_the_saturated_command():
 
 
 def test_verdict_names_the_lost_target():
-    """An altitude 10 m off (LOST_ALTITUDE_M) loses the target; the message
-    says which target and when."""
+    """An altitude 10 m off (LOST_ALTITUDE_M) after having been within the
+    band loses the target (never reached, it is not lost); the message says
+    which target and when."""
     ap = Autopilot(_toy_design(0.0), Targets(100.0, 7.0, 0.0), 1e-3)
     x = np.zeros(N_FLIGHT_STATE)
     x[X_H], x[X_V] = 88.0, 7.0
     ap.update(x, 2.0)
-    assert ap.verdict().startswith("autopilot lost its target: altitude off by -12.0 m at t = 2.0 s")
+    assert ap.verdict() is None                  # a target not yet reached is not lost
+    x[X_H] = 95.0
+    ap.update(x, 3.0)                            # inside the band: acquired
+    x[X_H] = 88.0
+    ap.update(x, 4.0)
+    assert ap.verdict().startswith("autopilot lost its target: altitude off by -12.0 m at t = 4.0 s")
