@@ -90,7 +90,7 @@ def tf_frames(raw: np.ndarray, ctx: LogContext) -> list:
             rot = np.broadcast_to(np.asarray(cf.quat), (n, 4))
         else:
             rot = quat_mul_batch(np.asarray(cf.quat), axis_angle_quats(np.asarray(cf.axis), qpos[:, cf.qpos_adr]))
-        frames.append(("fuselage", cf.name, np.broadcast_to(np.asarray(cf.pos), (n, 3)), np.ascontiguousarray(rot)))
+        frames.append((cf.parent, cf.name, np.broadcast_to(np.asarray(cf.pos), (n, 3)), np.ascontiguousarray(rot)))
     return frames
 
 

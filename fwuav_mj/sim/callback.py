@@ -50,10 +50,10 @@ class AeroCallback:
                  lateral: bool = True) -> None:
         self.model, self.data, self.wing = model, data, wing
         ix = index
-        body_ids = (ix.root, ix.wing_left, ix.wing_right, ix.tail, ix.fuselage)
+        body_ids = (ix.root, ix.wing_left, ix.wing_right, ix.tail, ix.fuselage, ix.fin)
         # Rigid model: the wings' loads act on the one rigid body (fuselage dofs).
         wing_targets = (ix.fuselage, ix.fuselage) if rigid else (ix.wing_left, ix.wing_right)
-        chains = np.stack([dof_chain(model, b) for b in (*wing_targets, ix.tail, ix.fuselage)])
+        chains = np.stack([dof_chain(model, b) for b in (*wing_targets, ix.tail, ix.fuselage, ix.fin)])
         kin = wing.kinematics
         samples = wind.samples_w_mps
         self.layout = L.KernelLayout(wing.n_stations, wing.phi_down.size, wing.phi_up.size,
@@ -123,10 +123,6 @@ class AeroCallback:
         """The flap law's clock (frequency and phase) the kernel flaps by."""
         self.prm[L.P_OMEGA], self.prm[L.P_FLAP_T0], self.prm[L.P_FLAP_PHASE0] = (
             clock.omega_radps, clock.t0_s, clock.phase0_rad)
-
-    def set_rudder(self, deflection_rad: float) -> None:
-        """The all-moving fin's deflection, rad (+ pushes the tail left, nose right)."""
-        self.prm[L.P_RUDDER] = deflection_rad
 
     def compute(self) -> None:
         """Evaluate the loads at the data's current state, applying nothing."""

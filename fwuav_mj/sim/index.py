@@ -17,8 +17,9 @@ import numpy as np
 FLAP_ACTUATORS = ("flap_left", "flap_left_rate", "flap_right", "flap_right_rate")
 AERO_STATES_ACTUATOR = "aero_states"   # zero-gain, dyntype user: its activations are the aero states
 TAIL_ACTUATOR = "tail_pitch"
-ACTUATOR_ORDER = (*FLAP_ACTUATORS, TAIL_ACTUATOR)   # the recorder's actuator_force columns
-CHILD_BODIES = ("wing_left", "wing_right", "tail")
+RUDDER_ACTUATOR = "rudder"
+ACTUATOR_ORDER = (*FLAP_ACTUATORS, TAIL_ACTUATOR, RUDDER_ACTUATOR)   # the recorder's actuator_force columns
+CHILD_BODIES = (("wing_left", "fuselage"), ("wing_right", "fuselage"), ("tail", "fuselage"), ("rudder", "tail"))
 
 
 def dof_chain(model: mujoco.MjModel, body_id: int) -> np.ndarray:
@@ -44,10 +45,12 @@ def _id(model: mujoco.MjModel, kind: mujoco.mjtObj, name: str) -> int:
 
 @dataclass(frozen=True)
 class ChildFrame:
-    """A body under the fuselage for the logs' /tf: its name, its pose in the
-    fuselage frame (pos (3,), quat wxyz (4,)), and its hinge (axis (3,) in its
-    own frame and qpos address), or None for both when welded."""
+    """A body under the fuselage for the logs' /tf: its name, its parent's,
+    its pose in the parent's frame (pos (3,), quat wxyz (4,)), and its hinge
+    (axis (3,) in its own frame and qpos address), or None for both when
+    welded."""
     name: str
+    parent: str
     pos: tuple
     quat: tuple
     axis: tuple | None
@@ -58,7 +61,8 @@ class ChildFrame:
 class VehicleIndex:
     """Ids and addresses of the Cleo model (see module docstring).
 
-    Bodies: fuselage, root (its tree's root), wing_left, wing_right, tail.
+    Bodies: fuselage, root (its tree's root), wing_left, wing_right, tail,
+    fin (the rudder body that carries the fin; -1 without a fin).
     Free joint ``root``: qpos free_qpos + (0:3 position, 3:7 quat wxyz),
     qvel free_qvel + (0:3 linear velocity, world; 3:6 angular, body).
     flap_qpos, flap_qvel: (2,) left, right. actuators: name -> id of those
@@ -70,12 +74,14 @@ class VehicleIndex:
     wing_left: int
     wing_right: int
     tail: int
+    fin: int
     free_qpos: int
     free_qvel: int
     flap_qpos: np.ndarray
     flap_qvel: np.ndarray
     tail_qpos: int | None
     tail_qvel: int | None
+    rudder_qpos: int | None
     actuators: dict
     child_frames: tuple
     aero_states: int | None = None
@@ -86,19 +92,20 @@ class VehicleIndex:
         joint = lambda n: _id(model, mujoco.mjtObj.mjOBJ_JOINT, n)
         fus, tail = body("fuselage"), body("tail")
         flaps = [joint("flap_left"), joint("flap_right")]
-        tail_joint = joint("tail_pitch")
-        actuators = {n: a for n in (*FLAP_ACTUATORS, TAIL_ACTUATOR)
+        tail_joint, rudder_joint = joint("tail_pitch"), joint("rudder")
+        actuators = {n: a for n in ACTUATOR_ORDER
                      if (a := _id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, n)) >= 0}
         free = joint("root")
         states = _id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, AERO_STATES_ACTUATOR)
         return cls(
             fuselage=fus, root=int(model.body_rootid[fus]), wing_left=body("wing_left"),
-            wing_right=body("wing_right"), tail=tail,
+            wing_right=body("wing_right"), tail=tail, fin=body("rudder"),
             free_qpos=int(model.jnt_qposadr[free]), free_qvel=int(model.jnt_dofadr[free]),
             flap_qpos=np.array([model.jnt_qposadr[j] for j in flaps]),
             flap_qvel=np.array([model.jnt_dofadr[j] for j in flaps]),
             tail_qpos=int(model.jnt_qposadr[tail_joint]) if tail_joint >= 0 else None,
             tail_qvel=int(model.jnt_dofadr[tail_joint]) if tail_joint >= 0 else None,
+            rudder_qpos=int(model.jnt_qposadr[rudder_joint]) if rudder_joint >= 0 else None,
             actuators=actuators, child_frames=_child_frames(model), aero_states=states if states >= 0 else None)
 
     @property
@@ -137,12 +144,12 @@ class VehicleIndex:
 
 def _child_frames(model: mujoco.MjModel) -> tuple:
     frames = []
-    for name in CHILD_BODIES:
+    for name, parent in CHILD_BODIES:
         b = _id(model, mujoco.mjtObj.mjOBJ_BODY, name)
         if b < 0:
             continue
         j = model.body_jntadr[b]
-        frames.append(ChildFrame(name, tuple(model.body_pos[b]), tuple(model.body_quat[b]),
+        frames.append(ChildFrame(name, parent, tuple(model.body_pos[b]), tuple(model.body_quat[b]),
                                  tuple(model.jnt_axis[j]) if j >= 0 else None,
                                  int(model.jnt_qposadr[j]) if j >= 0 else None))
     return tuple(frames)

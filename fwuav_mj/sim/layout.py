@@ -5,7 +5,7 @@ numba's per-call cost grows with their number (about 0.1 us each), so its
 inputs and outputs are packed into three flat buffers:
 
 - ``ints`` (int64): a header of sizes and block offsets (``H_*``), the body
-  ids (``I_*``), then the dof chain of each wrench row (4, nv);
+  ids (``I_*``), then the dof chain of each wrench row (N_WRENCH, nv);
 - ``static`` (float64): the blocks of :data:`STATIC_BLOCKS` in order;
 - ``out`` (float64): the blocks of :data:`OUT_BLOCKS` in order.
 
@@ -45,10 +45,9 @@ P_STALL_ALPHA0, P_STALL_RANGE = 36, 37   # the section's zero-lift angle and sta
 P_FIN_AREA, P_FIN_CLA, P_FIN_AC_X, P_FIN_AC_Z, P_FUS_SIDE = 38, 39, 40, 41, 42
 # the frozen wind field along world x (static block "wind_field", (n, 3) m/s): its first x and step, m
 P_FIELD_X0, P_FIELD_STEP = 43, 44
-P_RUDDER = 45             # the all-moving fin's deflection (rad; + pushes the tail left, nose right); 0 unless commanded
 # the flap clock (aero.kinematics.FlapClock): the law's phase is P_FLAP_PHASE0 + P_OMEGA (t - P_FLAP_T0)
-P_FLAP_T0, P_FLAP_PHASE0 = 46, 47
-P_FOURIER = 48            # a0, a1..an, b1..bn follow
+P_FLAP_T0, P_FLAP_PHASE0 = 45, 46
+P_FOURIER = 47            # a0, a1..an, b1..bn follow
 MODEL_THESIS, MODEL_UNSTEADY = 0.0, 1.0
 MAX_HARMONICS = MAX_FLAP_HARMONICS
 N_PRM = P_FOURIER + 1 + 2 * MAX_HARMONICS
@@ -85,8 +84,8 @@ SL_LIFT, SL_AE, SL_GAMMA, SL_TWIST, SL_CL, SL_LAG, SL_ATTACHED = range(7)
 N_STRIP_LOG = 7
 
 # -- wrench rows (4, 9): force 0:3, torque 3:6, point 6:9, world axes ---------
-W_WING_L, W_WING_R, W_TAIL, W_FUS = 0, 1, 2, 3
-N_WRENCH, WRENCH_WIDTH = 4, 9
+W_WING_L, W_WING_R, W_TAIL, W_FUS, W_FIN = 0, 1, 2, 3, 4
+N_WRENCH, WRENCH_WIDTH = 5, 9
 WRENCH_SIZE = N_WRENCH * WRENCH_WIDTH
 
 # -- the ``ints`` header, then body ids, then dof chains ---------------------
@@ -96,8 +95,8 @@ WRENCH_SIZE = N_WRENCH * WRENCH_WIDTH
 N_HEADER = 21              # H_ACT: first activation of the unsteady states in d.act (-1: none)
 # H_WARM: where the unsteady lifting line keeps its warm start (angle corrections, 2N) in
 # d.userdata, so that it is MuJoCo state too (mj_getState with mjSTATE_INTEGRATION, mj_resetData)
-I_ROOT, I_WING_L, I_WING_R, I_TAIL, I_FUS = range(5)   # I_TAIL < 0: no tail
-N_IDS = 5
+I_ROOT, I_WING_L, I_WING_R, I_TAIL, I_FUS, I_FIN = range(6)   # I_TAIL, I_FIN < 0: no tail, no fin
+N_IDS = 6
 
 STATIC_BLOCKS = ("prm", "stat", "g_halves", "w_halves", "twist_grid", "twist_table", "unsteady", "wind_field")
 OUT_BLOCKS = ("wrench", "stations", "scalars", "rates")
@@ -165,7 +164,7 @@ class KernelLayout:
         return buf, self._views(buf, shapes)
 
     def new_ints(self, body_ids: Sequence[int], chains: np.ndarray, act_adr: int = -1) -> np.ndarray:
-        """The ``ints`` buffer: header, body ids (N_IDS,), dof chains (4, nv);
+        """The ``ints`` buffer: header, body ids (N_IDS,), dof chains (N_WRENCH, nv);
         act_adr: the first of the unsteady states in d.act (-1: none)."""
         st, ot = _offsets(self.static_shapes()), _offsets(self.out_shapes())
         header = np.zeros(N_HEADER, dtype=np.int64)

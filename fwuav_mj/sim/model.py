@@ -18,7 +18,7 @@ from aero.unsteady import N_STATES
 from fwuav_mj.sim.index import AERO_STATES_ACTUATOR
 from fwuav_mj.vehicle import Vehicle, model_dir
 from fwuav_mj.vehicle.aero_model import chord_law
-from fwuav_mj.vehicle.mass import rot_y, vehicle_inertia, vehicle_parts
+from fwuav_mj.vehicle.mass import Part, rot_y, vehicle_inertia, vehicle_parts
 
 if TYPE_CHECKING:
     from fwuav_mj.sim.config import FlightConfig
@@ -129,10 +129,11 @@ def build_spec(vehicle: Vehicle, options: ModelOptions = ModelOptions()) -> mujo
 
     law = chord_law(vehicle)
     strips = law.strips(vehicle.wing.strips_per_wing)
-    parts = vehicle_parts(vehicle, strips.mean_chord_m, with_tail=options.with_tail)
+    rigid = options.inertia == "rigid"
+    hinged_rudder = options.with_tail and options.with_fin and not rigid
+    parts = vehicle_parts(vehicle, strips.mean_chord_m, with_tail=options.with_tail, with_rudder=hinged_rudder)
     w = vehicle.wing
 
-    rigid = options.inertia == "rigid"
     fus = spec.body("fuselage")
     if rigid:
         inertia = vehicle_inertia(vehicle).copy()
@@ -178,11 +179,7 @@ def build_spec(vehicle: Vehicle, options: ModelOptions = ModelOptions()) -> mujo
         # in its own (tail) frame.
         R = rot_y(-np.radians(t.setting_deg))
         spec.add_mesh(name="tail", uservert=tail_planform_vertices(t.area_m2, t.aspect_ratio, t.thickness_m).ravel().tolist())
-        if options.with_fin:   # drawn only: its mass is the tail's, its aerodynamics the kernel's
-            f = vehicle.fin
-            spec.add_mesh(name="fin", uservert=fin_planform_vertices(f.area_m2, f.aspect_ratio, t.thickness_m).ravel().tolist())
-            tail.add_geom(default=spec.find_default("visual"), name="fin_plate", type=mujoco.mjtGeom.mjGEOM_MESH,
-                          meshname="fin", material="tail_film")
+        _build_rudder(spec, vehicle, options.with_fin, hinged_rudder, parts.get("rudder"), R)
         if rigid:  # welded at its setting, its mass in the one rigid body
             spec.delete(spec.actuator("tail_pitch"))
             spec.delete(spec.joint("tail_pitch"))
@@ -195,6 +192,7 @@ def build_spec(vehicle: Vehicle, options: ModelOptions = ModelOptions()) -> mujo
             spec.joint("tail_pitch").ref = 0.0
     else:
         spec.delete(spec.actuator("tail_pitch"))
+        spec.delete(spec.actuator("rudder"))
         spec.delete(spec.geom("tail_boom"))
         spec.delete(tail)
     if options.aero_states:
@@ -202,6 +200,29 @@ def build_spec(vehicle: Vehicle, options: ModelOptions = ModelOptions()) -> mujo
         # the lifting line's warm start (2N angle corrections) as MuJoCo state: d.userdata
         spec.nuserdata = options.aero_states // N_STATES
     return spec
+
+
+def _build_rudder(spec: mujoco.MjSpec, vehicle: Vehicle, with_fin: bool, hinged: bool, part: Part | None,
+                  R_tail: np.ndarray) -> None:
+    """The fin (its aerodynamics: fwuav_mj.sim.lateral_kernel) on the rudder
+    body: hinged with its servo (multibody), welded to the tail and massless
+    (rigid), or gone (no fin)."""
+    rudder = spec.body("rudder")
+    if not with_fin:
+        spec.delete(spec.actuator("rudder"))
+        spec.delete(rudder)
+        return
+    f, t = vehicle.fin, vehicle.tail
+    spec.add_mesh(name="fin", uservert=fin_planform_vertices(f.area_m2, f.aspect_ratio, t.thickness_m).ravel().tolist())
+    if not hinged:
+        spec.delete(spec.actuator("rudder"))
+        spec.delete(spec.joint("rudder"))
+        rudder.explicitinertial = False
+        return
+    # the part is in body axes at the tail's setting, its centre of mass on the hinge
+    _set_inertial(rudder, part.mass_kg, np.zeros(3), R_tail.T @ part.inertia_kgm2 @ R_tail)
+    a = vehicle.actuators
+    spec.actuator("rudder").set_to_position(kp=a.rudder_kp_nm_per_rad, kv=a.rudder_kv_nms_per_rad)
 
 
 def build_model(vehicle: Vehicle, options: ModelOptions = ModelOptions()) -> mujoco.MjModel:

@@ -123,7 +123,7 @@ class Simulation:
         self.flap_clock = FlapClock(self.kin.omega_radps)
         self.callback.set_flap_clock(self.flap_clock)
         self._tail.hold(self.tail_setting_rad)
-        self.callback.set_rudder(0.0)
+        self.rudder_command_rad = 0.0
         self.controller = None
         if self.autopilot_design is not None:
             targets = Targets(c.target_altitude_m if c.target_altitude_m is not None else c.altitude_m,
@@ -185,38 +185,41 @@ class Simulation:
             d.qvel[ix.flap_qvel] = phi_dot
             return
         ctrl = d.ctrl
-        left, left_rate, right, right_rate, tail = self._servo_ids
+        left, left_rate, right, right_rate, tail, rudder = self._servo_ids
         ctrl[left] = ctrl[right] = phi
         ctrl[left_rate] = ctrl[right_rate] = phi_dot
         if tail >= 0:
             ctrl[tail] = self._tail.at(t_s)
+        if rudder >= 0:
+            ctrl[rudder] = self.rudder_command_rad
 
     def tail_command_rad(self, t_s: float) -> float:
         """The tail servo's target at t_s: the setting, or the last command on its ramp (sim.commands)."""
         return self._tail.at(t_s)
 
     def set_commands(self, tail_rad: float, freq_hz: float, rudder_rad: float) -> None:
-        """The flight controls from now on: the tail setting (rad, trailing
-        edge down +, reached by a ramp: sim.commands), the flap frequency
-        (Hz; the phase continues) and the rudder (rad, the all-moving fin's
-        deflection, + nose right)."""
+        """The flight controls from now on: tail setting (rad, trailing edge down +, on a ramp: sim.commands),
+        flap frequency (Hz; the phase continues), rudder (rad, the fin's servo target, + nose right)."""
         t = self.data.time
         self._tail.retarget(t, tail_rad)
         omega = 2.0 * math.pi * freq_hz
         if omega != self.flap_clock.omega_radps:
             self.flap_clock.retime(t, omega)
             self.callback.set_flap_clock(self.flap_clock)
-        self.callback.set_rudder(rudder_rad)
+        if rudder_rad != 0.0 and self.index.rudder_qpos is None:
+            raise InputError("rudder: the model has no rudder (it needs the fin on a tailed multibody vehicle)")
+        self.rudder_command_rad = rudder_rad
 
     def hold_commands(self, tail_rad: float, freq_hz: float, rudder_rad: float) -> None:
-        """At the start of a cycle (after set_state): the commands as if held
-        long before, the tail on its servo's target (the autopilot's design
-        starts its cycles from the last cycle's commands)."""
+        """After set_state: the commands as if held long before, the servos on their targets (the autopilot's
+        design starts each cycle from the last cycle's commands)."""
         m, d, ix = self.model, self.data, self.index
         self.set_commands(tail_rad, freq_hz, rudder_rad)
         self._tail.hold(tail_rad)
         if ix.tail_qpos is not None:
             d.qpos[ix.tail_qpos] = tail_rad
+        if ix.rudder_qpos is not None:
+            d.qpos[ix.rudder_qpos] = rudder_rad
         mujoco.mj_forward(m, d)
 
     def model_xml(self) -> str:

@@ -83,14 +83,27 @@ def wing_part(vehicle: Vehicle, side: int, mean_chord_m: float) -> Part:
     return Part("wing_left" if side > 0 else "wing_right", m, com, inertia)
 
 
-def tail_part(vehicle: Vehicle) -> Part:
-    """The tail at its setting angle: centre of mass on the hinge, delta plate."""
+def tail_part(vehicle: Vehicle, share: float = 1.0, name: str = "tail") -> Part:
+    """The tail at its setting angle: centre of mass on the hinge, delta
+    plate; ``share`` of its mass and inertia (the rest on another body)."""
     t = vehicle.tail
     span = np.sqrt(t.aspect_ratio * t.area_m2)
     root_chord = 2.0 * t.area_m2 / span
     R = rot_y(-np.radians(t.setting_deg))  # tail hinge axis is -y: nose-up positive
-    inertia = R @ plate_inertia(t.mass_kg, root_chord, span, t.thickness_m, "triangle") @ R.T
-    return Part("tail", t.mass_kg, np.array([-t.arm_m, 0.0, 0.0]), inertia)
+    m = share * t.mass_kg
+    inertia = R @ plate_inertia(m, root_chord, span, t.thickness_m, "triangle") @ R.T
+    return Part(name, m, np.array([-t.arm_m, 0.0, 0.0]), inertia)
+
+
+def rudder_and_tail_parts(vehicle: Vehicle) -> list[Part]:
+    """The tail with the fin on its own hinge (the rudder body): the fin's
+    mass (fin.mass_kg, part of tail.mass_kg) is mass-balanced on the hinge,
+    its share of the tail's mass and inertia, so that tail and rudder
+    together are the tail of a vehicle without the hinge."""
+    share = vehicle.fin.mass_kg / vehicle.tail.mass_kg
+    if not 0.0 < share < 1.0:
+        raise InputError(f"fin.mass_kg: must be less than tail.mass_kg ({vehicle.tail.mass_kg:g} kg)")
+    return [tail_part(vehicle, 1.0 - share), tail_part(vehicle, share, "rudder")]
 
 
 def vehicle_inertia(vehicle: Vehicle) -> np.ndarray:
@@ -118,7 +131,7 @@ def fuselage_part(vehicle: Vehicle, others: list[Part]) -> Part:
 
     Its mass is the fuselage mass less the parts it carries (the tail).
     """
-    carried = sum(p.mass_kg for p in others if p.name == "tail")
+    carried = sum(p.mass_kg for p in others if p.name in ("tail", "rudder"))
     m_f = vehicle.fuselage.mass_kg - carried
     if m_f <= 0.0:
         raise InputError("tail.mass_kg: must be less than fuselage.mass_kg")
@@ -131,11 +144,13 @@ def fuselage_part(vehicle: Vehicle, others: list[Part]) -> Part:
     return Part("fuselage", m_f, com_f, own)
 
 
-def vehicle_parts(vehicle: Vehicle, mean_chord_m: float, with_tail: bool = True) -> dict[str, Part]:
-    """All parts with the fuselage share, keyed by body name."""
+def vehicle_parts(vehicle: Vehicle, mean_chord_m: float, with_tail: bool = True,
+                  with_rudder: bool = False) -> dict[str, Part]:
+    """All parts with the fuselage share, keyed by body name; with_rudder:
+    the fin on its own hinge, its mass taken from the tail's."""
     others = [wing_part(vehicle, +1, mean_chord_m), wing_part(vehicle, -1, mean_chord_m)]
     if with_tail:
-        others.append(tail_part(vehicle))
+        others += rudder_and_tail_parts(vehicle) if with_rudder else [tail_part(vehicle)]
     parts = {p.name: p for p in others}
     parts["fuselage"] = fuselage_part(vehicle, others)
     return parts

@@ -105,6 +105,7 @@ class Fin:
     lift_slope_per_rad: float = _p("1/rad", 0.0, 10.0)
     ac_from_hinge_m: float = _p("m", 0.0, 1.0)
     ac_height_m: float = _p("m", 0.0, 1.0)
+    mass_kg: float = _p("kg", 0.0, 0.1, low_open=True)
 
 
 @dataclass(frozen=True)
@@ -136,6 +137,8 @@ class Actuators:
     flap_kv_nms_per_rad: float = _p("N m s/rad", 0.0, 1e4)
     tail_kp_nm_per_rad: float = _p("N m/rad", 0.0, 1e6, low_open=True)
     tail_kv_nms_per_rad: float = _p("N m s/rad", 0.0, 1e4)
+    rudder_kp_nm_per_rad: float = _p("N m/rad", 0.0, 1e6, low_open=True)
+    rudder_kv_nms_per_rad: float = _p("N m s/rad", 0.0, 1e4)
 
 
 @dataclass(frozen=True)

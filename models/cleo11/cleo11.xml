@@ -55,6 +55,12 @@
         <!-- axis -y: a positive tail angle is trailing edge down / nose up. -->
         <joint name="tail_pitch" type="hinge" axis="0 -1 0"/>
         <geom name="tail_plate" class="visual" type="mesh" mesh="tail" material="tail_film"/>
+        <!-- The fin turned as a whole about its vertical hinge at the tail hinge (beyond the thesis);
+             axis +z: a positive rudder swings its trailing edge right, pushing the tail left and the nose right. -->
+        <body name="rudder">
+          <joint name="rudder" type="hinge" axis="0 0 1"/>
+          <geom name="fin_plate" class="visual" type="mesh" mesh="fin" material="tail_film"/>
+        </body>
       </body>
     </body>
   </worldbody>
@@ -66,5 +72,6 @@
     <position name="flap_right" joint="flap_right"/>
     <velocity name="flap_right_rate" joint="flap_right"/>
     <position name="tail_pitch" joint="tail_pitch"/>
+    <position name="rudder" joint="rudder"/>
   </actuator>
 </mujoco>

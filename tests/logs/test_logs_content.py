@@ -165,7 +165,7 @@ def test_own_messages_decode_with_the_schema_fields(flown):
 def test_tf_timestamps_frames_and_quaternion_order(flown):
     """docs/logs.md: /tf transforms carry the log time
     as their timestamp; the tree is world -> fuselage -> wing_left,
-    wing_right, tail; the world -> fuselage rotation is MuJoCo's (w, x, y, z)
+    wing_right, tail -> rudder (the fin on its hinge); the world -> fuselage rotation is MuJoCo's (w, x, y, z)
     written as Foxglove's (x, y, z, w): at the times /state is also logged,
     rotation (x, y, z, w) = quat_wxyz[[1, 2, 3, 0]] and translation =
     fuselage_position_w_m."""
@@ -178,7 +178,7 @@ def test_tf_timestamps_frames_and_quaternion_order(flown):
         msg = FrameTransforms.FromString(data)
         edges = {(tr.parent_frame_id, tr.child_frame_id) for tr in msg.transforms}
         assert edges == {("world", "fuselage"), ("fuselage", "wing_left"), ("fuselage", "wing_right"),
-                         ("fuselage", "tail")}
+                         ("fuselage", "tail"), ("tail", "rudder")}
         for tr in msg.transforms:
             assert tr.timestamp.seconds * 1_000_000_000 + tr.timestamp.nanos == log_t
         assert pub_t == log_t
@@ -203,7 +203,7 @@ def test_scene_is_one_frame_locked_update_drawing_each_body(flown):
     assert len(raw["/scene"]) == 1
     scene = SceneUpdate.FromString(raw["/scene"][0][2])
     assert len(scene.entities) >= 1
-    frames = {"world", "fuselage", *CHILDREN}
+    frames = {"world", "fuselage", *CHILDREN, "rudder"}
     for ent in scene.entities:
         assert ent.frame_locked, ent.id
         assert ent.frame_id in frames, ent.frame_id
@@ -393,6 +393,28 @@ def test_reposed_child_bodies_match_composed_tf(flown, child):
         mujoco.mju_mulQuat(q, fquat[k], cquat[k])
         err = np.max(np.abs(data.xpos[b] - p))
         assert err <= 1e-9, f"{child} position differs by {err:.3g} m at t = {run['/state'].t_s[i]:.3f} s"
+        assert _quat_close(data.xquat[b], q, 1e-9), (data.xquat[b], q)
+
+
+def test_reposed_rudder_matches_tf_through_the_tail(flown):
+    """The rudder (the fin on its hinge) is a child of the tail in /tf: its
+    world pose is world -> fuselage -> tail -> rudder composed, to 1e-9."""
+    run = flown["run"]
+    model = model_from_run(run)
+    data = mujoco.MjData(model)
+    chain = [transforms(run, name) for name in ("fuselage", "tail", "rudder")]
+    b = model.body("rudder").id
+    for i, k in zip(*_common_samples(run)):
+        repose(model, data, run["/state"]["qpos"][i])
+        p, q = np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0])
+        for _, pos, quat in chain:
+            step = np.zeros(3)
+            mujoco.mju_rotVecQuat(step, pos[k], q)
+            p = p + step
+            q_next = np.zeros(4)
+            mujoco.mju_mulQuat(q_next, q, quat[k])
+            q = q_next
+        assert np.max(np.abs(data.xpos[b] - p)) <= 1e-9
         assert _quat_close(data.xquat[b], q, 1e-9), (data.xquat[b], q)
 
 

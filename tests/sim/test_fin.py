@@ -29,8 +29,9 @@ def _held(with_fin: bool, beta_rad: float) -> Simulation:
 def test_fin_force_of_a_held_sideslip():
     """Sideslip 4 deg, air from the left: the fin's side force is
     0.5 rho (a_v V_f)^2 S_f C_La,f beta_f with beta_f and V_f of the air at
-    its aerodynamic centre in the tail frame (to 1e-12 relative), pushes to
-    the right (weathercock stability), and is all the tail row gains."""
+    its aerodynamic centre in the tail frame (the rudder at 0; to 1e-12
+    relative), pushes to the right (weathercock stability), and is all its
+    own row (W_FIN, on the rudder body) holds; the tail's row is unchanged."""
     sim, plain = _held(True, BETA), _held(False, BETA)
     d, ix, fin = sim.data, sim.index, VEHICLE.fin
     R = d.xmat[ix.tail].reshape(3, 3)
@@ -41,7 +42,8 @@ def test_fin_force_of_a_held_sideslip():
     side_t = -lift * air_t[0] / math.hypot(air_t[0], air_t[1])
     assert sim.callback.scalars[L.C_FIN_LIFT] == pytest.approx(side_t, rel=1e-12)
     assert side_t < 0.0                                   # to the right: body y is left
-    gained = sim.callback.wrench[L.W_TAIL, 0:3] - plain.callback.wrench[L.W_TAIL, 0:3]
+    np.testing.assert_allclose(sim.callback.wrench[L.W_TAIL], plain.callback.wrench[L.W_TAIL], rtol=0, atol=1e-12)
+    gained = sim.callback.wrench[L.W_FIN, 0:3]
     np.testing.assert_allclose(gained, R @ np.array([lift * air_t[1] / math.hypot(air_t[0], air_t[1]), side_t, 0.0]),
                                rtol=0, atol=1e-12)
 
@@ -55,7 +57,9 @@ def test_fuselage_side_force_of_a_held_sideslip():
 
 
 def test_nothing_in_symmetric_flight():
-    """No sideslip: the fin and the fuselage add no force at all."""
+    """No sideslip: the fin and the fuselage add no force at all (the fin's
+    row holds only its point)."""
     sim, plain = _held(True, 0.0), _held(False, 0.0)
-    np.testing.assert_allclose(sim.callback.wrench, plain.callback.wrench, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(sim.callback.wrench[:, :6], plain.callback.wrench[:, :6], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(sim.callback.wrench[:L.W_FIN], plain.callback.wrench[:L.W_FIN], rtol=0, atol=1e-15)
     assert sim.callback.scalars[L.C_FIN_LIFT] == 0.0

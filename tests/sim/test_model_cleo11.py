@@ -75,7 +75,9 @@ def test_model_has_the_four_bodies_and_joints(model_tail, model_notail):
     """docs/README.md: free fuselage ('root'), two wings on hinges whose
     axes are parallel to body x (mirrored for the right wing so phi_w > 0 is
     wing-up for both, section 2), and a tail on a pitch hinge (axis along body
-    y); the tailless variant drops the tail body, joint and servo. Axes exact."""
+    y) carrying the fin on a vertical rudder hinge (axis along the tail's z);
+    the tailless variant drops the tail body, joint and servo, the no-fin
+    variant the rudder. Axes exact."""
     m = model_tail
     assert m.joint("root").type == mujoco.mjtJoint.mjJNT_FREE
     assert m.body(m.joint("root").bodyid[0]).name == "fuselage"
@@ -84,7 +86,9 @@ def test_model_has_the_four_bodies_and_joints(model_tail, model_notail):
     assert abs(m.joint("tail_pitch").axis[1]) == 1.0 and m.joint("tail_pitch").axis[[0, 2]].tolist() == [0, 0]
     for b in ("wing_left", "wing_right", "tail"):
         assert m.body_parentid[m.body(b).id] == m.body("fuselage").id
-    assert m.nv == 6 + 3 and model_notail.nv == 6 + 2
+    np.testing.assert_array_equal(m.joint("rudder").axis, [0, 0, 1])
+    assert m.body_parentid[m.body("rudder").id] == m.body("tail").id
+    assert m.nv == 6 + 4 and model_notail.nv == 6 + 2
     assert mujoco.mj_name2id(model_notail, mujoco.mjtObj.mjOBJ_BODY, "tail") == -1
     assert mujoco.mj_name2id(model_notail, mujoco.mjtObj.mjOBJ_ACTUATOR, "tail_pitch") == -1
 

@@ -270,7 +270,7 @@ def test_installed_callback_adds_its_wrenches_to_qfrc_passive(sim):
     aero loads are added to qfrc_passive, never written over it. With joint
     damping on the flap hinges (so qfrc_passive already holds -b qdot before
     the callback runs), qfrc_passive with the callback installed minus without
-    must equal sum over the four wrench rows (wings, tail, fuselage) of
+    must equal sum over the five wrench rows (wings, tail, fuselage, fin) of
     mj_applyFT on their bodies, to 1e-12 (round-off; forces ~ 1 N)."""
     assert mujoco.get_mjcb_passive() is None
     m, d, cb = sim.model, sim.data, sim.callback
@@ -286,7 +286,7 @@ def test_installed_callback_adds_its_wrenches_to_qfrc_passive(sim):
         loaded = d.qfrc_passive.copy()
         expect = base.copy()
         for row, name in ((L.W_WING_L, "wing_left"), (L.W_WING_R, "wing_right"),
-                          (L.W_TAIL, "tail"), (L.W_FUS, "fuselage")):
+                          (L.W_TAIL, "tail"), (L.W_FUS, "fuselage"), (L.W_FIN, "rudder")):
             w = cb.wrench[row]
             mujoco.mj_applyFT(m, d, w[0:3].copy(), w[3:6].copy(), w[6:9].copy(), m.body(name).id, expect)
         assert np.abs(loaded - base).max() > 1e-3       # the aero loads are there at all

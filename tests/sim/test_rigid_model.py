@@ -81,9 +81,10 @@ def test_multibody_composite_inertia_is_the_vehicle_files(vehicle, multibody):
 
     # Own sum: fuselage at the world origin, level; children posed by their
     # joints about the joint axis (in the parent frame) by qpos.
-    mass, first, parts = 0.0, np.zeros(3), []
-    for b in range(1, m.nbody):
-        if m.body_parentid[b] == 0:
+    mass, first, parts, poses = 0.0, np.zeros(3), [], {}
+    for b in range(1, m.nbody):          # MuJoCo orders a parent before its children
+        parent = m.body_parentid[b]
+        if parent == 0:
             R, p = np.eye(3), np.zeros(3)
         else:
             R = _quat_mat(m.body_quat[b])
@@ -94,6 +95,9 @@ def test_multibody_composite_inertia_is_the_vehicle_files(vehicle, multibody):
                 qj = np.empty(4)
                 mujoco.mju_axisAngle2Quat(qj, m.jnt_axis[j], ang)
                 R = R @ _quat_mat(qj)
+            R_parent, p_parent = poses[parent]
+            R, p = R_parent @ R, p_parent + R_parent @ p
+        poses[b] = (R, p)
         c = p + R @ m.body_ipos[b]
         Ib = R @ _body_full_inertia(m, b) @ R.T
         parts.append((m.body_mass[b], c, Ib))
@@ -116,14 +120,19 @@ def test_multibody_composite_inertia_is_the_vehicle_files(vehicle, multibody):
 
 def test_multibody_wings_carry_their_mass(vehicle, multibody):
     """The multibody wings are the vehicle file's 33 g each (thesis section
-    1.1), the tail its 8 g, and the fuselage body the rest of the 270 g
-    (262 g): the time-varying inertia and CG shift come from these masses."""
+    1.1), the tail its 8 g (of which the rudder body, the fin on its hinge,
+    holds the fin's 2 g, mass-balanced on the hinge), and the fuselage body
+    the rest of the 270 g (262 g): the time-varying inertia and CG shift
+    come from these masses."""
     m, _ = multibody
+    fin = vehicle.fin.mass_kg
     assert m.body("wing_left").mass[0] == pytest.approx(0.033, abs=1e-15)
     assert m.body("wing_right").mass[0] == pytest.approx(0.033, abs=1e-15)
-    assert m.body("tail").mass[0] == pytest.approx(vehicle.tail.mass_kg, abs=1e-15)
+    assert m.body("tail").mass[0] == pytest.approx(vehicle.tail.mass_kg - fin, abs=1e-15)
+    assert m.body("rudder").mass[0] == pytest.approx(fin, abs=1e-15)
+    np.testing.assert_allclose(m.body("rudder").ipos, np.zeros(3), rtol=0, atol=1e-15)
     assert m.body("fuselage").mass[0] == pytest.approx(0.270 - vehicle.tail.mass_kg, abs=1e-15)
-    assert m.nu == 5     # two flap servos (position + rate) and the tail servo
+    assert m.nu == 6     # two flap servos (position + rate), the tail servo and the rudder servo
 
 
 def test_rigid_model_is_one_body_of_the_vehicle_files_inertia(vehicle, rigid):

@@ -29,13 +29,13 @@ def design(vehicle):
 def test_cycle_model_holds_the_floquet_multipliers(design):
     """The body block of the identified cycle model is the trim's monodromy
     matrix: its eigenvalues are the 3 Hz multipliers of `fwuav trim --freq 3`
-    (spiral 1.1534, phugoid 0.9647, Dutch roll 0.3575; README, to 1e-3),
+    (spiral 1.1533, phugoid 0.9647, Dutch roll 0.3664; README, to 1e-3),
     and the altitude and heading are neutral (exactly 1)."""
     mods = np.sort(np.abs(np.linalg.eigvals(design.A)))[::-1]
-    assert mods[0] == pytest.approx(1.1534, abs=1e-3)
+    assert mods[0] == pytest.approx(1.1533, abs=1e-3)
     assert mods[1] == mods[2] == 1.0
     assert mods[3] == pytest.approx(0.9647, abs=1e-3) and mods[4] == pytest.approx(0.9647, abs=1e-3)
-    assert mods[5] == pytest.approx(0.3575, abs=1e-3)
+    assert mods[5] == pytest.approx(0.3664, abs=1e-3)
 
 
 def test_commands_act_with_their_physical_signs(design):
