@@ -7,12 +7,14 @@ from fwuav_mj.commands.common import bounded, config_option, vehicle_input, writ
 
 HELP = "benchmark: MuJoCo step time with and without aero, and the real-time factor"
 DESCRIPTION = """\
-Times, in one run on the same model at the same dt: one MuJoCo step with the
-flap servos driven, without aero (aero_off_step_us) and with the aero passive
-callback (aero_on_step_us), their ratio (aero_step_ratio, target <= 3), and
-the real-time factor of a whole trim-3hz run (simulated s per wall s, target
->= 10). Times in microseconds: the best of 10 blocks each, the blocks with
-and without aero alternating. --log adds the logging overhead: over 9
+Times, in one run on the same model at the same dt: one MuJoCo step with
+ctrl held and no callback (bare_step_us) and with the native aero callbacks
+(aero_step_us), their ratio (aero_step_ratio, target <= 1.8); the same step
+with the flap servos driven from Python every step, without and with aero
+(aero_off_step_us, aero_on_step_us) and their ratio (driven_aero_step_ratio,
+target <= 3, unsteady <= 3.5); and the real-time factor of a whole trim-3hz
+run (simulated s per wall s, target >= 10). Times in microseconds: the best
+of 10 blocks each, the kinds alternating. --log adds the logging overhead: over 9
 alternating runs without and with the MCAP log (whole trim-3hz runs, the
 logger's start and the wait for the file's end included), the median of
 (logged / plain - 1)."""
@@ -55,10 +57,12 @@ def run(args: argparse.Namespace) -> int:
             return 1
     print(f"MuJoCo {res['mujoco_version']}, {res['inertia']} model, {res['aero']} aerodynamics, dt {res['dt_s']:g} s, "
           f"{res['strips_per_wing']} strips per wing")
-    print(f"step, aero off       {res['aero_off_step_us']:8.2f} us")
-    print(f"step, aero on        {res['aero_on_step_us']:8.2f} us")
+    print(f"bare step            {res['bare_step_us']:8.2f} us   (mj_step, ctrl held, no callback)")
+    print(f"step with aero       {res['aero_step_us']:8.2f} us   (native callbacks)")
+    print(f"aero_step_ratio      {res['aero_step_ratio']:8.2f}   (target <= 1.8)")
+    print(f"step, servos driven  {res['aero_off_step_us']:8.2f} us aero off, {res['aero_on_step_us']:.2f} us aero on")
     target = 3.5 if res["aero"] == "unsteady" else 3.0
-    print(f"aero_step_ratio      {res['aero_step_ratio']:8.2f}   (target <= {target:g})")
+    print(f"driven_aero_step_ratio {res['driven_aero_step_ratio']:6.2f}   (target <= {target:g})")
     print(f"aero kernel call     {res['aero_kernel_call_us']:8.2f} us")
     if "lifting_line_iterations_mean" in res:
         print(f"lifting-line iter.   {res['lifting_line_iterations_mean']:8.2f}   per evaluation (max "

@@ -10,6 +10,7 @@ fwuav_mj.sim.kernel for why not mj_applyFT).
 """
 from __future__ import annotations
 
+import weakref
 from collections.abc import Sequence
 
 import mujoco
@@ -100,8 +101,8 @@ class AeroCallback:
                       data.act, data.userdata, self.ints, self.static, self.out)
         self._act_dot = data.act_dot[self._act_slice]
         self._rates_flat = self.rates.reshape(-1)
-        self._kernel = K.vehicle_loads
         self.installed = False
+        native.passive_pointer()       # compiled now (once per process), not in the run's time
 
     @property
     def aero_states(self) -> np.ndarray:
@@ -133,10 +134,6 @@ class AeroCallback:
         finally:
             self.prm[L.P_APPLY] = keep
 
-    def __call__(self, m: mujoco.MjModel, d: mujoco.MjData) -> None:
-        if d is self.data:  # another model's step is not ours to load
-            self._kernel(d.time, *self._args)
-
     def start_run(self) -> None:
         """A run starts from the data's state: the unsteady states at rest for
         its flow (settle_states) and the run's section extremes
@@ -159,29 +156,39 @@ class AeroCallback:
         mujoco.mj_forward(self.model, self.data)
 
     def install(self) -> None:
-        """Become MuJoCo's passive (and, for the unsteady model, act_dyn)
-        callback, after the model is compiled."""
-        if mujoco.get_mjcb_passive() is not None or mujoco.get_mjcb_act_dyn() is not None:
+        """Let MuJoCo's passive (and, for the unsteady model, act_dyn) callback
+        serve this data: the native cfuncs (fwuav_mj.sim.native), installed
+        by address, find its buffers by the data's address, so several
+        simulations may step at once. Refused if another (Python) passive
+        or act_dyn callback is installed."""
+        passive, act_dyn = mujoco.get_mjcb_passive(), mujoco.get_mjcb_act_dyn()
+        if ((passive is not None and not native.is_ours(passive, "passive"))
+                or (act_dyn is not None and not native.is_ours(act_dyn, "act_dyn"))):
             raise CallbackBusyError(
-                "another simulation is running in this process (MuJoCo's passive callback is "
-                "process-global); run simulations one after another or in separate processes")
-        mujoco.set_mjcb_passive(self)
-        if self.unsteady:
-            # mj_forward computes the passive forces (our kernel, which leaves the rates in
-            # ``rates``) before the actuation, so the rates belong to the same state; with
-            # actdim > 1 the act_dyn callback writes act_dot itself (native: fwuav_mj.sim.native)
-            native.point_at(self.data._address, self._act_dot, self._rates_flat)
+                "another passive or act_dyn callback is installed in this process (MuJoCo's callbacks are "
+                "process-global); remove it first or run in a separate process")
+        # mj_forward computes the passive forces (the kernel, which leaves the unsteady rates in
+        # ``rates``) before the actuation, so the rates belong to the same state; with actdim > 1
+        # the act_dyn callback writes act_dot itself
+        native.register(self.data, self.ints, self.static, self.out, self._act_dot if self.unsteady else None,
+                        self._rates_flat if self.unsteady else None)
+        # never leave a freed data's addresses behind, even if remove() is not called
+        self._finalizer = weakref.finalize(self, native.unregister, int(self.data._address))
+        if passive is None:
+            mujoco.set_mjcb_passive(native.passive_pointer())
+        if act_dyn is None:
             mujoco.set_mjcb_act_dyn(native.act_dyn_pointer())
         self.installed = True
 
     def remove(self) -> None:
-        """Uninstall, if installed by us."""
+        """Serve this data no more; the last one out uninstalls the cfuncs."""
         if self.installed:
-            if mujoco.get_mjcb_passive() is self:
-                mujoco.set_mjcb_passive(None)
-            if self.unsteady:
-                native.clear()
-                if native.is_ours(mujoco.get_mjcb_act_dyn()):
+            self._finalizer.detach()
+            native.unregister(self.data)
+            if not native.any_registered():
+                if native.is_ours(mujoco.get_mjcb_passive(), "passive"):
+                    mujoco.set_mjcb_passive(None)
+                if native.is_ours(mujoco.get_mjcb_act_dyn(), "act_dyn"):
                     mujoco.set_mjcb_act_dyn(None)
             self.installed = False
 

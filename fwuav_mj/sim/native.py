@@ -1,29 +1,46 @@
-"""MuJoCo's act_dyn callback as native code (a numba cfunc).
+"""MuJoCo's passive-force and act_dyn callbacks as native code (numba cfuncs).
 
-The unsteady model's state rates are computed by the passive-force kernel,
-which MuJoCo calls before the actuation of the same evaluation; act_dyn only
-copies them into d.act_dot. A Python callback costs about 2 us a step for
-that copy; this C function pointer costs nothing measurable.
+A cfunc receives only (const mjModel*, mjData*[, actuator id]), so it finds
+a run's buffers in a registry: one row of addresses and sizes per MjData
+(its MuJoCo arrays, the kernel's own ints/static/out buffers, the unsteady
+model's rates), filled in Python before stepping (:func:`register`) and
+cleared after (:func:`unregister`). Each call looks its data up by address,
+so several MjData can step at once (threads) and a data not registered gets
+nothing. MuJoCo's callbacks are process-global: the same two function
+pointers serve every registered data.
 
-A cfunc receives only (const mjModel*, mjData*, actuator id), so it finds the
-run's buffers in a small table of addresses (data, act_dot, rates, count)
-that AeroCallback fills when it installs the callback and clears when it
-removes it; the cfunc copies only for the data in the table (MuJoCo's
-callbacks are process-global). The table's address is compiled into the
-cfunc, so the cfunc is compiled once per process (about 0.5 s), not cached.
+- passive: the aero kernel (fwuav_mj.sim.kernel.vehicle_loads) on the data's
+  own arrays; no Python per step.
+- act_dyn: copies the unsteady states' rates, which the passive kernel left
+  in its buffer earlier in the same evaluation, into d.act_dot.
+
+The time d.time is no array, so its address is found once per process by
+writing sentinels into an MjData and locating them in the struct (no struct
+offset is written here). The registry's address is compiled into the
+cfuncs, so they are compiled once per process (about 1 s), not cached.
 """
 from __future__ import annotations
 
 import ctypes
+import threading
 
+import mujoco
 import numpy as np
 from numba import carray, cfunc, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-T_DATA, T_ACT_DOT, T_RATES, T_COUNT = range(4)
-_TABLE = np.zeros(4, dtype=np.int64)      # lives as long as the process: its address is in the cfunc
-_compiled = None
+from fwuav_mj.sim import kernel as K
+
+# registry row: addresses, then sizes
+(R_DATA, R_TIME, R_XPOS, R_XMAT, R_CVEL, R_COM, R_CDOF, R_QFRC, R_ACT, R_USERDATA, R_INTS, R_STATIC, R_OUT,
+ R_ACT_DOT, R_RATES, R_NBODY, R_NV, R_NA, R_NUSERDATA, R_NINTS, R_NSTATIC, R_NOUT, R_NRATES) = range(23)
+N_FIELDS = 23
+MAX_DATAS = 64
+_REGISTRY = np.zeros((MAX_DATAS, N_FIELDS), dtype=np.int64)   # lives as long as the process
+_lock = threading.Lock()
+_compiled: dict = {}
+_time_offset: int | None = None
 
 
 @intrinsic
@@ -40,45 +57,149 @@ def _address(typingctx: object, pointer: types.RawPointer) -> tuple:
     return types.int64(pointer), codegen
 
 
-def _compile() -> object:
-    table_address = _TABLE.ctypes.data
+def _compile() -> dict:
+    registry_address = _REGISTRY.ctypes.data
+    vehicle_loads = K.vehicle_loads
+
+    @cfunc(types.void(types.voidptr, types.voidptr), nopython=True)
+    def passive(m: object, d: object) -> None:
+        reg = carray(_void_ptr(registry_address), (MAX_DATAS, N_FIELDS), np.int64)
+        me = _address(d)
+        for s in range(MAX_DATAS):
+            r = reg[s]
+            if r[R_DATA] != me:
+                continue
+            nb, nv = r[R_NBODY], r[R_NV]
+            t = carray(_void_ptr(r[R_TIME]), (1,), np.float64)[0]
+            vehicle_loads(t, carray(_void_ptr(r[R_XPOS]), (nb, 3), np.float64),
+                          carray(_void_ptr(r[R_XMAT]), (nb, 9), np.float64),
+                          carray(_void_ptr(r[R_CVEL]), (nb, 6), np.float64),
+                          carray(_void_ptr(r[R_COM]), (nb, 3), np.float64),
+                          carray(_void_ptr(r[R_CDOF]), (nv, 6), np.float64),
+                          carray(_void_ptr(r[R_QFRC]), (nv,), np.float64),
+                          carray(_void_ptr(r[R_ACT]), (r[R_NA],), np.float64),
+                          carray(_void_ptr(r[R_USERDATA]), (r[R_NUSERDATA],), np.float64),
+                          carray(_void_ptr(r[R_INTS]), (r[R_NINTS],), np.int64),
+                          carray(_void_ptr(r[R_STATIC]), (r[R_NSTATIC],), np.float64),
+                          carray(_void_ptr(r[R_OUT]), (r[R_NOUT],), np.float64))
+            return
 
     @cfunc(types.float64(types.voidptr, types.voidptr, types.intc), nopython=True)
     def act_dyn(m: object, d: object, actuator_id: int) -> float:
-        t = carray(_void_ptr(table_address), (4,), np.int64)
-        if _address(d) != t[T_DATA]:
+        reg = carray(_void_ptr(registry_address), (MAX_DATAS, N_FIELDS), np.int64)
+        me = _address(d)
+        for s in range(MAX_DATAS):
+            r = reg[s]
+            if r[R_DATA] != me:
+                continue
+            n = r[R_NRATES]
+            src = carray(_void_ptr(r[R_RATES]), (n,), np.float64)
+            dst = carray(_void_ptr(r[R_ACT_DOT]), (n,), np.float64)
+            for k in range(n):
+                dst[k] = src[k]
             return 0.0
-        n = t[T_COUNT]
-        src = carray(_void_ptr(t[T_RATES]), (n,), np.float64)
-        dst = carray(_void_ptr(t[T_ACT_DOT]), (n,), np.float64)
-        for k in range(n):
-            dst[k] = src[k]
         return 0.0
-    return act_dyn
+
+    return dict(passive=passive, act_dyn=act_dyn)
+
+
+def _functions() -> dict:
+    with _lock:
+        if not _compiled:
+            _compiled.update(_compile())
+    return _compiled
+
+
+def passive_pointer() -> ctypes._CFuncPtr:
+    """The passive cfunc as a ctypes function pointer (mujoco.set_mjcb_passive takes it)."""
+    return _functions()["passive"].ctypes
 
 
 def act_dyn_pointer() -> ctypes._CFuncPtr:
-    """The cfunc as a ctypes function pointer (mujoco.set_mjcb_act_dyn takes it)."""
-    global _compiled
-    if _compiled is None:
-        _compiled = _compile()
-    return _compiled.ctypes
+    """The act_dyn cfunc as a ctypes function pointer (mujoco.set_mjcb_act_dyn takes it)."""
+    return _functions()["act_dyn"].ctypes
 
 
-def is_ours(pointer: object) -> bool:
-    """Whether an installed act_dyn callback is this module's cfunc."""
-    return (_compiled is not None and isinstance(pointer, ctypes._CFuncPtr)
-            and ctypes.cast(pointer, ctypes.c_void_p).value == _compiled.address)
+def is_ours(pointer: object, which: str = "act_dyn") -> bool:
+    """Whether an installed callback is this module's cfunc ``which`` (passive or act_dyn)."""
+    return (bool(_compiled) and isinstance(pointer, ctypes._CFuncPtr)
+            and ctypes.cast(pointer, ctypes.c_void_p).value == _compiled[which].address)
 
 
-def point_at(data_address: int, act_dot: np.ndarray, rates: np.ndarray) -> None:
-    """Copy ``rates`` (float64, contiguous) into ``act_dot`` (a view into the
-    MjData at data_address) on every act_dyn call for that data."""
-    if act_dot.shape != rates.shape or not (act_dot.flags.c_contiguous and rates.flags.c_contiguous):
-        raise ValueError("act_dyn: act_dot and rates must be contiguous arrays of one shape")
-    _TABLE[:] = (data_address, act_dot.ctypes.data, rates.ctypes.data, rates.size)
+def time_offset() -> int:
+    """Byte offset of mjData.time in the struct, found once by sentinels."""
+    global _time_offset
+    if _time_offset is None:
+        model = mujoco.MjModel.from_xml_string("<mujoco/>")
+        data = mujoco.MjData(model)
+        sentinels = (1234.5678901234567, -8765.432109876543)
+        data.time = sentinels[0]
+        chunk, found = 4096, None
+        for start in range(0, 1 << 24, chunk):      # reads stop at the field, inside the struct
+            words = np.frombuffer((ctypes.c_double * (chunk // 8)).from_address(data._address + start), np.float64)
+            hits = np.nonzero(words == sentinels[0])[0]
+            if hits.size:
+                found = start + 8 * int(hits[0])
+                break
+        data.time = sentinels[1]
+        if found is None or ctypes.c_double.from_address(data._address + found).value != sentinels[1]:
+            raise RuntimeError("native: mjData.time not found in the struct")
+        _time_offset = found
+    return _time_offset
+
+
+def register(data: mujoco.MjData, ints: np.ndarray, static: np.ndarray, out: np.ndarray,
+             act_dot: np.ndarray | None = None, rates: np.ndarray | None = None) -> None:
+    """Let the cfuncs serve ``data``: the kernel's buffers (contiguous, kept
+    alive by the caller until unregister) and, with the unsteady model, the
+    act_dot view and the rates to copy into it."""
+    for a in (ints, static, out) + ((act_dot, rates) if rates is not None else ()):
+        if not a.flags.c_contiguous:
+            raise ValueError("native.register: buffers must be contiguous")
+    row = np.zeros(N_FIELDS, dtype=np.int64)
+    row[R_DATA], row[R_TIME] = data._address, data._address + time_offset()
+    for field, arr in ((R_XPOS, data.xpos), (R_XMAT, data.xmat), (R_CVEL, data.cvel), (R_COM, data.subtree_com),
+                       (R_CDOF, data.cdof), (R_QFRC, data.qfrc_passive), (R_ACT, data.act),
+                       (R_USERDATA, data.userdata), (R_INTS, ints), (R_STATIC, static), (R_OUT, out)):
+        row[field] = arr.ctypes.data
+    row[R_NBODY], row[R_NV] = data.xpos.shape[0], data.qfrc_passive.shape[0]
+    row[R_NA], row[R_NUSERDATA] = data.act.shape[0], data.userdata.shape[0]
+    row[R_NINTS], row[R_NSTATIC], row[R_NOUT] = ints.size, static.size, out.size
+    if rates is not None:
+        if act_dot.shape != rates.shape:
+            raise ValueError("native.register: act_dot and rates must have one shape")
+        row[R_ACT_DOT], row[R_RATES], row[R_NRATES] = act_dot.ctypes.data, rates.ctypes.data, rates.size
+    with _lock:
+        mine = np.nonzero(_REGISTRY[:, R_DATA] == data._address)[0]
+        free = mine if mine.size else np.nonzero(_REGISTRY[:, R_DATA] == 0)[0]
+        if not free.size:
+            raise RuntimeError(f"native: more than {MAX_DATAS} MjData registered at once")
+        slot = free[0]
+        _REGISTRY[slot, R_DATA] = 0            # a cfunc running now skips the row while it changes
+        _REGISTRY[slot, 1:] = row[1:]
+        _REGISTRY[slot, R_DATA] = row[R_DATA]
+
+
+def unregister(data: mujoco.MjData | int) -> None:
+    """The cfuncs serve ``data`` (an MjData or its address) no more."""
+    address = data if isinstance(data, int) else data._address
+    with _lock:
+        for slot in np.nonzero(_REGISTRY[:, R_DATA] == address)[0]:
+            _REGISTRY[slot, R_DATA] = 0
+            _REGISTRY[slot, 1:] = 0
 
 
 def clear() -> None:
-    """No data: every act_dyn call copies nothing."""
-    _TABLE[:] = 0
+    """Serve no data at all (a test's hygiene after a failure)."""
+    with _lock:
+        _REGISTRY[:, R_DATA] = 0
+        _REGISTRY[:, 1:] = 0
+
+
+def any_registered() -> bool:
+    """Whether the cfuncs serve any data."""
+    return bool(np.any(_REGISTRY[:, R_DATA] != 0))
+
+
+def registered(data: mujoco.MjData) -> bool:
+    return bool(np.any(_REGISTRY[:, R_DATA] == data._address))

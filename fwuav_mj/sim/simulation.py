@@ -291,14 +291,14 @@ class Simulation:
         only until then.
         """
         own_callback = not self.callback.installed
-        if own_callback:
-            self.callback.install()
-        try:
-            with RunGuard() as self.guard:
-                return self._fly(progress, observer, self.config.duration_s if duration_s is None else duration_s)
-        finally:
+        with RunGuard() as self.guard:        # a Ctrl-C while installing stops the run at its first check
             if own_callback:
-                self.callback.remove()
+                self.callback.install()
+            try:
+                return self._fly(progress, observer, self.config.duration_s if duration_s is None else duration_s)
+            finally:
+                if own_callback:
+                    self.callback.remove()
 
     def steps(self, duration_s: float | None = None) -> int:
         """Steps of a run of duration_s (default: the config's)."""

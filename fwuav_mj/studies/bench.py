@@ -1,9 +1,12 @@
 """Speed measurements, all in one run on one model (``fwuav bench``).
 
-aero_off_step_us / aero_on_step_us: mean wall time of one MuJoCo step of the
-same model at the same dt, with the flap servos driven, without and with the
-aero passive callback (best of ``repeats`` blocks each, alternating).
-aero_step_ratio is their ratio. With the unsteady model,
+bare_step_us / aero_step_us: mean wall time of one MuJoCo step of the same
+model at the same dt, ctrl held, stepped by mj_step(m, d, nstep) with no
+callback and with the native aero callbacks (fwuav_mj.sim.native);
+aero_step_ratio is their ratio. aero_off_step_us / aero_on_step_us: the same
+with the flap servos' targets set from Python every step (a step of today's
+flight loop), driven_aero_step_ratio their ratio. Best of ``repeats`` blocks
+each, the four kinds alternating. With the unsteady model,
 lifting_line_iterations_mean / _max: the nonlinear lifting line's iterations
 per evaluation over a block of steps (a separate block, so that reading them
 does not slow the timed ones). realtime_factor: simulated seconds per wall second of a whole
@@ -25,17 +28,22 @@ from fwuav_mj.sim.simulation import Simulation
 from fwuav_mj.vehicle import Vehicle
 
 
-def _block_us(sim: Simulation, steps: int, with_aero: bool) -> float:
-    """Mean wall time of one step over a block of ``steps`` steps from the initial state."""
+def _block_us(sim: Simulation, steps: int, with_aero: bool, driven: bool = True) -> float:
+    """Mean wall time of one step over a block of ``steps`` steps from the
+    initial state; driven: the servo targets set from Python each step (else
+    ctrl held and MuJoCo steps the block in one call)."""
     m, d = sim.model, sim.data
     sim.reset()
     if with_aero:
         sim.callback.install()
     try:
         t0 = time.perf_counter()
-        for _ in range(steps):
-            sim.set_controls(d.time)   # flap servos (multibody) or posed wings (rigid)
-            mujoco.mj_step(m, d)
+        if driven:
+            for _ in range(steps):
+                sim.set_controls(d.time)   # flap servos (multibody) or posed wings (rigid)
+                mujoco.mj_step(m, d)
+        else:
+            mujoco.mj_step(m, d, steps)
         return (time.perf_counter() - t0) / steps * 1e6
     finally:
         if with_aero:
@@ -59,15 +67,19 @@ def lifting_line_iterations(sim: Simulation, steps: int) -> dict:
                 lifting_line_tolerance=float(sim.vehicle.unsteady.lifting_line_tolerance))
 
 
-def _stepping_us(sim: Simulation, steps: int, repeats: int) -> tuple[float, float]:
-    """Best block time (us a step) without and with the aero callback. The
-    blocks alternate, so that a slow spell of the machine (this VM's speed
-    wanders by +-30 %) falls on both alike."""
-    off = on = float("inf")
+STEP_KINDS = {"bare_step_us": (False, False), "aero_step_us": (True, False),
+              "aero_off_step_us": (False, True), "aero_on_step_us": (True, True)}   # (with_aero, driven)
+
+
+def _stepping_us(sim: Simulation, steps: int, repeats: int) -> dict:
+    """Best block time (us a step) of each STEP_KINDS. The blocks alternate,
+    so that a slow spell of the machine (this VM's speed wanders by +-30 %)
+    falls on all alike."""
+    best = dict.fromkeys(STEP_KINDS, float("inf"))
     for _ in range(repeats):
-        off = min(off, _block_us(sim, steps, with_aero=False))
-        on = min(on, _block_us(sim, steps, with_aero=True))
-    return off, on
+        for key, (with_aero, driven) in STEP_KINDS.items():
+            best[key] = min(best[key], _block_us(sim, steps, with_aero, driven))
+    return best
 
 
 # Peak resident memory of a flight in its own process, KiB (a fresh helper
@@ -152,7 +164,7 @@ def run_bench(vehicle: Vehicle, case: str = "trim-3hz", dt_s: float = 1e-3, step
     warm = sim.run(progress=False)          # warm-up: numba compilation and caches
     if warm.status != STATUS_OK:   # timing a diverged model would measure nothing
         raise BenchError(f"the {case} run at dt {dt_s:g} s ended '{warm.status}': {warm.message}")
-    off, on = _stepping_us(sim, steps, repeats)
+    times = _stepping_us(sim, steps, repeats)
     sim.reset()
     t0 = time.perf_counter()
     res = fly_simulation(sim)
@@ -163,7 +175,8 @@ def run_bench(vehicle: Vehicle, case: str = "trim-3hz", dt_s: float = 1e-3, step
         sim.callback.compute()
     kernel = (time.perf_counter() - kernel_t0) / steps * 1e6
     out = dict(case=case, inertia=inertia, aero=cfg.aero_model.value, dt_s=dt_s, strips_per_wing=sim.wing.n_per_wing,
-               aero_off_step_us=off, aero_on_step_us=on, aero_step_ratio=on / off,
+               **times, aero_step_ratio=times["aero_step_us"] / times["bare_step_us"],
+               driven_aero_step_ratio=times["aero_on_step_us"] / times["aero_off_step_us"],
                aero_kernel_call_us=kernel,
                realtime_factor=cfg.duration_s / wall, run_wall_s=wall, run_status=res.status,
                mujoco_version=mujoco.__version__)

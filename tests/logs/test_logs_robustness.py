@@ -31,7 +31,9 @@ WRITER_MODULE = "fwuav_mj.logs.sink"
 
 
 def _start_fly(log: Path, duration="600", quiet=True):
-    return subprocess.Popen([*CLI, "fly", "--duration", duration, "--log", str(log), *(["--quiet"] if quiet else [])],
+    """A flight that lasts until stopped: flapping in place (no gravity, no airspeed), so it never lands."""
+    return subprocess.Popen([*CLI, "fly", "--duration", duration, "--no-gravity", "--speed", "0", "--log", str(log),
+                             *(["--quiet"] if quiet else [])],
                             cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 

@@ -23,6 +23,7 @@ import pytest
 
 import fwuav_mj
 from fwuav_mj.sim import layout as L
+from fwuav_mj.sim import native
 from fwuav_mj.sim.callback import CallbackBusyError
 from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.frames import quat_from_euler, rotation_from_quat
@@ -38,6 +39,8 @@ def _no_callback_left_behind():
     yield
     if mujoco.get_mjcb_passive() is not None:
         mujoco.set_mjcb_passive(None)
+        mujoco.set_mjcb_act_dyn(None)
+        native.clear()
 
 
 def _fly(vehicle, case, **overrides):
@@ -287,11 +290,12 @@ def test_tail_angle_at_rest_attitude_is_setting(vehicle, tail_sim):
 def test_callback_removed_after_a_run(vehicle):
     """docs/mujoco_conventions.md: the passive callback is process-global; a run
     installs it and removes it when it ends. Before: None; during (seen from
-    on_step): our callback; after: None."""
+    on_step): the native cfunc, serving this data; after: None."""
     assert mujoco.get_mjcb_passive() is None
     sim = Simulation(vehicle, FlightConfig.from_case(vehicle, "trim-3hz", duration_s=0.02))
     seen = []
-    sim.run(progress=False, observer=EveryStep(lambda s: seen.append(mujoco.get_mjcb_passive() is s.callback)))
+    sim.run(progress=False, observer=EveryStep(
+        lambda s: seen.append(native.is_ours(mujoco.get_mjcb_passive(), "passive") and native.registered(s.data))))
     assert seen and all(seen)
     assert mujoco.get_mjcb_passive() is None
 
@@ -314,27 +318,48 @@ def test_callback_removed_after_a_failed_run(vehicle):
     assert mujoco.get_mjcb_passive() is None
 
 
-def test_second_concurrent_simulation_is_refused(vehicle):
-    """docs/mujoco_conventions.md: refuse a second concurrent simulation in one
-    process with a clear error: CallbackBusyError whose message says that
-    another simulation is running and that the callback is process-wide (so
-    runs go one after another or to separate processes). The first one's
-    callback stays installed until it ends, then none is."""
-    cfg = FlightConfig.from_case(vehicle, "trim-3hz", duration_s=0.01)
-    first, second = Simulation(vehicle, cfg), Simulation(vehicle, cfg)
-    with first:
-        assert mujoco.get_mjcb_passive() is first.callback
+def test_concurrent_simulations_fly_as_if_alone(vehicle):
+    """The native passive callback finds each data's buffers by its address
+    (fwuav_mj.sim.native), so two simulations of different cases stepping in
+    turn, both installed, give bit for bit the trajectories each gives
+    alone; the callbacks stay installed until the last one is removed."""
+    cfgs = [FlightConfig.from_case(vehicle, "trim-3hz", duration_s=0.2),
+            FlightConfig.from_case(vehicle, "climb-3.5hz", duration_s=0.2, aero_model="unsteady")]
+    alone = []
+    for cfg in cfgs:
+        sim = Simulation(vehicle, cfg)
+        with sim:
+            sim.advance(200)
+        alone.append(np.concatenate([sim.data.qpos, sim.data.qvel, sim.data.act]))
+    sims = [Simulation(vehicle, cfg) for cfg in cfgs]
+    with sims[0], sims[1]:
+        for _ in range(200):
+            for sim in sims:
+                sim.advance(1)
+        assert mujoco.get_mjcb_passive() is not None
+    assert mujoco.get_mjcb_passive() is None and mujoco.get_mjcb_act_dyn() is None
+    for sim, ref in zip(sims, alone):
+        np.testing.assert_array_equal(np.concatenate([sim.data.qpos, sim.data.qvel, sim.data.act]), ref)
+
+
+def test_foreign_callback_is_refused(vehicle):
+    """A passive callback that is not ours (a Python function) makes install
+    raise CallbackBusyError with a one-line message naming the
+    process-global callback; ours is not installed over it."""
+    sim = Simulation(vehicle, FlightConfig.from_case(vehicle, "trim-3hz", duration_s=0.01))
+
+    def foreign(m, d):
+        pass
+
+    mujoco.set_mjcb_passive(foreign)
+    try:
         with pytest.raises(CallbackBusyError) as err:
-            second.callback.install()
+            sim.callback.install()
         msg = str(err.value)
-        assert "another simulation" in msg and "process" in msg
-        assert "\n" not in msg
-        with pytest.raises(CallbackBusyError):
-            second.run(progress=False)
-        assert mujoco.get_mjcb_passive() is first.callback
-        first.run(progress=False)             # runs inside the context: still installed after
-        assert mujoco.get_mjcb_passive() is first.callback
-    assert mujoco.get_mjcb_passive() is None
+        assert "process-global" in msg and "\n" not in msg
+        assert mujoco.get_mjcb_passive() is foreign
+    finally:
+        mujoco.set_mjcb_passive(None)
 
 
 # ------------------------------------------------------------------ the CLI

@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 
 from fwuav_mj.sim import layout as L
+from fwuav_mj.sim import native
 from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.frames import quat_from_euler, rotation_from_quat
 from fwuav_mj.sim.simulation import Simulation
@@ -34,6 +35,8 @@ def _no_callback_left_behind():
     yield
     if mujoco.get_mjcb_passive() is not None:
         mujoco.set_mjcb_passive(None)
+        mujoco.set_mjcb_act_dyn(None)
+        native.clear()
 
 
 def flap(vehicle, t, f_hz):
