@@ -28,6 +28,7 @@ COMMANDS = {
     "inertia": "inertia",
     "trim": "trim",
     "sweep": "sweep",
+    "ensemble": "ensemble",
     "validate": "validate",
 }
 

@@ -97,22 +97,9 @@ def run_sweep(points: Sequence[dict], vehicle_path: str | None = None, inertia: 
             client.close()
             if cluster is not None:
                 cluster.close()
-    if workers <= 1:
-        rows = []
-        for p in points:
-            rows.append(trim_point(p, vehicle_path, inertia, aero_model))
-            tick()
-        return rows
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
-    from concurrent.futures import as_completed as done_futures
-    rows = [None] * n
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-        futs = {pool.submit(trim_point, p, vehicle_path, inertia, aero_model): i for i, p in enumerate(points)}
-        for f in done_futures(futs):
-            rows[futs[f]] = f.result()
-            tick()
-    return rows
+    from fwuav_mj.studies.parallel import parallel_map
+    return parallel_map(trim_point, [(p, vehicle_path, inertia, aero_model) for p in points], workers,
+                        (lambda d, total: tick()) if progress else None)
 
 
 SCHEDULER_TIMEOUT_S = 10.0
