@@ -142,7 +142,7 @@ class Autopilot:
         if self.lost is None:
             self.lost = self._lost(e, t_s)
         self.terms[:] = (self.targets.altitude_m, -e[X_H], self.targets.airspeed_mps, -e[X_V],
-                         self.targets.heading_rad, -e[X_PSI], x[X_PHI], *limited, *self.integrals,
+                         self.targets.heading_rad, -e[X_PSI], x[X_PHI], *limited, *(-self.integrals),
                          float(at_limit.any()))
         return limited
 

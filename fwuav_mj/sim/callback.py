@@ -1,12 +1,14 @@
 """The passive-force callback: MuJoCo kinematics in, per-strip aero out.
 
 ``mujoco.set_mjcb_passive`` is process-global (docs/mujoco_conventions.md): one
-callback serves every model in the process. :class:`AeroCallback` is installed
-after the model is compiled, removed when the run ends (also on error), and a
-second one is refused while one is installed. Forces are added to
-``d.qfrc_passive`` (never written over), one wrench per wing, one for the
-tail and one for the fuselage, as J^T [f; tau] inside the kernel (see
-fwuav_mj.sim.kernel for why not mj_applyFT).
+callback serves every model in the process. :class:`AeroCallback` registers
+its data with the native cfuncs (fwuav_mj.sim.native) after the model is
+compiled and unregisters it when the run ends (also on error); several may
+be installed at once, each serving only its own data; a foreign (Python)
+callback is refused. Forces are added to ``d.qfrc_passive`` (never written
+over), one wrench per wing, one for the tail, one for the fuselage and one
+for the fin, as J^T [f; tau] inside the kernel (see fwuav_mj.sim.kernel for
+why not mj_applyFT).
 """
 from __future__ import annotations
 
@@ -29,7 +31,7 @@ from fwuav_mj.vehicle import Vehicle
 
 
 class CallbackBusyError(RuntimeError):
-    """Another simulation already owns MuJoCo's process-global passive callback."""
+    """A callback that is not ours owns MuJoCo's process-global passive or act_dyn callback."""
 
 
 class AeroCallback:
@@ -41,7 +43,7 @@ class AeroCallback:
     evaluates them for logging only); rigid: the thesis' rigid model;
     lateral: the fin and the fuselage's side force (False: the thesis'
     vehicle, no lateral aerodynamics besides the wings). Per-step
-    outputs are kept in ``wrench`` (4, 9), ``stations`` (N_ST, 2N) and
+    outputs are kept in ``wrench`` (N_WRENCH, 9), ``stations`` (N_ST, 2N) and
     ``scalars`` (N_SC,) (rows in fwuav_mj.sim.layout).
     """
 
@@ -159,37 +161,25 @@ class AeroCallback:
         """Let MuJoCo's passive (and, for the unsteady model, act_dyn) callback
         serve this data: the native cfuncs (fwuav_mj.sim.native), installed
         by address, find its buffers by the data's address, so several
-        simulations may step at once. Refused if another (Python) passive
-        or act_dyn callback is installed."""
-        passive, act_dyn = mujoco.get_mjcb_passive(), mujoco.get_mjcb_act_dyn()
-        if ((passive is not None and not native.is_ours(passive, "passive"))
-                or (act_dyn is not None and not native.is_ours(act_dyn, "act_dyn"))):
-            raise CallbackBusyError(
-                "another passive or act_dyn callback is installed in this process (MuJoCo's callbacks are "
-                "process-global); remove it first or run in a separate process")
+        simulations may step at once. Refused (CallbackBusyError) if another
+        (Python) passive or act_dyn callback is installed."""
         # mj_forward computes the passive forces (the kernel, which leaves the unsteady rates in
         # ``rates``) before the actuation, so the rates belong to the same state; with actdim > 1
         # the act_dyn callback writes act_dot itself
-        native.register(self.data, self.ints, self.static, self.out, self._act_dot if self.unsteady else None,
-                        self._rates_flat if self.unsteady else None)
+        try:
+            native.attach(self.data, self.ints, self.static, self.out, self._act_dot if self.unsteady else None,
+                          self._rates_flat if self.unsteady else None)
+        except native.ForeignCallbackError as exc:
+            raise CallbackBusyError(str(exc)) from None
         # never leave a freed data's addresses behind, even if remove() is not called
-        self._finalizer = weakref.finalize(self, native.unregister, int(self.data._address))
-        if passive is None:
-            mujoco.set_mjcb_passive(native.passive_pointer())
-        if act_dyn is None:
-            mujoco.set_mjcb_act_dyn(native.act_dyn_pointer())
+        self._finalizer = weakref.finalize(self, native.detach, native.address(self.data))
         self.installed = True
 
     def remove(self) -> None:
         """Serve this data no more; the last one out uninstalls the cfuncs."""
         if self.installed:
             self._finalizer.detach()
-            native.unregister(self.data)
-            if not native.any_registered():
-                if native.is_ours(mujoco.get_mjcb_passive(), "passive"):
-                    mujoco.set_mjcb_passive(None)
-                if native.is_ours(mujoco.get_mjcb_act_dyn(), "act_dyn"):
-                    mujoco.set_mjcb_act_dyn(None)
+            native.detach(self.data)
             self.installed = False
 
     def __enter__(self) -> AeroCallback:

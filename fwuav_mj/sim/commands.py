@@ -1,4 +1,5 @@
-"""Flight commands that a servo follows: reached by a ramp, never a step."""
+"""Flight commands reached by a ramp rather than a step (the tail's; the
+rudder's servo takes its command directly, its own dynamics smoothing it)."""
 from __future__ import annotations
 
 from dataclasses import dataclass

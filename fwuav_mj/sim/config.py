@@ -173,6 +173,10 @@ class FlightConfig:
                 raise InputError("hold-altitude: give the altitude once (--hold-altitude or --target-altitude)")
             object.__setattr__(self, "autopilot", True)
             object.__setattr__(self, "target_altitude_m", self.hold_altitude_m)
+        for value, option in ((self.target_altitude_m, "target-altitude"), (self.target_airspeed_mps, "airspeed"),
+                              (self.target_heading_deg, "heading")):
+            if not self.autopilot and value not in (None, 0.0):
+                raise InputError(f"{option}: a target of the autopilot: give --autopilot too")
         if self.autopilot and (not self.with_tail or self.rigid or not self.with_fin):
             raise InputError(f"{label}: the autopilot needs the tail servo and the fin (a tailed multibody case "
                              "with its fin)")

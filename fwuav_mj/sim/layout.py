@@ -83,7 +83,7 @@ N_SC = 22
 SL_LIFT, SL_AE, SL_GAMMA, SL_TWIST, SL_CL, SL_LAG, SL_ATTACHED = range(7)
 N_STRIP_LOG = 7
 
-# -- wrench rows (4, 9): force 0:3, torque 3:6, point 6:9, world axes ---------
+# -- wrench rows (N_WRENCH, 9): force 0:3, torque 3:6, point 6:9, world axes --
 W_WING_L, W_WING_R, W_TAIL, W_FUS, W_FIN = 0, 1, 2, 3, 4
 N_WRENCH, WRENCH_WIDTH = 5, 9
 WRENCH_SIZE = N_WRENCH * WRENCH_WIDTH

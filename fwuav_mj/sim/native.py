@@ -38,7 +38,8 @@ from fwuav_mj.sim import kernel as K
 N_FIELDS = 23
 MAX_DATAS = 64
 _REGISTRY = np.zeros((MAX_DATAS, N_FIELDS), dtype=np.int64)   # lives as long as the process
-_lock = threading.Lock()
+_lock = threading.Lock()                    # the registry's rows
+_install_lock = threading.RLock()           # registration together with installing the callbacks
 _compiled: dict = {}
 _time_offset: int | None = None
 
@@ -126,6 +127,11 @@ def is_ours(pointer: object, which: str = "act_dyn") -> bool:
             and ctypes.cast(pointer, ctypes.c_void_p).value == _compiled[which].address)
 
 
+def address(data: mujoco.MjData) -> int:
+    """The mjData* of an MjData (the bindings' ``_address``, read here only)."""
+    return int(data._address)
+
+
 def time_offset() -> int:
     """Byte offset of mjData.time in the struct, found once by sentinels."""
     global _time_offset
@@ -134,15 +140,13 @@ def time_offset() -> int:
         data = mujoco.MjData(model)
         sentinels = (1234.5678901234567, -8765.432109876543)
         data.time = sentinels[0]
-        chunk, found = 4096, None
-        for start in range(0, 1 << 24, chunk):      # reads stop at the field, inside the struct
-            words = np.frombuffer((ctypes.c_double * (chunk // 8)).from_address(data._address + start), np.float64)
-            hits = np.nonzero(words == sentinels[0])[0]
-            if hits.size:
-                found = start + 8 * int(hits[0])
+        found = None
+        for offset in range(0, 1 << 22, 8):    # word by word: no read goes past the field, inside the struct
+            if ctypes.c_double.from_address(address(data) + offset).value == sentinels[0]:
+                found = offset
                 break
         data.time = sentinels[1]
-        if found is None or ctypes.c_double.from_address(data._address + found).value != sentinels[1]:
+        if found is None or ctypes.c_double.from_address(address(data) + found).value != sentinels[1]:
             raise RuntimeError("native: mjData.time not found in the struct")
         _time_offset = found
     return _time_offset
@@ -157,7 +161,7 @@ def register(data: mujoco.MjData, ints: np.ndarray, static: np.ndarray, out: np.
         if not a.flags.c_contiguous:
             raise ValueError("native.register: buffers must be contiguous")
     row = np.zeros(N_FIELDS, dtype=np.int64)
-    row[R_DATA], row[R_TIME] = data._address, data._address + time_offset()
+    row[R_DATA], row[R_TIME] = address(data), address(data) + time_offset()
     for field, arr in ((R_XPOS, data.xpos), (R_XMAT, data.xmat), (R_CVEL, data.cvel), (R_COM, data.subtree_com),
                        (R_CDOF, data.cdof), (R_QFRC, data.qfrc_passive), (R_ACT, data.act),
                        (R_USERDATA, data.userdata), (R_INTS, ints), (R_STATIC, static), (R_OUT, out)):
@@ -170,7 +174,7 @@ def register(data: mujoco.MjData, ints: np.ndarray, static: np.ndarray, out: np.
             raise ValueError("native.register: act_dot and rates must have one shape")
         row[R_ACT_DOT], row[R_RATES], row[R_NRATES] = act_dot.ctypes.data, rates.ctypes.data, rates.size
     with _lock:
-        mine = np.nonzero(_REGISTRY[:, R_DATA] == data._address)[0]
+        mine = np.nonzero(_REGISTRY[:, R_DATA] == address(data))[0]
         free = mine if mine.size else np.nonzero(_REGISTRY[:, R_DATA] == 0)[0]
         if not free.size:
             raise RuntimeError(f"native: more than {MAX_DATAS} MjData registered at once")
@@ -182,9 +186,9 @@ def register(data: mujoco.MjData, ints: np.ndarray, static: np.ndarray, out: np.
 
 def unregister(data: mujoco.MjData | int) -> None:
     """The cfuncs serve ``data`` (an MjData or its address) no more."""
-    address = data if isinstance(data, int) else data._address
+    where = data if isinstance(data, int) else address(data)
     with _lock:
-        for slot in np.nonzero(_REGISTRY[:, R_DATA] == address)[0]:
+        for slot in np.nonzero(_REGISTRY[:, R_DATA] == where)[0]:
             _REGISTRY[slot, R_DATA] = 0
             _REGISTRY[slot, 1:] = 0
 
@@ -202,4 +206,40 @@ def any_registered() -> bool:
 
 
 def registered(data: mujoco.MjData) -> bool:
-    return bool(np.any(_REGISTRY[:, R_DATA] == data._address))
+    """Whether the cfuncs serve ``data``."""
+    return bool(np.any(_REGISTRY[:, R_DATA] == address(data)))
+
+
+class ForeignCallbackError(RuntimeError):
+    """Another (Python) passive or act_dyn callback is installed."""
+
+
+def attach(data: mujoco.MjData, ints: np.ndarray, static: np.ndarray, out: np.ndarray,
+           act_dot: np.ndarray | None = None, rates: np.ndarray | None = None) -> None:
+    """Register ``data`` (register) and install the cfuncs if they are not,
+    atomically with respect to other threads' attach and detach; raises
+    ForeignCallbackError if a callback that is not ours is installed."""
+    functions = _functions()
+    with _install_lock:
+        passive, act_dyn = mujoco.get_mjcb_passive(), mujoco.get_mjcb_act_dyn()
+        if ((passive is not None and not is_ours(passive, "passive"))
+                or (act_dyn is not None and not is_ours(act_dyn, "act_dyn"))):
+            raise ForeignCallbackError(
+                "another passive or act_dyn callback is installed in this process (MuJoCo's callbacks are "
+                "process-global); remove it first or run in a separate process")
+        register(data, ints, static, out, act_dot, rates)
+        if passive is None:
+            mujoco.set_mjcb_passive(functions["passive"].ctypes)
+        if act_dyn is None:
+            mujoco.set_mjcb_act_dyn(functions["act_dyn"].ctypes)
+
+
+def detach(data: mujoco.MjData | int) -> None:
+    """Unregister ``data``; the last one out uninstalls the cfuncs (atomically, as attach)."""
+    with _install_lock:
+        unregister(data)
+        if not any_registered():
+            if is_ours(mujoco.get_mjcb_passive(), "passive"):
+                mujoco.set_mjcb_passive(None)
+            if is_ours(mujoco.get_mjcb_act_dyn(), "act_dyn"):
+                mujoco.set_mjcb_act_dyn(None)

@@ -13,8 +13,9 @@ class RunGuard:
     stop request (``stop_request``, the signal's name) that the run honours
     at its next check, never in the middle of a log write (a second Ctrl-C
     stops at once); MuJoCo's warnings (an unstable step) go into
-    ``last_warning`` instead of stderr. Signals are caught on the main
-    thread only."""
+    ``last_warning`` instead of stderr. Both are process-global, so they
+    are caught on the main thread only (a run in another thread keeps the
+    process's handlers)."""
 
     def __init__(self) -> None:
         self.stop_request: str | None = None
@@ -23,15 +24,17 @@ class RunGuard:
         self._warn = None
 
     def __enter__(self) -> RunGuard:
-        self._warn = mujoco.get_mju_user_warning()
-        mujoco.set_mju_user_warning(self._keep)
-        if threading.current_thread() is threading.main_thread():
+        self._main = threading.current_thread() is threading.main_thread()
+        if self._main:
+            self._warn = mujoco.get_mju_user_warning()
+            mujoco.set_mju_user_warning(self._keep)
             for sig in (signal.SIGINT, signal.SIGTERM):
                 self._handlers[sig] = signal.signal(sig, self._request_stop)
         return self
 
     def __exit__(self, *exc: object) -> bool:
-        mujoco.set_mju_user_warning(self._warn)
+        if self._main:
+            mujoco.set_mju_user_warning(self._warn)
         for sig, old in self._handlers.items():
             signal.signal(sig, old)
         self._handlers = {}

@@ -193,10 +193,6 @@ class Simulation:
         if rudder >= 0:
             ctrl[rudder] = self.rudder_command_rad
 
-    def tail_command_rad(self, t_s: float) -> float:
-        """The tail servo's target at t_s: the setting, or the last command on its ramp (sim.commands)."""
-        return self._tail.at(t_s)
-
     def set_commands(self, tail_rad: float, freq_hz: float, rudder_rad: float) -> None:
         """The flight controls from now on: tail setting (rad, trailing edge down +, on a ramp: sim.commands),
         flap frequency (Hz; the phase continues), rudder (rad, the fin's servo target, + nose right)."""
@@ -216,6 +212,10 @@ class Simulation:
         m, d, ix = self.model, self.data, self.index
         self.set_commands(tail_rad, freq_hz, rudder_rad)
         self._tail.hold(tail_rad)
+        self.set_controls(d.time)                     # the wings at the held frequency's rate too
+        left, left_rate, right, right_rate, _, _ = self._servo_ids
+        if left >= 0:
+            d.qpos[ix.flap_qpos], d.qvel[ix.flap_qvel] = d.ctrl[[left, right]], d.ctrl[[left_rate, right_rate]]
         if ix.tail_qpos is not None:
             d.qpos[ix.tail_qpos] = tail_rad
         if ix.rudder_qpos is not None:
@@ -346,7 +346,7 @@ class Simulation:
                     rec.next_segment()
                 if self.controller is not None:
                     ctl[:] = self.controller.terms
-                    ctl[TAIL_TERM] = self.tail_command_rad(d.time)    # the servo's target, on its ramp
+                    ctl[TAIL_TERM] = self._tail.at(d.time)    # the servo's target, on its ramp
                 rec.write(d.time, com, com_vel, fus_pos, quat, omega, d.qpos[ix.flap_qpos], d.qvel[ix.flap_qvel],
                           d.qpos[tail_q] if tail_q >= 0 else tail_fixed, cb.scalars, cb.wrench, d.actuator_force,
                           act_ids, ctl)

@@ -5,12 +5,14 @@ At the full-state periodic trim x* of the flap frequency
 stroke to the next, with the commands u = (tail, f, rudder) held over the
 cycle, linearises to
 
-    x_{k+1} - x* = A (x_k - x*) + B (u_k - u*)
+    x_{k+1} - x* = A (x_k - x*) + B (u_k - u*) + B_prev (u_{k-1} - u*)
 
 over x = (V, alpha, q, theta, beta, p, r, phi, h, psi)
 (fwuav_mj.sim.flight_state): A's body block is the trim's monodromy matrix,
 its altitude and heading rows their change over the cycle (both otherwise
-neutral). A and B are central finite differences of flown cycles, each
+neutral); B_prev is the last cycle's command's share (the tail servo
+ramps from it; a cycle flown at another frequency leaves the wings moving
+at its rate). A, B and B_prev are central finite differences of flown cycles, each
 sampled where the flap phase completes the cycle (a changed frequency
 changes the cycle's length). Two integrators (altitude, airspeed) are
 appended and a discrete LQR (scipy.linalg.solve_discrete_are) gives the
@@ -23,21 +25,23 @@ import math
 
 import numpy as np
 
+from fwuav_mj.errors import InputError
 from fwuav_mj.sim.autopilot import N_INPUTS, N_INTEGRATORS, U_FREQ, U_RUDDER, U_TAIL, AutopilotDesign
 from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.flight_state import N_FLIGHT_STATE, X_H, X_PSI, X_V
-from fwuav_mj.studies.trim import CycleMap, exact_dt, find_trim
+from fwuav_mj.studies.trim import CycleMap, exact_dt, find_trim, smooth_map_vehicle
 from fwuav_mj.vehicle import Vehicle
 
 N_BODY = 8
 INPUT_STEPS = np.array([1e-4, 1e-4, 1e-4])          # rad, Hz, rad
 
 
-def _cycle(cmap: CycleMap, x_body: np.ndarray, altitude_m: float, u_prev: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """The flight state after one cycle from body state x_body, the servos
+def _cycle(cmap: CycleMap, x: np.ndarray, altitude_m: float, u_prev: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """The flight state after one cycle from the trim's full state x (the
+    body states, then the unsteady model's aero states if any), the servos
     on the last cycle's commands u_prev, with commands u (rad, Hz, rad)."""
     sim = cmap.sim
-    cmap.set_state(x_body)
+    cmap.set_state(x)
     sim.hold_commands(*u_prev)
     sim.set_commands(*u)
     z = sim.sample_cycle()
@@ -57,8 +61,10 @@ def _column(cmap: CycleMap, altitude_m: float, x: np.ndarray, u_prev: np.ndarray
 
 
 def cycle_model(cmap: CycleMap, x_star: np.ndarray, u_star: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(A, B, B_prev) of the one-cycle map at the trim (module docstring):
-    x_{k+1} - x* = A (x_k - x*) + B (u_k - u*) + B_prev (u_{k-1} - u*)."""
+    """(A, B, B_prev) of the one-cycle map at the trim's full state x_star
+    (module docstring): x_{k+1} - x* = A (x_k - x*) + B (u_k - u*) +
+    B_prev (u_{k-1} - u*) over the flight state; the unsteady model's aero
+    states (fast: |mu| <= 0.1) start each cycle at the trim's values."""
     altitude = cmap.sim.config.altitude_m
     steps = cmap.fd_steps()[:N_BODY]
     A = np.eye(N_FLIGHT_STATE)
@@ -101,15 +107,21 @@ def design_autopilot(vehicle: Vehicle, config: FlightConfig) -> AutopilotDesign:
     """The autopilot of a flight at config's flap frequency (module docstring)."""
     ap = vehicle.autopilot
     f = config.freq_hz
+    if not ap.freq_min_hz < ap.freq_max_hz:
+        raise InputError(f"autopilot.freq_min_hz: must be below autopilot.freq_max_hz ({ap.freq_max_hz:g} Hz), "
+                         f"got {ap.freq_min_hz:g}")
+    if not ap.freq_min_hz <= f <= ap.freq_max_hz:
+        raise InputError(f"freq: the autopilot flaps within [{ap.freq_min_hz:g}, {ap.freq_max_hz:g}] Hz "
+                         f"(the vehicle file's [autopilot]), got {f:g}")
     case = config.case or "trim-3hz"
-    trim = find_trim(vehicle.for_model(config.aero_model.value), f, tail_pitch_deg=config.tail_pitch_deg, case=case,
-                     dt_s=config.dt_s)
+    vehicle = vehicle.for_model(config.aero_model.value)
+    trim = find_trim(vehicle, f, tail_pitch_deg=config.tail_pitch_deg, case=case, dt_s=config.dt_s)
     if not trim.converged:
-        raise RuntimeError(f"autopilot: no periodic trim at {f:g} Hz (residual {trim.residual:.2e})")
+        raise InputError(f"autopilot: no periodic trim at {f:g} Hz to design it on (residual {trim.residual:.2e})")
     cfg = FlightConfig.from_case(vehicle, case, freq_hz=f, dt_s=exact_dt(f, config.dt_s), duration_s=1.0,
                                  tail_pitch_deg=config.tail_pitch_deg, aero_model=config.aero_model, autopilot=False)
-    cmap = CycleMap(vehicle, cfg)
-    x_star = trim.state[:N_BODY]
+    cmap = CycleMap(smooth_map_vehicle(vehicle), cfg)
+    x_star = trim.state
     tail0 = cmap.sim.tail_setting_rad
     u_star = np.array([tail0, f, 0.0])
     with cmap.sim:
@@ -128,6 +140,6 @@ def design_autopilot(vehicle: Vehicle, config: FlightConfig) -> AutopilotDesign:
     lower = np.array([tail0 - math.radians(ap.tail_range_deg), ap.freq_min_hz, -math.radians(ap.rudder_max_deg)])
     upper = np.array([tail0 + math.radians(ap.tail_range_deg), ap.freq_max_hz, math.radians(ap.rudder_max_deg)])
     x_full = np.zeros(N_FLIGHT_STATE)
-    x_full[:N_BODY] = x_star
+    x_full[:N_BODY] = x_star[:N_BODY]
     closed = np.linalg.eigvals(Aa - Ba @ K)
     return AutopilotDesign(f, x_full, u_star, K, lower, upper, A, B, B_prev, closed)

@@ -102,8 +102,8 @@ def ensemble_flight(vehicle_path: str | None, case: str, aero_model: str, overri
     try:
         vehicle = load_vehicle(vehicle_path).for_model(aero_model).replace(**overrides)
         s = fwuav_mj.fly(case=case, vehicle=vehicle, aero_model=aero_model, duration_s=duration_s).summary
-    except InputError as exc:
-        return dict(error=str(exc))
+    except Exception as exc:   # a member that cannot fly is a row saying why, not a lost ensemble
+        return dict(error=f"{type(exc).__name__}: {exc}")
     row = s.to_dict()
     return dict(status=row["status"], message=row.get("message", ""), **{k: row.get(k) for k in OUTPUTS})
 
@@ -155,10 +155,12 @@ class EnsembleResult:
 def run_ensemble(vehicle: Vehicle, case: str, n: int, names: Sequence[str], seed: int = 0, workers: int = 1,
                  aero_model: str = "thesis", duration_s: float | None = None,
                  progress: Callable[[int, int], object] | None = None) -> EnsembleResult:
-    """Fly the nominal case and n members (module docstring)."""
+    """Fly the nominal case and n members (module docstring). The members
+    fly the vehicle file at vehicle.path with their drawn values (each
+    worker loads it), so ``vehicle`` must be that file as loaded."""
     from fwuav_mj.studies.parallel import parallel_map
     names = check_names(vehicle, names)
-    values, draws = draw(vehicle, names, n, seed)
+    values, draws = draw(vehicle.for_model(aero_model), names, n, seed)
     path = str(vehicle.path)
     jobs = [(path, case, aero_model, {}, duration_s)]
     jobs += [(path, case, aero_model, dict(zip(names, map(float, v))), duration_s) for v in values]

@@ -228,6 +228,17 @@ def mode_classes(vecs: np.ndarray, n_body: int) -> list[str]:
     return [("longitudinal", "lateral", "aero")[k] for k in np.argmax(weights, axis=0)]
 
 
+def smooth_map_vehicle(vehicle: Vehicle) -> Vehicle:
+    """The vehicle whose one-cycle map is smooth enough for finite
+    differences: the unsteady model's lifting line solved to
+    TRIM_LIFTING_LINE_TOLERANCE (module docstring); the thesis model as it is."""
+    if vehicle.aero_model != "unsteady":
+        return vehicle
+    return dataclasses.replace(vehicle, unsteady=dataclasses.replace(
+        vehicle.unsteady, lifting_line_tolerance=TRIM_LIFTING_LINE_TOLERANCE,
+        lifting_line_max_iterations=TRIM_LIFTING_LINE_ITERATIONS))
+
+
 def find_trim(vehicle: Vehicle, freq_hz: float, tail_pitch_deg: float | None = None, inertia: str = "multibody",
               dt_s: float = 1e-3, x0: np.ndarray | None = None, tol: float = 1e-9, max_iter: int = 30,
               fd_scale: float = 1.0, case: str = "trim-3hz", log: Callable[[str], object] | None = None,
@@ -241,10 +252,7 @@ def find_trim(vehicle: Vehicle, freq_hz: float, tail_pitch_deg: float | None = N
     lateral: the full state (the lateral states too; False: longitudinal
     only, as the thesis). with_fin: the fin and fuselage side force.
     """
-    if vehicle.aero_model == "unsteady":   # a smooth one-cycle map (module docstring)
-        vehicle = dataclasses.replace(vehicle, unsteady=dataclasses.replace(
-            vehicle.unsteady, lifting_line_tolerance=TRIM_LIFTING_LINE_TOLERANCE,
-            lifting_line_max_iterations=TRIM_LIFTING_LINE_ITERATIONS))
+    vehicle = smooth_map_vehicle(vehicle)
     cfg = FlightConfig.from_case(vehicle, case, freq_hz=freq_hz, tail_pitch_deg=tail_pitch_deg, inertia=inertia,
                                  dt_s=exact_dt(freq_hz, dt_s), duration_s=1.0, with_fin=with_fin, autopilot=False)
     cmap = CycleMap(vehicle, cfg, lateral)

@@ -13,14 +13,18 @@ B = np.array([0.1, -0.04, 0.01])             # b1..b3, rad
 
 
 def test_clock_at_rest_is_omega_t_bit_for_bit():
-    """With t0 = 0 and phase0 = 0 the clock's law is eq 3.1 at omega t
-    exactly: the same floats as the fixed-frequency series."""
+    """A clock that was never retimed (t0 = 0, phase 0) gives eq 3.1 at
+    omega t in the same floats as the series without a phase (phase 0 adds
+    exactly 0), and the series agrees with eq 3.1 written out here (1e-15);
+    the cycle phase is (t omega / 2 pi) mod 1 exactly."""
     omega = 2 * math.pi * 3.0
+    clock = FlapClock(omega)
     for t in (0.0, 0.0123, 1.0 / 3.0, 17.77):
-        phi, rate, acc = flap_state(t, A, B, omega, 0.0)
+        at_rest = flap_state(clock.flap_time(t), A, B, clock.omega_radps, clock.phase0_rad)
+        assert at_rest == flap_state(t, A, B, omega)
         ref = (A[0] + sum(A[k] * math.cos(k * omega * t) + B[k - 1] * math.sin(k * omega * t) for k in (1, 2, 3)))
-        assert phi == pytest.approx(ref, abs=1e-15)
-        assert cycle_phase(t, omega, 0.0) == (t * omega / (2.0 * np.pi)) % 1.0
+        assert at_rest[0] == pytest.approx(ref, abs=1e-15)
+        assert cycle_phase(clock.flap_time(t), omega, clock.phase0_rad) == (t * omega / (2.0 * np.pi)) % 1.0
 
 
 def test_retime_keeps_the_wings_continuous():

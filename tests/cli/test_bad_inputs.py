@@ -260,6 +260,8 @@ def build_rows() -> None:
     row("ensemble-case-unknown", "ensemble", "--case", "nope", "--vary-estimates", expect=("case", "nope"))
     row("autopilot-no-fin", "fly", "--autopilot", "--no-fin", expect=("autopilot", "fin"))
     row("turbulence-scale-2", "fly", "--turbulence-scale", "2", expect="--turbulence-scale")
+    row("airspeed-without-autopilot", "fly", "--airspeed", "8", expect=("airspeed", "--autopilot"))
+    row("autopilot-freq-outside", "fly", "--autopilot", "--freq", "2.5", expect=("freq", "2.8"))
     row("bench-steps-1", "bench", "--steps", "1", expect="--steps")
     row("bench-dt-0", "bench", "--dt", "0", expect="--dt")
     row("trim-freq-missing", "trim", expect="--freq")

@@ -342,6 +342,29 @@ def test_concurrent_simulations_fly_as_if_alone(vehicle):
         np.testing.assert_array_equal(np.concatenate([sim.data.qpos, sim.data.qvel, sim.data.act]), ref)
 
 
+def test_simulations_in_threads_fly_as_if_alone(vehicle):
+    """Two simulations run in two threads at once (MuJoCo steps them
+    natively; each thread installs and removes its data's registration)
+    end bit for bit where each ends flown alone, and leave no callback."""
+    import threading
+    cfgs = [FlightConfig.from_case(vehicle, "trim-3hz", duration_s=0.5),
+            FlightConfig.from_case(vehicle, "climb-3.5hz", duration_s=0.5)]
+    alone = []
+    for cfg in cfgs:
+        sim = Simulation(vehicle, cfg)
+        sim.run(progress=False)
+        alone.append(np.concatenate([sim.data.qpos, sim.data.qvel]))
+    sims = [Simulation(vehicle, cfg) for cfg in cfgs]
+    threads = [threading.Thread(target=sim.run, kwargs=dict(progress=False)) for sim in sims]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert mujoco.get_mjcb_passive() is None and not native.any_registered()
+    for sim, ref in zip(sims, alone):
+        np.testing.assert_array_equal(np.concatenate([sim.data.qpos, sim.data.qvel]), ref)
+
+
 def test_foreign_callback_is_refused(vehicle):
     """A passive callback that is not ours (a Python function) makes install
     raise CallbackBusyError with a one-line message naming the
