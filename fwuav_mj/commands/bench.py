@@ -68,6 +68,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"lifting-line iter.   {res['lifting_line_iterations_mean']:8.2f}   per evaluation (max "
               f"{res['lifting_line_iterations_max']}, tolerance |dc_l| <= {res['lifting_line_tolerance']:g})")
     print(f"realtime_factor      {res['realtime_factor']:8.1f}   (trim-3hz, target >= 10)")
+    print(f"flight step          {res['flight_step_us']:8.2f} us   (a whole flight's wall time per step, recording "
+          f"included)")
+    print(f"flight_overhead_ratio {res['flight_overhead_ratio']:7.2f}   (target <= 2.5)")
     if "logging_overhead_fraction" in res:
         print(f"logging_overhead     {res['logging_overhead_fraction']:8.3f}   (run {res['run_wall_s']:.3f} s, "
               f"logged {res['logged_run_wall_s']:.3f} s; target <= 0.15)")

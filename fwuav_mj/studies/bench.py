@@ -10,7 +10,8 @@ each, the four kinds alternating. With the unsteady model,
 lifting_line_iterations_mean / _max: the nonlinear lifting line's iterations
 per evaluation over a block of steps (a separate block, so that reading them
 does not slow the timed ones). realtime_factor: simulated seconds per wall second of a whole
-``fwuav fly --case trim-3hz`` run (recording included, no log).
+``fwuav fly --case trim-3hz`` run (recording included, no log); flight_step_us
+its wall time per step and flight_overhead_ratio that over bare_step_us.
 """
 from __future__ import annotations
 
@@ -179,6 +180,8 @@ def run_bench(vehicle: Vehicle, case: str = "trim-3hz", dt_s: float = 1e-3, step
                driven_aero_step_ratio=times["aero_on_step_us"] / times["aero_off_step_us"],
                aero_kernel_call_us=kernel,
                realtime_factor=cfg.duration_s / wall, run_wall_s=wall, run_status=res.status,
+               flight_step_us=wall / sim.steps() * 1e6,
+               flight_overhead_ratio=wall / sim.steps() * 1e6 / times["bare_step_us"],
                mujoco_version=mujoco.__version__)
     if sim.callback.unsteady:
         out.update(lifting_line_iterations(sim, steps))

@@ -20,3 +20,4 @@ def test_bench_reports_every_step_kind_and_their_ratios():
     assert res["driven_aero_step_ratio"] == pytest.approx(res["aero_on_step_us"] / res["aero_off_step_us"], rel=1e-12)
     assert res["aero_step_us"] > res["bare_step_us"] and res["aero_on_step_us"] > res["aero_off_step_us"]
     assert res["run_status"] == "ok" and res["realtime_factor"] > 0.0
+    assert res["flight_overhead_ratio"] == pytest.approx(res["flight_step_us"] / res["bare_step_us"], rel=1e-12)
