@@ -26,7 +26,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="members, [1, 100000] (default 200)")
     p.add_argument("--vary", nargs="+", metavar="PARAM", help="parameters to vary (section.key, with bounds)")
     p.add_argument("--vary-estimates", action="store_true", help="vary every bounded estimated parameter")
-    config_option(p, "seed")
+    config_option(p, "seed", help="seed of the parameter draws (the same seed, the same members)")
     config_option(p, "aero_model")
     config_option(p, "duration_s", help_default="default the case's")
     p.add_argument("--workers", type=bounded("workers", 1, 256, integer=True), default=os.cpu_count() or 1,
