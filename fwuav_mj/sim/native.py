@@ -26,7 +26,7 @@ import threading
 
 import mujoco
 import numpy as np
-from numba import carray, cfunc, types
+from numba import carray, cfunc, njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
@@ -58,18 +58,26 @@ def _address(typingctx: object, pointer: types.RawPointer) -> tuple:
     return types.int64(pointer), codegen
 
 
+@njit(inline="always")
+def _row_of(registry_address: int, d: object) -> int:
+    """The registry row serving the data at d, -1 if none."""
+    reg = carray(_void_ptr(registry_address), (MAX_DATAS, N_FIELDS), np.int64)
+    me = _address(d)
+    for s in range(MAX_DATAS):
+        if reg[s, R_DATA] == me:
+            return s
+    return -1
+
+
 def _compile() -> dict:
     registry_address = _REGISTRY.ctypes.data
     vehicle_loads = K.vehicle_loads
 
     @cfunc(types.void(types.voidptr, types.voidptr), nopython=True)
     def passive(m: object, d: object) -> None:
-        reg = carray(_void_ptr(registry_address), (MAX_DATAS, N_FIELDS), np.int64)
-        me = _address(d)
-        for s in range(MAX_DATAS):
-            r = reg[s]
-            if r[R_DATA] != me:
-                continue
+        s = _row_of(registry_address, d)
+        if s >= 0:
+            r = carray(_void_ptr(registry_address), (MAX_DATAS, N_FIELDS), np.int64)[s]
             nb, nv = r[R_NBODY], r[R_NV]
             t = carray(_void_ptr(r[R_TIME]), (1,), np.float64)[0]
             vehicle_loads(t, carray(_void_ptr(r[R_XPOS]), (nb, 3), np.float64),
@@ -83,22 +91,17 @@ def _compile() -> dict:
                           carray(_void_ptr(r[R_INTS]), (r[R_NINTS],), np.int64),
                           carray(_void_ptr(r[R_STATIC]), (r[R_NSTATIC],), np.float64),
                           carray(_void_ptr(r[R_OUT]), (r[R_NOUT],), np.float64))
-            return
 
     @cfunc(types.float64(types.voidptr, types.voidptr, types.intc), nopython=True)
     def act_dyn(m: object, d: object, actuator_id: int) -> float:
-        reg = carray(_void_ptr(registry_address), (MAX_DATAS, N_FIELDS), np.int64)
-        me = _address(d)
-        for s in range(MAX_DATAS):
-            r = reg[s]
-            if r[R_DATA] != me:
-                continue
+        s = _row_of(registry_address, d)
+        if s >= 0:
+            r = carray(_void_ptr(registry_address), (MAX_DATAS, N_FIELDS), np.int64)[s]
             n = r[R_NRATES]
             src = carray(_void_ptr(r[R_RATES]), (n,), np.float64)
             dst = carray(_void_ptr(r[R_ACT_DOT]), (n,), np.float64)
             for k in range(n):
                 dst[k] = src[k]
-            return 0.0
         return 0.0
 
     return dict(passive=passive, act_dyn=act_dyn)
