@@ -128,3 +128,15 @@ def check_outputs(inputs: Iterable = (), files: dict | None = None, dirs: dict |
     for option, path in (files or {}).items():
         if path is not None:
             check_output_file(path, option, inputs)
+
+
+def save_figure(fig: object, path: str | Path, dpi: int = 100) -> Path:
+    """Lay out a matplotlib figure, write it to ``path`` (its folders made)
+    and close it; returns the path."""
+    import matplotlib.pyplot as plt
+    path = Path(path)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path

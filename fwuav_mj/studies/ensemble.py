@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from fwuav_mj.errors import InputError
+from fwuav_mj.outputs import save_figure
 from fwuav_mj.vehicle import Vehicle
 
 OUTPUTS = ("mean_airspeed_mps", "mean_pitch_deg", "mean_aoa_deg", "mean_tail_angle_deg", "mean_climb_rate_mps")
@@ -210,9 +211,4 @@ def plot(result: EnsembleResult, path: str | Path, top: int = 6) -> Path:
     axs[0][0].legend(fontsize=8)
     fig.suptitle(f"{result.case}: {int(ok.sum())} of {len(result.rows)} members, {len(result.names)} parameters "
                  f"uniform within bounds on physical vehicles (seed {result.seed}); 5/50/95 % blue, nominal red")
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=90)

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
+from fwuav_mj.outputs import save_figure
 from fwuav_mj.sim.frames import rotation_from_quat
 from fwuav_mj.sim.index import VehicleIndex
 from fwuav_mj.sim.model import ModelOptions, build_model
@@ -101,10 +102,7 @@ def plots(cycle: dict, flights: dict, vehicle: Vehicle, out_dir: str | Path) -> 
     ax.set(xlabel="phi_w (deg)", ylabel="kg m^2", title="Whole-vehicle inertia about its CG vs flap angle (Fig 1.3)")
     ax.grid(alpha=0.3)
     ax.legend()
-    fig.tight_layout()
-    paths.append(out / "fig1_3_inertia_vs_phi.png")
-    fig.savefig(paths[-1], dpi=100)
-    plt.close(fig)
+    paths.append(save_figure(fig, out / "fig1_3_inertia_vs_phi.png"))
 
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(phi_deg[order], cycle["cg_b_m"][order, 2] * 100, ".", ms=3, label="multibody model")
@@ -118,10 +116,7 @@ def plots(cycle: dict, flights: dict, vehicle: Vehicle, out_dir: str | Path) -> 
     ax.set(xlabel="phi_w (deg)", ylabel="vertical CG shift (cm)", title="CG height vs flap angle (Fig 5.3)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    paths.append(out / "fig5_3_cg_shift.png")
-    fig.savefig(paths[-1], dpi=100)
-    plt.close(fig)
+    paths.append(save_figure(fig, out / "fig5_3_cg_shift.png"))
 
     fig, axs = plt.subplots(4, 1, figsize=(9, 9), sharex=True)
     for mode, res in flights.items():
@@ -136,8 +131,5 @@ def plots(cycle: dict, flights: dict, vehicle: Vehicle, out_dir: str | Path) -> 
     axs[0].legend()
     axs[0].set_title("Multibody against rigid body (thesis) inertia")
     axs[-1].set_xlabel("time (s)")
-    fig.tight_layout()
-    paths.append(out / "modes_overlay.png")
-    fig.savefig(paths[-1], dpi=100)
-    plt.close(fig)
+    paths.append(save_figure(fig, out / "modes_overlay.png"))
     return paths

@@ -155,9 +155,5 @@ def trim_map(rows: Sequence[dict], path: str | Path) -> Path:
     axs[0].set_title("Periodic trim against flap frequency")
     axs[0].legend(fontsize=8)
     axs[-1].set_xlabel("flap frequency (Hz)")
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    from fwuav_mj.outputs import save_figure
+    return save_figure(fig, path)
