@@ -114,15 +114,17 @@ class Autopilot:
         x[X_V], x[X_H], x[X_PSI] = self.targets.airspeed_mps, self.targets.altitude_m, self.targets.heading_rad
         return x
 
-    def step(self, sim: object) -> None:
-        """Sample the state at a whole cycle and set new commands on sim (Simulation.set_commands)."""
+    def step(self, sim: object) -> bool:
+        """Sample the state at a whole cycle and set new commands on sim
+        (Simulation.set_commands); True if it did (at this step)."""
         clock, t = sim.flap_clock, sim.data.time
         x = self.sampler.update(clock.total_phase_rad(t), clock.omega_radps,
                                 lambda: flight_state(sim, sim.wind.at(sim.data.subtree_com[sim.index.fuselage][0])))
         if x is None:
-            return
+            return False
         self.update(x, t)
         sim.set_commands(*self.commands)
+        return True
 
     def update(self, x: np.ndarray, t_s: float) -> np.ndarray:
         """The commands (N_INPUTS,) for the cycle that starts at state x (N_FLIGHT_STATE,) at time t_s."""

@@ -17,6 +17,7 @@ class FlightProgress:
         self.enabled = sys.stderr.isatty() if enabled is None else enabled
         self.bar = None
         self.dt_s, self.every = dt_s, every
+        self._shown = 0                 # the step last shown
         if enabled is not False and kernel.needs_compiling():   # also when stderr is not a terminal
             print("compiling the aerodynamics kernel (first run only, about 10 s)...", file=sys.stderr, flush=True)
         if not self.enabled:
@@ -28,9 +29,10 @@ class FlightProgress:
         self._wall0 = time.perf_counter()
 
     def step(self, i: int) -> None:
-        """After step i (0-based) of the run."""
-        if self.bar is None or i % self.every:
+        """After step i (0-based) of the run (the loop calls it per chunk of steps)."""
+        if self.bar is None or i - self._shown < self.every:
             return
+        self._shown = i
         t = i * self.dt_s
         self.bar.n = round(min(t, self.bar.total), 6)
         wall = time.perf_counter() - self._wall0

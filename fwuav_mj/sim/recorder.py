@@ -42,10 +42,12 @@ SLICES, WIDTH = _slices()
 
 
 @njit(cache=True)
-def _write_row(row: np.ndarray, t: float, com: np.ndarray, com_vel: np.ndarray, fus_pos: np.ndarray,
+def write_row(row: np.ndarray, t: float, com: np.ndarray, com_vel: np.ndarray, fus_pos: np.ndarray,
                quat: np.ndarray, omega: np.ndarray, flap: np.ndarray, flap_rate: np.ndarray, tail_q: float,
                scalars: np.ndarray, wrench: np.ndarray, act_force: np.ndarray, act_ids: np.ndarray,
                control: np.ndarray) -> None:
+    """One row of CHANNELS into row (WIDTH,), in their order (the one writer
+    of the layout: fwuav_mj.sim.flight_kernel calls it once a step)."""
     row[0] = t
     j = 1
     for src in (com, com_vel, fus_pos, quat, omega, flap, flap_rate):
@@ -84,16 +86,33 @@ def segment_rows(n_rows: int) -> int:
 class Recorder:
     """Rows of CHANNELS for up to ``capacity`` steps at a time; ``data``
     (capacity, WIDTH) float64 to record into given memory (a logger's shared
-    buffer). ``first_row``: the run's index of data[0] (segments)."""
+    buffer). ``first_row``: the run's index of data[0] (segments).
+    ``counter``: an int64 (1,) array that holds ``count``, the rows in the
+    segment (the native flight's buffer, whose control callback writes the
+    rows: fwuav_mj.sim.flight_kernel); its own if None."""
 
-    def __init__(self, capacity: int, data: np.ndarray | None = None) -> None:
+    def __init__(self, capacity: int, data: np.ndarray | None = None, counter: np.ndarray | None = None) -> None:
         if data is None:
             data = np.zeros((capacity, WIDTH))
         elif data.shape != (capacity, WIDTH) or data.dtype != np.float64:
             raise ValueError(f"recorder data must be float64 ({capacity}, {WIDTH}), got {data.dtype} {data.shape}")
         self.data = data
+        self._counter = np.zeros(1, dtype=np.int64) if counter is None else counter
         self.count = 0
         self.first_row = 0
+
+    @property
+    def count(self) -> int:
+        """Rows recorded in the segment."""
+        return int(self._counter[0])
+
+    @count.setter
+    def count(self, rows: int) -> None:
+        self._counter[0] = rows
+
+    @property
+    def capacity(self) -> int:
+        return self.data.shape[0]
 
     @property
     def full(self) -> bool:
@@ -105,7 +124,8 @@ class Recorder:
         self.count = 0
 
     def write(self, *values: np.ndarray | float) -> None:
-        _write_row(self.data[self.count], *values)
+        """One row (write_row's arguments after the row)."""
+        write_row(self.data[self.count], *values)
         self.count += 1
 
 

@@ -11,7 +11,6 @@ docs/mujoco_conventions.md.
 from __future__ import annotations
 
 import math
-import time as _time
 from collections.abc import Sequence
 
 import mujoco
@@ -19,11 +18,12 @@ import numpy as np
 
 from aero.kinematics import FlapClock, flap_state
 from fwuav_mj.errors import InputError
-from fwuav_mj.sim import recorder as recording
-from fwuav_mj.sim.autopilot import TAIL_TERM, TERMS, Autopilot, AutopilotDesign, Targets
+from fwuav_mj.sim import flight_loop
+from fwuav_mj.sim.autopilot import Autopilot, AutopilotDesign, Targets
 from fwuav_mj.sim.callback import AeroCallback
 from fwuav_mj.sim.commands import Ramp
 from fwuav_mj.sim.config import FlightConfig, Integrator, flight_wind
+from fwuav_mj.sim.flight_kernel import FlightBuffers
 from fwuav_mj.sim.flight_state import CycleSampler, flight_state
 from fwuav_mj.sim.frames import quat_from_euler
 from fwuav_mj.sim.index import VehicleIndex
@@ -31,9 +31,8 @@ from fwuav_mj.sim.memory import check_run_memory, run_bytes
 from fwuav_mj.sim.model import ModelOptions, build_spec
 from fwuav_mj.sim.momentum import zero_internal_momentum
 from fwuav_mj.sim.observer import EveryStep, StepObserver
-from fwuav_mj.sim.progress import FlightProgress
-from fwuav_mj.sim.recorder import History, Recorder
-from fwuav_mj.sim.result import STATUS_DIVERGED, STATUS_GROUND, STATUS_INTERRUPTED, STATUS_OFF_TARGET, STATUS_OK, FlightResult
+from fwuav_mj.sim.recorder import Recorder
+from fwuav_mj.sim.result import STATUS_DIVERGED, STATUS_GROUND, STATUS_INTERRUPTED, STATUS_OK, FlightResult
 from fwuav_mj.sim.run_guard import RunGuard
 from fwuav_mj.vehicle import Vehicle
 from fwuav_mj.vehicle.aero_model import aero_state_count, wing_pair
@@ -41,15 +40,8 @@ from fwuav_mj.vehicle.aero_model import aero_state_count, wing_pair
 __all__ = ["STATUS_DIVERGED", "STATUS_GROUND", "STATUS_INTERRUPTED", "STATUS_OK", "EveryStep", "Simulation",
            "StepObserver"]
 
-# A run is declared diverged beyond these (Cleo 1.1 cannot get there in flight).
-DIVERGED_RATE_RADPS = 60.0
-DIVERGED_SPEED_MPS = 60.0
-_BAD_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
-                 mujoco.mjtWarning.mjWARN_BADQVEL)
 _MJ_INTEGRATORS = {Integrator.IMPLICITFAST: mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
                    Integrator.RK4: mujoco.mjtIntegrator.mjINT_RK4}
-_CHECK_EVERY = 10        # steps between divergence / ground / stop checks
-_PROGRESS_EVERY = 200    # steps between progress-bar updates
 
 
 class Simulation:
@@ -91,10 +83,9 @@ class Simulation:
         self.controller: Autopilot | None = None
         self._tail = Ramp(self.tail_setting_rad, self.tail_setting_rad)   # the tail servo's target
         self.guard = RunGuard()                       # the last run's stop request and MuJoCo warning
-        self._control_row = np.zeros(len(TERMS))
-        self._actuator_ids = self.index.actuator_ids()
-        self._servo_ids = tuple(int(i) for i in self._actuator_ids)   # ACTUATOR_ORDER, -1 if absent
+        self._servo_ids = tuple(int(i) for i in self.index.actuator_ids())   # ACTUATOR_ORDER, -1 if absent
         self._model_xml: str | None = None
+        self.flight = FlightBuffers(self)             # the native flight loop's buffers (fwuav_mj.sim.flight_kernel)
         self.memory_budget_bytes: int | None = None   # None: fwuav_mj.sim.memory's default
         self.reset()
 
@@ -205,6 +196,11 @@ class Simulation:
         if rudder_rad != 0.0 and self.index.rudder_qpos is None:
             raise InputError("rudder: the model has no rudder (it needs the fin on a tailed multibody vehicle)")
         self.rudder_command_rad = rudder_rad
+        self.sync_commands()
+
+    def sync_commands(self) -> None:
+        """The tail's ramp and the rudder command into the native flight's buffers."""
+        self.flight.set_commands(self._tail.start, self._tail.target, self._tail.t0_s, self.rudder_command_rad)
 
     def hold_commands(self, tail_rad: float, freq_hz: float, rudder_rad: float) -> None:
         """After set_state: the commands as if held long before, the servos on their targets (the autopilot's
@@ -295,7 +291,8 @@ class Simulation:
             if own_callback:
                 self.callback.install()
             try:
-                return self._fly(progress, observer, self.config.duration_s if duration_s is None else duration_s)
+                return flight_loop.fly(self, progress, observer,
+                                       self.config.duration_s if duration_s is None else duration_s)
             finally:
                 if own_callback:
                     self.callback.remove()
@@ -304,7 +301,7 @@ class Simulation:
         """Steps of a run of duration_s (default: the config's)."""
         return int(round((self.config.duration_s if duration_s is None else duration_s) / self.config.dt_s))
 
-    def _window_rows(self) -> int:
+    def window_rows(self) -> int:
         """Rows in the summary's window (its last window_cycles flap cycles)."""
         c = self.config
         return int(c.window_cycles / (c.freq_hz * c.dt_s)) + 2
@@ -312,89 +309,5 @@ class Simulation:
     def check_memory(self, extra_bytes: int = 0, duration_s: float | None = None) -> None:
         """InputError if a run of duration_s (plus extra_bytes, a logger's)
         would exceed the memory budget (fwuav_mj.sim.memory)."""
-        needed = run_bytes(self.steps(duration_s) + 1, window_rows=self._window_rows())
+        needed = run_bytes(self.steps(duration_s) + 1, window_rows=self.window_rows())
         check_run_memory(needed + extra_bytes, self.memory_budget_bytes)
-
-    def _fly(self, progress: bool | None, observer: StepObserver | None, duration_s: float) -> FlightResult:
-        d, c, ix = self.data, self.config, self.index
-        n_steps = self.steps(duration_s)
-        self.check_memory(observer.memory_bytes(n_steps + 1) if observer is not None else 0, duration_s)
-        n_rows = n_steps + 1
-        rows = observer.recorder_rows(n_rows) if observer is not None else None
-        capacity = rows.shape[0] if rows is not None else recording.segment_rows(n_rows)
-        rec = self.recorder = Recorder(capacity, data=rows)
-        history = History(n_rows, self._window_rows()) if capacity < n_rows else None
-        bar = FlightProgress(duration_s, c.dt_s, c.case or "flight", progress, every=_PROGRESS_EVERY)
-        fid = ix.fuselage
-        com, com_vel = d.subtree_com[fid], d.subtree_linvel[fid]
-        fus_pos, quat = d.xpos[fid], d.xquat[fid]
-        omega = d.qvel[ix.angular_velocity()]
-        tail_q = ix.tail_qpos if ix.tail_qpos is not None else -1
-        tail_fixed = self.tail_setting_rad if self.has_tail else 0.0
-        cb, ctl, act_ids = self.callback, self._control_row, self._actuator_ids
-        stride = observer.stride if observer is not None else 1
-        warn0 = sum(d.warning[w].number for w in _BAD_WARNINGS)
-        self.status, self.message = STATUS_OK, "completed"
-        wall0 = _time.perf_counter()
-        try:
-            for i in range(n_steps + 1):
-                self._begin_step()
-                if rec.full:   # a long run: hand the segment on, start over
-                    if observer is not None:
-                        observer.segment_end(self)
-                    history.take(rec)
-                    rec.next_segment()
-                if self.controller is not None:
-                    ctl[:] = self.controller.terms
-                    ctl[TAIL_TERM] = self._tail.at(d.time)    # the servo's target, on its ramp
-                rec.write(d.time, com, com_vel, fus_pos, quat, omega, d.qpos[ix.flap_qpos], d.qvel[ix.flap_qvel],
-                          d.qpos[tail_q] if tail_q >= 0 else tail_fixed, cb.scalars, cb.wrench, d.actuator_force,
-                          act_ids, ctl)
-                if observer is not None and i % stride == 0:
-                    observer.on_step(self)
-                if i == 0:   # the clock starts after the first step, which compiles what numba has not cached
-                    wall0 = _time.perf_counter()
-                if i % _CHECK_EVERY == 0 and self._check(warn0):
-                    break
-                if i == n_steps:
-                    break
-                self._end_step()
-                bar.step(i)
-        except KeyboardInterrupt:
-            self.status, self.message = STATUS_INTERRUPTED, f"interrupted by the user at t = {d.time:.3f} s"
-        finally:
-            bar.close()
-        verdict = self.controller.verdict() if self.controller is not None else None
-        if verdict is not None and self.status == STATUS_OK:
-            self.status, self.message = STATUS_OFF_TARGET, verdict
-        return FlightResult.from_recorder(rec, self, wall_time_s=_time.perf_counter() - wall0, history=history)
-
-    def _check(self, warn0: int) -> bool:
-        """Set status on divergence or ground contact; True to stop."""
-        d, fid = self.data, self.index.fuselage
-        t = d.time
-        if self.guard.stop_request is not None:
-            self.status = STATUS_INTERRUPTED
-            self.message = f"interrupted ({self.guard.stop_request}) at t = {t:.3f} s"
-            return True
-        warn = sum(d.warning[w].number for w in _BAD_WARNINGS)
-        if warn > warn0 or not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
-            self.status = STATUS_DIVERGED
-            self.message = f"diverged at t = {t:.3f} s: MuJoCo state became non-finite (bad qacc/qpos/qvel)"
-            if self.guard.last_warning:
-                self.message += f"; MuJoCo: {self.guard.last_warning}"
-            return True
-        omega = d.qvel[self.index.angular_velocity()]
-        rate = float(np.sqrt(omega @ omega))
-        vel = d.subtree_linvel[fid]
-        speed = float(np.sqrt(vel @ vel))
-        if rate > DIVERGED_RATE_RADPS or speed > DIVERGED_SPEED_MPS:
-            self.status = STATUS_DIVERGED
-            self.message = (f"diverged at t = {t:.3f} s: body rate {rate:.1f} rad/s, speed {speed:.1f} m/s "
-                            f"(limits {DIVERGED_RATE_RADPS:g} rad/s, {DIVERGED_SPEED_MPS:g} m/s)")
-            return True
-        if d.subtree_com[fid][2] <= 0.0:
-            self.status = STATUS_GROUND
-            self.message = f"reached the ground at t = {t:.3f} s"
-            return True
-        return False

@@ -74,4 +74,10 @@
     <position name="tail_pitch" joint="tail_pitch"/>
     <position name="rudder" joint="rudder"/>
   </actuator>
+
+  <sensor>
+    <!-- The whole vehicle's centre-of-mass velocity (the fuselage is the free body): with it MuJoCo's
+         sensor stage computes d.subtree_linvel each step, before the control callback that records it. -->
+    <subtreelinvel name="vehicle_linvel" body="fuselage"/>
+  </sensor>
 </mujoco>

@@ -1,0 +1,143 @@
+"""Simulation.run's loop: a flight stepped by MuJoCo in chunks, with no Python between steps.
+
+The native control callback (fwuav_mj.sim.flight_kernel, installed by
+fwuav_mj.sim.native) records each step's row, checks it and sets the servo
+targets, so the loop steps ``mj_step(m, d, n)`` for up to CHUNK_STEPS steps
+at a time. Between chunks ("boundary" rows) it does the work that is Python:
+a long run's recorder segment handed on, an observer's sample (a logger's
+strips, every ``observer.stride`` steps, which is then the chunk), the
+progress bar, a stop request (Ctrl-C, a signal) and the status.
+
+A boundary row is stepped in two halves (mj_step1, then mj_step2) so that
+the loop sees the state the callback recorded. Flights with the autopilot
+(it samples the state at each flap cycle's instant and re-commands there)
+and RK4 flights have a boundary every step. MuJoCo calls the control
+callback at every RK4 stage too, so there the loop leaves it disarmed and
+calls it itself after the step's forward pass (as the Python loop recorded).
+
+Rows, summaries and logs equal the Python loop's of earlier versions bit
+for bit (tests/sim/test_native_flight.py): the same operations at the same
+point of each step. A flight that stops (ground, divergence) stops recording
+at the same row; MuJoCo's data may have stepped on to the end of its chunk.
+"""
+from __future__ import annotations
+
+import time
+
+import mujoco
+
+from fwuav_mj.sim import flight_kernel as F
+from fwuav_mj.sim import native
+from fwuav_mj.sim import recorder as recording
+from fwuav_mj.sim.config import Integrator
+from fwuav_mj.sim.observer import StepObserver
+from fwuav_mj.sim.progress import FlightProgress
+from fwuav_mj.sim.recorder import History, Recorder
+from fwuav_mj.sim.result import STATUS_DIVERGED, STATUS_GROUND, STATUS_INTERRUPTED, STATUS_OFF_TARGET, STATUS_OK, FlightResult
+
+# A run is declared diverged beyond these (Cleo 1.1 cannot get there in flight).
+DIVERGED_RATE_RADPS = 60.0
+DIVERGED_SPEED_MPS = 60.0
+CHUNK_STEPS = 1000       # steps in one MuJoCo call between boundaries (1 s of flight at 1 ms)
+_PROGRESS_EVERY = 200    # steps between progress-bar updates
+
+
+def bad_warnings(d: mujoco.MjData) -> int:
+    """MuJoCo's bad-state warnings counted so far in d (native.BAD_WARNINGS)."""
+    return sum(d.warning[w].number for w in native.BAD_WARNINGS)
+
+
+def _stopped(sim: object, flight: F.FlightBuffers, rec: Recorder) -> bool:
+    """Set the status if the run stops here (a tripped check, a stop request); True to stop."""
+    row, kind = flight.trip
+    if kind != F.TRIP_NONE:
+        t = float(rec.data[rec.count - 1, 0])      # the tripped row is the last one recorded
+        if kind == F.TRIP_GROUND:
+            sim.status, sim.message = STATUS_GROUND, f"reached the ground at t = {t:.3f} s"
+        elif kind == F.TRIP_LIMITS:
+            rate, speed = flight.trip_rate_speed
+            sim.status = STATUS_DIVERGED
+            sim.message = (f"diverged at t = {t:.3f} s: body rate {rate:.1f} rad/s, speed {speed:.1f} m/s "
+                           f"(limits {DIVERGED_RATE_RADPS:g} rad/s, {DIVERGED_SPEED_MPS:g} m/s)")
+        else:
+            sim.status = STATUS_DIVERGED
+            sim.message = f"diverged at t = {t:.3f} s: MuJoCo state became non-finite (bad qacc/qpos/qvel)"
+            if sim.guard.last_warning:
+                sim.message += f"; MuJoCo: {sim.guard.last_warning}"
+        return True
+    if sim.guard.stop_request is not None:
+        sim.status = STATUS_INTERRUPTED
+        sim.message = f"interrupted ({sim.guard.stop_request}) at t = {sim.data.time:.3f} s"
+        return True
+    return False
+
+
+def fly(sim: object, progress: bool | None, observer: StepObserver | None, duration_s: float) -> FlightResult:
+    """Fly ``sim`` (a Simulation whose callback is installed) from its
+    state for duration_s; the FlightResult of its rows (module docstring)."""
+    m, d, c = sim.model, sim.data, sim.config
+    n_steps = sim.steps(duration_s)
+    sim.check_memory(observer.memory_bytes(n_steps + 1) if observer is not None else 0, duration_s)
+    n_rows = n_steps + 1
+    rows = observer.recorder_rows(n_rows) if observer is not None else None
+    capacity = rows.shape[0] if rows is not None else recording.segment_rows(n_rows)
+    flight = sim.flight
+    rec = sim.recorder = Recorder(capacity, data=rows, counter=flight.count)
+    history = History(n_rows, sim.window_rows()) if capacity < n_rows else None
+    bar = FlightProgress(duration_s, c.dt_s, c.case or "flight", progress, every=_PROGRESS_EVERY)
+    rk4 = c.integrator is Integrator.RK4
+    controller = sim.controller
+    stride = observer.stride if observer is not None else 1
+    chunk = 1 if (rk4 or controller is not None) else (stride if observer is not None else CHUNK_STEPS)
+    flight.start(sim, n_steps, capacity, bad_warnings(d), not rk4, DIVERGED_RATE_RADPS, DIVERGED_SPEED_MPS)
+    sim.sync_commands()
+    if not rk4:
+        flight.arm()
+    native.set_flight(d, flight.ints, flight.floats, rec.data)
+    sim.status, sim.message = STATUS_OK, "completed"
+    wall0 = time.perf_counter()
+    i = 0
+    try:
+        while True:
+            if rec.full:   # a long run: hand the segment on, start over
+                if observer is not None:
+                    observer.segment_end(sim)
+                history.take(rec)
+                rec.next_segment()
+            if controller is not None:
+                flight.set_terms(controller.terms)
+            if rk4:   # RK4 cannot split: evaluate now (the callback disarmed), record row i after it
+                mujoco.mj_forward(m, d)
+                flight.arm()
+                native.call_control(d)
+            else:
+                mujoco.mj_step1(m, d)       # row i recorded, its servo targets set
+            if observer is not None and i % stride == 0:
+                observer.on_step(sim)
+            if i == 0:   # the clock starts after the first step, which compiles what numba has not cached
+                wall0 = time.perf_counter()
+            if _stopped(sim, flight, rec) or i == n_steps:
+                break
+            if controller is not None and controller.step(sim):
+                sim.set_controls(d.time)   # this cycle's new commands, from this step on
+            if rk4:
+                mujoco.mj_step(m, d)
+            else:
+                mujoco.mj_step2(m, d)
+            native_steps = 0 if chunk == 1 else min(chunk - 1, n_steps - i - 1, rec.capacity - rec.count)
+            if native_steps > 0:
+                mujoco.mj_step(m, d, native_steps)   # rows i+1 .. i+native_steps, recorded natively
+                if _stopped(sim, flight, rec):
+                    break
+            i += native_steps + 1
+            bar.step(i)
+    except KeyboardInterrupt:
+        sim.status, sim.message = STATUS_INTERRUPTED, f"interrupted by the user at t = {d.time:.3f} s"
+    finally:
+        native.clear_flight(d)
+        bar.close()
+    verdict = controller.verdict() if controller is not None else None
+    if verdict is not None and sim.status == STATUS_OK:
+        sim.status, sim.message = STATUS_OFF_TARGET, verdict
+    return FlightResult.from_recorder(rec, sim, wall_time_s=time.perf_counter() - wall0, history=history)
+
