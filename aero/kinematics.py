@@ -8,6 +8,7 @@ the downstroke. The derivatives are exact derivatives of the series.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numba import njit
@@ -147,25 +148,32 @@ class FlapKinematics:
 
         Found as the zero crossings of phi_w_dot, refined by bisection.
         """
-        T = self.period_s
-        ph = np.linspace(0.0, 1.0, samples + 1)
-        rate = self.rate_radps(ph * T)
-        top = bottom = None
-        for i in range(samples):
-            r0, r1 = rate[i], rate[i + 1]
-            if r0 == 0.0 or r0 * r1 < 0.0:
-                lo, hi = ph[i], ph[i + 1]
-                for _ in range(60):
-                    mid = 0.5 * (lo + hi)
-                    if np.sign(self.rate_radps(mid * T)) == np.sign(r0):
-                        lo = mid
-                    else:
-                        hi = mid
-                p = 0.5 * (lo + hi) % 1.0
-                if r0 > 0.0 and top is None:
-                    top = p
-                elif r0 < 0.0 and bottom is None:
-                    bottom = p
-        if top is None or bottom is None:
-            raise ValueError("flap law has no stroke reversal")
-        return float(top), float(bottom)
+        return _reversal_phases(self, samples)
+
+
+@lru_cache(maxsize=256)   # the law is frozen (hashable by its coefficients): found once per law, not per model built
+def _reversal_phases(kin: FlapKinematics, samples: int) -> tuple[float, float]:
+    """FlapKinematics.reversal_phases."""
+    T = kin.period_s
+    ph = np.linspace(0.0, 1.0, samples + 1)
+    rate = kin.rate_radps(ph * T)
+    top = bottom = None
+    for i in range(samples):
+        r0, r1 = rate[i], rate[i + 1]
+        if r0 == 0.0 or r0 * r1 < 0.0:
+            lo, hi = ph[i], ph[i + 1]
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                if np.sign(kin.rate_radps(mid * T)) == np.sign(r0):
+                    lo = mid
+                else:
+                    hi = mid
+            p = 0.5 * (lo + hi) % 1.0
+            if r0 > 0.0 and top is None:
+                top = p
+            elif r0 < 0.0 and bottom is None:
+                bottom = p
+    if top is None or bottom is None:
+        raise ValueError("flap law has no stroke reversal")
+    return float(top), float(bottom)
+

@@ -153,7 +153,7 @@ class TwistTable:
         y = np.abs(np.asarray(station_y_m, dtype=float))
         out = []
         for s, tab in enumerate(self.strokes):
-            rows = np.stack([self.query(s, np.full_like(y, p), y) for p in tab.phi_rad])
+            rows = self.query(s, tab.phi_rad[:, None], y[None, :])    # (nphi, n), each element as one query
             out.append((np.ascontiguousarray(tab.phi_rad), np.ascontiguousarray(rows)))
         return out
 

@@ -4,6 +4,8 @@ The library API (docs/README.md):
 
 - ``fwuav_mj.fly(case="trim-3hz", vehicle=None, log=None, **overrides)``
   flies a case and returns a FlightResult (fwuav_mj.flight);
+- ``fwuav_mj.fly_many(configs, vehicle=None, threads=N)`` flies many
+  FlightConfigs at once on threads, results in order;
 - ``fwuav_mj.load_vehicle(path=None)`` loads and validates a vehicle file;
 - ``fwuav_mj.logs.load(path)`` reads a flight's MCAP log into numpy arrays.
 
@@ -22,6 +24,7 @@ __version__ = "0.1.0"
 
 _LAZY = {
     "fly": ("fwuav_mj.flight", "fly"),
+    "fly_many": ("fwuav_mj.flight", "fly_many"),
     "LogOptions": ("fwuav_mj.flight", "LogOptions"),
     "FlightConfig": ("fwuav_mj.sim.config", "FlightConfig"),
     "FlightResult": ("fwuav_mj.sim.result", "FlightResult"),

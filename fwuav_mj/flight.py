@@ -8,6 +8,7 @@ this module.
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -81,15 +82,48 @@ def fly(case: str = DEFAULT_CASE, vehicle: str | Path | Vehicle | None = None,
         prestart()   # the writer process starts while the model is built
     if not isinstance(vehicle, Vehicle):
         vehicle = load_vehicle(vehicle)
-    config = FlightConfig.from_case(vehicle, case, **overrides)
+    sim = _simulation(vehicle, FlightConfig.from_case(vehicle, case, **overrides))
+    if memory_budget_gib is not None:
+        sim.memory_budget_bytes = int(memory_budget_gib * 1024 ** 3)
+    return fly_simulation(sim, options, progress)
+
+
+def _simulation(vehicle: Vehicle, config: FlightConfig) -> Simulation:
+    """The Simulation of a config, with its autopilot's design if it flies one."""
     design = None
     if config.autopilot:   # its gains from the trim at the flight's flap frequency (a few seconds)
         from fwuav_mj.studies.autopilot_design import design_autopilot
         design = design_autopilot(vehicle, config)
-    sim = Simulation(vehicle, config, autopilot=design)
-    if memory_budget_gib is not None:
-        sim.memory_budget_bytes = int(memory_budget_gib * 1024 ** 3)
-    return fly_simulation(sim, options, progress)
+    return Simulation(vehicle, config, autopilot=design)
+
+
+def _fly_config(vehicle: Vehicle, config: FlightConfig) -> FlightResult:
+    return _simulation(vehicle, config).run(progress=False)
+
+
+def fly_many(configs: Sequence[FlightConfig], vehicle: str | Path | Vehicle | Sequence[Vehicle] | None = None,
+             threads: int = 1, progress: Callable[[int, int], object] | None = None) -> list[FlightResult]:
+    """Fly each FlightConfig (no logs) and return their FlightResults in order.
+
+    vehicle: one vehicle (a path, a loaded Vehicle, None for Cleo 1.1) for
+    all, or one loaded Vehicle per config (an ensemble's). threads: flights
+    at once on that many threads of this process. MuJoCo steps them in
+    native code with the GIL released (fwuav_mj.sim.flight_loop), so they
+    run in parallel; building each model is Python and runs one at a time.
+    The results are the same for any number of threads (each flight's
+    arithmetic is its own). progress(done, total) as flights finish.
+    """
+    from fwuav_mj.studies.parallel import thread_map
+    if isinstance(threads, bool) or not isinstance(threads, int) or not 1 <= threads <= 256:
+        raise InputError(f"threads: a whole number in [1, 256], got {threads!r}")
+    if isinstance(vehicle, Sequence) and not isinstance(vehicle, str):
+        vehicles = list(vehicle)
+        if len(vehicles) != len(configs):
+            raise InputError(f"vehicle: one per config ({len(configs)}), got {len(vehicles)}")
+    else:
+        one = vehicle if isinstance(vehicle, Vehicle) else load_vehicle(vehicle)
+        vehicles = [one] * len(configs)
+    return thread_map(_fly_config, list(zip(vehicles, configs)), threads, progress)
 
 
 def fly_simulation(sim: Simulation, log: LogOptions | None = None, progress: bool | None = False) -> FlightResult:

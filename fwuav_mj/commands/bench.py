@@ -13,7 +13,11 @@ ctrl held and no callback (bare_step_us) and with the native aero callbacks
 with the flap servos driven from Python every step, without and with aero
 (aero_off_step_us, aero_on_step_us) and their ratio (driven_aero_step_ratio,
 target <= 3, unsteady <= 3.5); and the real-time factor of a whole trim-3hz
-run (simulated s per wall s, target >= 10). Times in microseconds: the best
+run (simulated s per wall s, target >= 10), its wall time per step
+(flight_step_us) over the bare step (flight_overhead_ratio, target <= 2.5),
+and batch_speedup: 16 whole trim-3hz flights on as many threads as there
+are cores against one thread (target >= 1.8 on 2 cores; the results must
+be identical). Times in microseconds: the best
 of 10 blocks each, the kinds alternating. --log adds the logging overhead: over 9
 alternating runs without and with the MCAP log (whole trim-3hz runs, the
 logger's start and the wait for the file's end included), the median of
@@ -71,6 +75,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"flight step          {res['flight_step_us']:8.2f} us   (a whole flight's wall time per step, recording "
           f"included)")
     print(f"flight_overhead_ratio {res['flight_overhead_ratio']:7.2f}   (target <= 2.5)")
+    print(f"batch_speedup        {res['batch_speedup']:8.2f}   ({res['batch_flights']} flights: "
+          f"{res['batch_serial_s']:.2f} s on 1 thread, {res['batch_threaded_s']:.2f} s on {res['batch_threads']}; "
+          f"results {'identical' if res['batch_identical'] else 'DIFFERENT'}; target >= 1.8)")
     if "logging_overhead_fraction" in res:
         print(f"logging_overhead     {res['logging_overhead_fraction']:8.3f}   (run {res['run_wall_s']:.3f} s, "
               f"logged {res['logged_run_wall_s']:.3f} s; target <= 0.15)")

@@ -12,7 +12,8 @@ Fly --case n times, each time with the varied parameters drawn uniformly
 inside their vehicle-file bounds (--vary section.key ..., or
 --vary-estimates: every bounded parameter whose source is an estimate, of
 the sections the aerodynamic model uses), seeded (--seed: the same seed, the
-same flights), on --workers processes. Prints, for the mean airspeed
+same flights), on --threads threads (MuJoCo steps the flights natively, in
+parallel) of --workers processes each. Prints, for the mean airspeed
 (m/s), pitch, AoA and tail angle (deg) and climb rate (m/s) over the last
 5 flap cycles, the 5/50/95 percentiles beside the nominal flight, and the
 parameters each depends on most (Spearman rank correlation). Writes a plot
@@ -29,8 +30,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     config_option(p, "seed", help="seed of the parameter draws (the same seed, the same members)")
     config_option(p, "aero_model")
     config_option(p, "duration_s", help_default="default the case's")
-    p.add_argument("--workers", type=bounded("workers", 1, 256, integer=True), default=os.cpu_count() or 1,
-                   metavar="N", help="parallel processes (default the core count)")
+    p.add_argument("--threads", type=bounded("threads", 1, 256, integer=True), default=os.cpu_count() or 1,
+                   metavar="N", help="flights at once on threads of a process, [1, 256] (default the core count)")
+    p.add_argument("--workers", type=bounded("workers", 1, 256, integer=True), default=1,
+                   metavar="N", help="processes, each with --threads threads, [1, 256] (default 1)")
     p.add_argument("--plot", metavar="PATH", default="out/ensemble/ensemble.png",
                    help="PNG of the bands and rank correlations (default out/ensemble/ensemble.png)")
     p.add_argument("--csv", metavar="PATH", help="CSV row per member")
@@ -62,8 +65,9 @@ def run(args: argparse.Namespace) -> int:
         from tqdm import tqdm
         bar = tqdm(total=args.n + 1, desc="ensemble", unit="flight", file=sys.stderr)
     res = run_ensemble(vehicle, args.case, args.n, names, seed=args.seed or 0, workers=args.workers,
+                       threads=args.threads,
                        aero_model=aero, duration_s=args.duration_s,
-                       progress=(lambda d, n: bar.update(1)) if bar else None)
+                       progress=(lambda done, total: bar.update(done - bar.n)) if bar else None)
     if bar:
         bar.close()
     d = res.to_dict()

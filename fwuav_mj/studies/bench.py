@@ -12,9 +12,14 @@ per evaluation over a block of steps (a separate block, so that reading them
 does not slow the timed ones). realtime_factor: simulated seconds per wall second of a whole
 ``fwuav fly --case trim-3hz`` run (recording included, no log); flight_step_us
 its wall time per step and flight_overhead_ratio that over bare_step_us.
+batch_speedup: the wall time of BATCH_FLIGHTS whole flights of the case
+flown by fwuav_mj.fly_many on one thread against on as many threads as the
+machine has cores (batch_identical: their results equal bit for bit).
 """
 from __future__ import annotations
 
+import dataclasses
+import os
 import sys
 import time
 from pathlib import Path
@@ -157,8 +162,32 @@ def logging_overhead(sim: Simulation, log_dir: str | Path, pairs: int = 9) -> di
                 plain_runs_wall_s=plain, logged_runs_wall_s=logged)
 
 
+BATCH_FLIGHTS = 16
+
+
+def batch_speedup(vehicle: Vehicle, config: FlightConfig, threads: int | None = None,
+                  flights: int = BATCH_FLIGHTS) -> dict:
+    """fly_many of ``flights`` flights of config (initial airspeeds 1 cm/s
+    apart, so that no two are alike) on 1 thread and on ``threads`` (default:
+    the cores), best of two each, alternating; and whether both gave the same results."""
+    import numpy as np
+
+    from fwuav_mj.flight import fly_many
+    threads = threads or os.cpu_count() or 1
+    configs = [dataclasses.replace(config, speed_mps=config.speed_mps + 0.01 * k) for k in range(flights)]
+    best, results = {1: float("inf"), threads: float("inf")}, {}
+    for _ in range(2):
+        for n in (1, threads):
+            t0 = time.perf_counter()
+            results[n] = fly_many(configs, vehicle, threads=n)
+            best[n] = min(best[n], time.perf_counter() - t0)
+    identical = all(np.array_equal(a.raw, b.raw) for a, b in zip(results[1], results[threads]))
+    return dict(batch_flights=flights, batch_threads=threads, batch_serial_s=best[1], batch_threaded_s=best[threads],
+                batch_speedup=best[1] / best[threads], batch_identical=identical)
+
+
 def run_bench(vehicle: Vehicle, case: str = "trim-3hz", dt_s: float = 1e-3, steps: int = 2000, repeats: int = 10,
-              log_dir: str | Path | None = None, inertia: str = "multibody") -> dict:
+              log_dir: str | Path | None = None, inertia: str = "multibody", batch: bool = True) -> dict:
     """Every speed measurement of the module docstring, in one run on one model."""
     cfg = FlightConfig.from_case(vehicle, case, dt_s=dt_s, inertia=inertia)
     sim = Simulation(vehicle, cfg)
@@ -185,6 +214,8 @@ def run_bench(vehicle: Vehicle, case: str = "trim-3hz", dt_s: float = 1e-3, step
                mujoco_version=mujoco.__version__)
     if sim.callback.unsteady:
         out.update(lifting_line_iterations(sim, steps))
+    if batch:
+        out.update(batch_speedup(vehicle, cfg))
     if log_dir is not None:
         out.update(logging_overhead(sim, log_dir))
     return out

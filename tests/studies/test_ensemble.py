@@ -58,3 +58,11 @@ def test_tail_arm_sets_the_trim_and_the_bands_hold_the_nominal():
     assert res.values.min() < arm < res.values.max()          # seed 2 draws 0.218 ... 0.363 m about 0.30 m
     p5, _, p95 = res.percentiles["mean_aoa_deg"]
     assert p5 <= res.nominal["mean_aoa_deg"] <= p95
+
+
+def test_threads_do_not_change_the_members():
+    """Members flown on 2 threads are the members flown serially, in order,
+    to the last digit (each flight's arithmetic is its own)."""
+    serial = run_ensemble(VEHICLE, "trim-3hz", 3, ["tail.arm_m"], seed=4, duration_s=1.0)
+    threaded = run_ensemble(VEHICLE, "trim-3hz", 3, ["tail.arm_m"], seed=4, duration_s=1.0, threads=2)
+    assert threaded.rows == serial.rows and threaded.nominal == serial.nominal
