@@ -24,9 +24,9 @@ The buffers' layout is defined here once: ``ints`` (int64, F_*) and
 ``floats`` (float64, G_*); :class:`FlightBuffers` fills them from a
 Simulation. The subtree velocities are current in the callback because the
 model carries a ``subtreelinvel`` sensor (fwuav_mj.sim.model), which makes
-MuJoCo's sensor stage compute them. The functions compile once per process
-with the cfuncs that call them, not from numba's cache, which is keyed on
-this file alone while they inline the recorder's and the flap law's code.
+MuJoCo's sensor stage compute them. numba caches the functions; the cache
+is dropped when a module they call or read constants from changes
+(fwuav_mj.sim.numba_cache).
 """
 from __future__ import annotations
 
@@ -35,13 +35,18 @@ import math
 import numpy as np
 from numba import njit
 
+import aero.kinematics
 from aero.kinematics import flap_state
+from fwuav_mj.sim import autopilot, commands, index, recorder
 from fwuav_mj.sim import layout as L
 from fwuav_mj.sim.autopilot import TAIL_TERM
 from fwuav_mj.sim.autopilot import TERMS as CONTROL_TERMS
 from fwuav_mj.sim.commands import COMMAND_RAMP_S
 from fwuav_mj.sim.index import ACTUATOR_ORDER
+from fwuav_mj.sim.numba_cache import drop_stale_cache
 from fwuav_mj.sim.recorder import WIDTH, write_row
+
+drop_stale_cache(__file__, (aero.kinematics, autopilot, commands, index, L, recorder))
 
 N_ACT = len(ACTUATOR_ORDER)
 N_TERMS = len(CONTROL_TERMS)
@@ -63,7 +68,8 @@ F_TRIP_ROW, F_TRIP_KIND = F_ROW + 3, F_ROW + 4   # the row a check tripped at (-
 F_WARN0 = F_ROW + 5                # MuJoCo's bad-state warnings counted before the run
 F_TERMS_ON = F_ROW + 6             # 1: the autopilot's terms (the tail's on its ramp) in the row
 F_LAST_ROW = F_ROW + 7             # the run's last row: recorded and checked, no servo targets after it
-N_INTS = F_ROW + 8
+F_RECORD = F_ROW + 8               # 1: record and check each row (a run); 0: drive the servos only (advance)
+N_INTS = F_ROW + 9
 TRIP_NONE, TRIP_NONFINITE, TRIP_LIMITS, TRIP_GROUND = 0, 1, 2, 3
 
 # -- floats (float64) ------------------------------------------------------------
@@ -76,7 +82,7 @@ G_FLAP = G_TERMS + N_TERMS         # scratch: the hinge angles and rates of the 
 N_FLOATS = G_FLAP + 4
 
 
-@njit(cache=False, inline="always")
+@njit(cache=True, inline="always")
 def _ramp(f: np.ndarray, t: float) -> float:
     """The tail command at t (fwuav_mj.sim.commands.Ramp.at, same operations)."""
     if t - f[G_TAIL_T0] >= COMMAND_RAMP_S:
@@ -84,7 +90,7 @@ def _ramp(f: np.ndarray, t: float) -> float:
     return f[G_TAIL_START] + (f[G_TAIL_TARGET] - f[G_TAIL_START]) * (t - f[G_TAIL_T0]) / COMMAND_RAMP_S
 
 
-@njit(cache=False)
+@njit(cache=True)
 def set_servos(t: float, qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray, kernel_ints: np.ndarray,
                static: np.ndarray, ints: np.ndarray, floats: np.ndarray) -> None:
     """The servo targets at time t into ctrl, or the rigid model's posed
@@ -110,7 +116,7 @@ def set_servos(t: float, qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray, k
         ctrl[ints[s + 5]] = floats[G_RUDDER]
 
 
-@njit(cache=False)
+@njit(cache=True)
 def _check(qpos: np.ndarray, qvel: np.ndarray, com: np.ndarray, com_vel: np.ndarray, warnings: int,
            ints: np.ndarray, floats: np.ndarray) -> int:
     """The stop checks of one row (module docstring, 2): TRIP_*."""
@@ -132,7 +138,45 @@ def _check(qpos: np.ndarray, qvel: np.ndarray, com: np.ndarray, com_vel: np.ndar
     return TRIP_NONE
 
 
-@njit(cache=False)
+@njit(cache=True)
+def _record_and_check(t: float, qpos: np.ndarray, qvel: np.ndarray, xpos: np.ndarray, xquat: np.ndarray,
+                      subtree_com: np.ndarray, subtree_linvel: np.ndarray, actuator_force: np.ndarray, warnings: int,
+                      kernel_ints: np.ndarray, out: np.ndarray, ints: np.ndarray, floats: np.ndarray,
+                      rows: np.ndarray) -> bool:
+    """The row at time t and its check (module docstring, 1 and 2); False
+    if the flight drives nothing more: a check tripped, the run's last row,
+    or the segment full."""
+    count = ints[F_COUNT]
+    if count >= ints[F_CAPACITY]:      # never past the segment: the loop hands full segments on first
+        return False
+    fid = ints[F_FUS]
+    a = ints[F_OMEGA_ADR]
+    flap = floats[G_FLAP:G_FLAP + 4]
+    for w in range(2):
+        flap[w] = qpos[ints[F_FLAP_QPOS + w]]
+        flap[2 + w] = qvel[ints[F_FLAP_QVEL + w]]
+    tail_q = qpos[ints[F_TAIL_QPOS]] if ints[F_TAIL_QPOS] >= 0 else floats[G_TAIL_FIXED]
+    terms = floats[G_TERMS:G_TERMS + N_TERMS]
+    if ints[F_TERMS_ON] != 0:
+        terms[TAIL_TERM] = _ramp(floats, t)
+    sc = out[kernel_ints[L.H_SC]:kernel_ints[L.H_SC] + L.N_SC]
+    wrench = out[:L.WRENCH_SIZE].reshape((L.N_WRENCH, L.WRENCH_WIDTH))
+    write_row(rows[count], t, subtree_com[fid], subtree_linvel[fid], xpos[fid], xquat[fid], qvel[a:a + 3],
+              flap[0:2], flap[2:4], tail_q, sc, wrench, actuator_force, ints[F_ACT_IDS:F_ACT_IDS + N_ACT], terms)
+    ints[F_COUNT] = count + 1
+    row = ints[F_ROW]
+    ints[F_ROW] = row + 1
+    if row % CHECK_EVERY == 0:
+        kind = _check(qpos, qvel, subtree_com[fid], subtree_linvel[fid], warnings, ints, floats)
+        if kind != TRIP_NONE:
+            ints[F_TRIP_ROW], ints[F_TRIP_KIND] = row, kind
+            return False
+    if row == ints[F_LAST_ROW]:
+        return False
+    return True
+
+
+@njit(cache=True)
 def flight_step(t: float, qpos: np.ndarray, qvel: np.ndarray, xpos: np.ndarray, xquat: np.ndarray,
                 subtree_com: np.ndarray, subtree_linvel: np.ndarray, actuator_force: np.ndarray, ctrl: np.ndarray,
                 warnings: int, kernel_ints: np.ndarray, static: np.ndarray, out: np.ndarray, ints: np.ndarray,
@@ -148,34 +192,8 @@ def flight_step(t: float, qpos: np.ndarray, qvel: np.ndarray, xpos: np.ndarray, 
         return
     if ints[F_REARM] == 0:
         ints[F_ARMED] = 0
-    count = ints[F_COUNT]
-    if count >= ints[F_CAPACITY]:      # never past the segment: the loop hands full segments on first
-        ints[F_ARMED] = 0
-        return
-    fid = ints[F_FUS]
-    a = ints[F_OMEGA_ADR]
-    flap = floats[G_FLAP:G_FLAP + 4]
-    for w in range(2):
-        flap[w] = qpos[ints[F_FLAP_QPOS + w]]
-        flap[2 + w] = qvel[ints[F_FLAP_QVEL + w]]
-    tail_q = qpos[ints[F_TAIL_QPOS]] if ints[F_TAIL_QPOS] >= 0 else floats[G_TAIL_FIXED]
-    terms = floats[G_TERMS:G_TERMS + N_TERMS]
-    if ints[F_TERMS_ON] != 0:
-        terms[TAIL_TERM] = _ramp(floats, t)
-    sc = out[kernel_ints[L.H_SC]:kernel_ints[L.H_SC] + L.N_SC]
-    wrench = out[:L.WRENCH_SIZE].reshape((L.N_WRENCH, L.WRENCH_WIDTH))
-    write_row(rows[count], t, subtree_com[fid], subtree_linvel[fid], xpos[fid], xquat[fid], qvel[a:a + 3],
-               flap[0:2], flap[2:4], tail_q, sc, wrench, actuator_force, ints[F_ACT_IDS:F_ACT_IDS + N_ACT], terms)
-    ints[F_COUNT] = count + 1
-    row = ints[F_ROW]
-    ints[F_ROW] = row + 1
-    if row % CHECK_EVERY == 0:
-        kind = _check(qpos, qvel, subtree_com[fid], subtree_linvel[fid], warnings, ints, floats)
-        if kind != TRIP_NONE:
-            ints[F_TRIP_ROW], ints[F_TRIP_KIND] = row, kind
-            ints[F_ARMED] = 0
-            return
-    if row == ints[F_LAST_ROW]:
+    if ints[F_RECORD] != 0 and not _record_and_check(t, qpos, qvel, xpos, xquat, subtree_com, subtree_linvel,
+                                                     actuator_force, warnings, kernel_ints, out, ints, floats, rows):
         ints[F_ARMED] = 0
         return
     set_servos(t, qpos, qvel, ctrl, kernel_ints, static, ints, floats)
@@ -194,6 +212,7 @@ class FlightBuffers:
         ix = sim.index
         self.ints = np.zeros(N_INTS, dtype=np.int64)
         self.floats = np.zeros(N_FLOATS)
+        self.no_rows = np.zeros((1, ROW_WIDTH))      # the rows while only driving (start_driving)
         i = self.ints
         i[F_RIGID] = 1 if sim.rigid else 0
         i[F_SERVO:F_SERVO + 6] = sim.index.actuator_ids()
@@ -211,7 +230,7 @@ class FlightBuffers:
         step (mj_step1, or mj_step's forward pass), else only armed calls act
         (RK4 calls it at each stage too)."""
         i, f = self.ints, self.floats
-        i[F_ARMED], i[F_REARM] = 0, 1 if one_call_a_step else 0
+        i[F_ARMED], i[F_REARM], i[F_RECORD] = 0, 1 if one_call_a_step else 0, 1
         i[F_ROW] = i[F_COUNT] = 0
         i[F_LAST_ROW] = n_steps
         i[F_CAPACITY] = capacity
@@ -221,6 +240,12 @@ class FlightBuffers:
         f[G_TAIL_FIXED] = sim.tail_setting_rad if sim.has_tail else 0.0
         f[G_RATE_LIMIT], f[G_SPEED_LIMIT] = rate_limit_radps, speed_limit_mps
         f[G_TERMS:G_TERMS + N_TERMS] = sim.controller.terms if sim.controller is not None else 0.0
+
+    def start_driving(self) -> None:
+        """Ready to set the servo targets at every step and record nothing
+        (Simulation.advance: MuJoCo's one control call a step, armed)."""
+        i = self.ints
+        i[F_ARMED], i[F_REARM], i[F_RECORD] = 1, 1, 0
 
     def set_commands(self, tail_start_rad: float, tail_target_rad: float, tail_t0_s: float, rudder_rad: float) -> None:
         """The tail command's ramp (Ramp.start, .target, .t0_s) and the rudder command, rad."""

@@ -1,7 +1,7 @@
 """MuJoCo's passive-force, act_dyn and control callbacks as native code (numba cfuncs).
 
 A cfunc receives only (const mjModel*, mjData*[, actuator id]), so it finds
-a run's buffers in a registry: one row of addresses and sizes per MjData
+a run's buffers in a registry (its layout: fwuav_mj.sim.callback_bodies): one row of addresses and sizes per MjData
 (its MuJoCo arrays, the kernel's own ints/static/out buffers, the unsteady
 model's rates), filled in Python before stepping (:func:`register`) and
 cleared after (:func:`unregister`). Each call looks its data up by address,
@@ -19,8 +19,9 @@ pointers serve every registered data.
 
 The time d.time and the warning counters are no arrays, so their addresses
 are found once per process by writing sentinels into an MjData and locating
-them in the struct (no struct offset is written here). The registry's address is compiled into the
-cfuncs, so they are compiled once per process (about 1 s), not cached.
+them in the struct (no struct offset is written here). The registry's address is compiled into three
+small trampolines once per process; the callbacks' bodies, which take it as
+an argument, are cached (fwuav_mj.sim.callback_bodies).
 """
 from __future__ import annotations
 
@@ -29,122 +30,40 @@ import threading
 
 import mujoco
 import numpy as np
-from numba import carray, cfunc, njit, types
-from numba.core import cgutils
-from numba.extending import intrinsic
+from numba import cfunc, types
 
+from fwuav_mj.sim import callback_bodies as B
 from fwuav_mj.sim import flight_kernel as F
-from fwuav_mj.sim import kernel as K
+from fwuav_mj.sim.callback_bodies import BAD_WARNINGS, MAX_DATAS, N_FIELDS, WARNING_STRIDE
 
-# registry row: addresses, then sizes; the R_F* fields serve a flight's control callback (0: none)
-(R_DATA, R_TIME, R_XPOS, R_XMAT, R_CVEL, R_COM, R_CDOF, R_QFRC, R_ACT, R_USERDATA, R_INTS, R_STATIC, R_OUT,
- R_ACT_DOT, R_RATES, R_NBODY, R_NV, R_NA, R_NUSERDATA, R_NINTS, R_NSTATIC, R_NOUT, R_NRATES,
- R_QPOS, R_QVEL, R_XQUAT, R_SUBTREE_LINVEL, R_ACT_FORCE, R_CTRL, R_WARNING, R_NQ, R_NU,
- R_FINTS, R_FFLOATS, R_FROWS, R_NFROWS) = range(36)
-N_FIELDS = 36
-MAX_DATAS = 64
+__all__ = ["BAD_WARNINGS", "WARNING_STRIDE", "attach", "detach", "set_flight", "clear_flight", "call_control"]
+
 _REGISTRY = np.zeros((MAX_DATAS, N_FIELDS), dtype=np.int64)   # lives as long as the process
 _lock = threading.Lock()                    # the registry's rows
 _install_lock = threading.RLock()           # registration together with installing the callbacks
 _compiled: dict = {}
 _offsets: dict[str, int] = {}
-# MuJoCo's warnings of a bad state (mj_checkPos/Vel/Acc), which stop a flight
-BAD_WARNINGS = (int(mujoco.mjtWarning.mjWARN_BADQACC), int(mujoco.mjtWarning.mjWARN_BADQPOS),
-                int(mujoco.mjtWarning.mjWARN_BADQVEL))
-_WARNING_STRIDE = 8      # mjWarningStat: int lastinfo, int number
-
-
-@intrinsic
-def _void_ptr(typingctx: object, address: types.Integer) -> tuple:
-    def codegen(context: object, builder: object, signature: object, args: list) -> object:
-        return builder.inttoptr(args[0], cgutils.voidptr_t)
-    return types.voidptr(address), codegen
-
-
-@intrinsic
-def _address(typingctx: object, pointer: types.RawPointer) -> tuple:
-    def codegen(context: object, builder: object, signature: object, args: list) -> object:
-        return builder.ptrtoint(args[0], cgutils.intp_t)
-    return types.int64(pointer), codegen
-
-
-@njit(inline="always")
-def _row_of(registry_address: int, d: object) -> int:
-    """The registry row serving the data at d, -1 if none."""
-    reg = carray(_void_ptr(registry_address), (MAX_DATAS, N_FIELDS), np.int64)
-    me = _address(d)
-    for s in range(MAX_DATAS):
-        if reg[s, R_DATA] == me:
-            return s
-    return -1
 
 
 def _compile() -> dict:
+    """The three callbacks as trampolines with the registry's address
+    compiled in, each calling its cached body (callback_bodies) through a
+    function pointer: tens of milliseconds a process."""
     registry_address = _REGISTRY.ctypes.data
-    vehicle_loads = K.vehicle_loads
+    passive_body, act_dyn_body, control_body = B.passive_body.ctypes, B.act_dyn_body.ctypes, B.control_body.ctypes
 
     @cfunc(types.void(types.voidptr, types.voidptr), nopython=True)
     def passive(m: object, d: object) -> None:
-        s = _row_of(registry_address, d)
-        if s >= 0:
-            r = carray(_void_ptr(registry_address), (MAX_DATAS, N_FIELDS), np.int64)[s]
-            nb, nv = r[R_NBODY], r[R_NV]
-            t = carray(_void_ptr(r[R_TIME]), (1,), np.float64)[0]
-            vehicle_loads(t, carray(_void_ptr(r[R_XPOS]), (nb, 3), np.float64),
-                          carray(_void_ptr(r[R_XMAT]), (nb, 9), np.float64),
-                          carray(_void_ptr(r[R_CVEL]), (nb, 6), np.float64),
-                          carray(_void_ptr(r[R_COM]), (nb, 3), np.float64),
-                          carray(_void_ptr(r[R_CDOF]), (nv, 6), np.float64),
-                          carray(_void_ptr(r[R_QFRC]), (nv,), np.float64),
-                          carray(_void_ptr(r[R_ACT]), (r[R_NA],), np.float64),
-                          carray(_void_ptr(r[R_USERDATA]), (r[R_NUSERDATA],), np.float64),
-                          carray(_void_ptr(r[R_INTS]), (r[R_NINTS],), np.int64),
-                          carray(_void_ptr(r[R_STATIC]), (r[R_NSTATIC],), np.float64),
-                          carray(_void_ptr(r[R_OUT]), (r[R_NOUT],), np.float64))
+        passive_body(registry_address, d)
 
     @cfunc(types.float64(types.voidptr, types.voidptr, types.intc), nopython=True)
     def act_dyn(m: object, d: object, actuator_id: int) -> float:
-        s = _row_of(registry_address, d)
-        if s >= 0:
-            r = carray(_void_ptr(registry_address), (MAX_DATAS, N_FIELDS), np.int64)[s]
-            n = r[R_NRATES]
-            src = carray(_void_ptr(r[R_RATES]), (n,), np.float64)
-            dst = carray(_void_ptr(r[R_ACT_DOT]), (n,), np.float64)
-            for k in range(n):
-                dst[k] = src[k]
+        act_dyn_body(registry_address, d)
         return 0.0
-
-    flight_step, bad = F.flight_step, BAD_WARNINGS
-    warn_step = _WARNING_STRIDE // 4                   # int32 words from one warning's count to the next
-    n_warning_ints = warn_step * int(mujoco.mjtWarning.mjNWARNING)
 
     @cfunc(types.void(types.voidptr, types.voidptr), nopython=True)
     def control(m: object, d: object) -> None:
-        s = _row_of(registry_address, d)
-        if s >= 0:
-            r = carray(_void_ptr(registry_address), (MAX_DATAS, N_FIELDS), np.int64)[s]
-            if r[R_FINTS] == 0:
-                return
-            nb, nv, nu = r[R_NBODY], r[R_NV], r[R_NU]
-            t = carray(_void_ptr(r[R_TIME]), (1,), np.float64)[0]
-            numbers = carray(_void_ptr(r[R_WARNING]), (n_warning_ints,), np.int32)
-            warnings = 0
-            for w in bad:
-                warnings += numbers[w * warn_step]
-            flight_step(t, carray(_void_ptr(r[R_QPOS]), (r[R_NQ],), np.float64),
-                        carray(_void_ptr(r[R_QVEL]), (nv,), np.float64),
-                        carray(_void_ptr(r[R_XPOS]), (nb, 3), np.float64),
-                        carray(_void_ptr(r[R_XQUAT]), (nb, 4), np.float64),
-                        carray(_void_ptr(r[R_COM]), (nb, 3), np.float64),
-                        carray(_void_ptr(r[R_SUBTREE_LINVEL]), (nb, 3), np.float64),
-                        carray(_void_ptr(r[R_ACT_FORCE]), (nu,), np.float64),
-                        carray(_void_ptr(r[R_CTRL]), (nu,), np.float64), warnings,
-                        carray(_void_ptr(r[R_INTS]), (r[R_NINTS],), np.int64),
-                        carray(_void_ptr(r[R_STATIC]), (r[R_NSTATIC],), np.float64),
-                        carray(_void_ptr(r[R_OUT]), (r[R_NOUT],), np.float64),
-                        carray(_void_ptr(r[R_FINTS]), (F.N_INTS,), np.int64),
-                        carray(_void_ptr(r[R_FFLOATS]), (F.N_FLOATS,), np.float64),
-                        carray(_void_ptr(r[R_FROWS]), (r[R_NFROWS], F.ROW_WIDTH), np.float64))
+        control_body(registry_address, d)
 
     return dict(passive=passive, act_dyn=act_dyn, control=control)
 
@@ -210,7 +129,7 @@ def time_offset() -> int:
 
 
 def warning_offset() -> int:
-    """Byte offset of mjData.warning[0].number (warning[w].number is _WARNING_STRIDE w bytes further)."""
+    """Byte offset of mjData.warning[0].number (warning[w].number is WARNING_STRIDE w bytes further)."""
     return _find_offset("warning", ctypes.c_int32, lambda d, v: setattr(d.warning[0], "number", v),
                         (1234567891, -987654321))
 
@@ -224,32 +143,32 @@ def register(data: mujoco.MjData, ints: np.ndarray, static: np.ndarray, out: np.
         if not a.flags.c_contiguous:
             raise ValueError("native.register: buffers must be contiguous")
     row = np.zeros(N_FIELDS, dtype=np.int64)
-    row[R_DATA], row[R_TIME] = address(data), address(data) + time_offset()
-    for field, arr in ((R_XPOS, data.xpos), (R_XMAT, data.xmat), (R_CVEL, data.cvel), (R_COM, data.subtree_com),
-                       (R_CDOF, data.cdof), (R_QFRC, data.qfrc_passive), (R_ACT, data.act),
-                       (R_USERDATA, data.userdata), (R_INTS, ints), (R_STATIC, static), (R_OUT, out)):
+    row[B.R_DATA], row[B.R_TIME] = address(data), address(data) + time_offset()
+    for field, arr in ((B.R_XPOS, data.xpos), (B.R_XMAT, data.xmat), (B.R_CVEL, data.cvel), (B.R_COM, data.subtree_com),
+                       (B.R_CDOF, data.cdof), (B.R_QFRC, data.qfrc_passive), (B.R_ACT, data.act),
+                       (B.R_USERDATA, data.userdata), (B.R_INTS, ints), (B.R_STATIC, static), (B.R_OUT, out)):
         row[field] = arr.ctypes.data
-    for field, arr in ((R_QPOS, data.qpos), (R_QVEL, data.qvel), (R_XQUAT, data.xquat),
-                       (R_SUBTREE_LINVEL, data.subtree_linvel), (R_ACT_FORCE, data.actuator_force), (R_CTRL, data.ctrl)):
+    for field, arr in ((B.R_QPOS, data.qpos), (B.R_QVEL, data.qvel), (B.R_XQUAT, data.xquat),
+                       (B.R_SUBTREE_LINVEL, data.subtree_linvel), (B.R_ACT_FORCE, data.actuator_force), (B.R_CTRL, data.ctrl)):
         row[field] = arr.ctypes.data
-    row[R_WARNING] = address(data) + warning_offset()
-    row[R_NQ], row[R_NU] = data.qpos.shape[0], data.ctrl.shape[0]
-    row[R_NBODY], row[R_NV] = data.xpos.shape[0], data.qfrc_passive.shape[0]
-    row[R_NA], row[R_NUSERDATA] = data.act.shape[0], data.userdata.shape[0]
-    row[R_NINTS], row[R_NSTATIC], row[R_NOUT] = ints.size, static.size, out.size
+    row[B.R_WARNING] = address(data) + warning_offset()
+    row[B.R_NQ], row[B.R_NU] = data.qpos.shape[0], data.ctrl.shape[0]
+    row[B.R_NBODY], row[B.R_NV] = data.xpos.shape[0], data.qfrc_passive.shape[0]
+    row[B.R_NA], row[B.R_NUSERDATA] = data.act.shape[0], data.userdata.shape[0]
+    row[B.R_NINTS], row[B.R_NSTATIC], row[B.R_NOUT] = ints.size, static.size, out.size
     if rates is not None:
         if act_dot.shape != rates.shape:
             raise ValueError("native.register: act_dot and rates must have one shape")
-        row[R_ACT_DOT], row[R_RATES], row[R_NRATES] = act_dot.ctypes.data, rates.ctypes.data, rates.size
+        row[B.R_ACT_DOT], row[B.R_RATES], row[B.R_NRATES] = act_dot.ctypes.data, rates.ctypes.data, rates.size
     with _lock:
-        mine = np.nonzero(_REGISTRY[:, R_DATA] == address(data))[0]
-        free = mine if mine.size else np.nonzero(_REGISTRY[:, R_DATA] == 0)[0]
+        mine = np.nonzero(_REGISTRY[:, B.R_DATA] == address(data))[0]
+        free = mine if mine.size else np.nonzero(_REGISTRY[:, B.R_DATA] == 0)[0]
         if not free.size:
             raise RuntimeError(f"native: more than {MAX_DATAS} MjData registered at once")
         slot = free[0]
-        _REGISTRY[slot, R_DATA] = 0            # a cfunc running now skips the row while it changes
+        _REGISTRY[slot, B.R_DATA] = 0            # a cfunc running now skips the row while it changes
         _REGISTRY[slot, 1:] = row[1:]
-        _REGISTRY[slot, R_DATA] = row[R_DATA]
+        _REGISTRY[slot, B.R_DATA] = row[B.R_DATA]
 
 
 def set_flight(data: mujoco.MjData, ints: np.ndarray, floats: np.ndarray, rows: np.ndarray) -> None:
@@ -260,47 +179,47 @@ def set_flight(data: mujoco.MjData, ints: np.ndarray, floats: np.ndarray, rows: 
     if rows.ndim != 2 or rows.shape[1] != F.ROW_WIDTH or not rows.flags.c_contiguous:
         raise ValueError("native.set_flight: rows must be contiguous (capacity, recorder.WIDTH)")
     with _lock:
-        slot = np.nonzero(_REGISTRY[:, R_DATA] == address(data))[0]
+        slot = np.nonzero(_REGISTRY[:, B.R_DATA] == address(data))[0]
         if not slot.size:
             raise RuntimeError("native.set_flight: the data is not registered (install its callback first)")
         row = _REGISTRY[slot[0]]
-        row[R_FINTS] = 0                      # the cfunc skips the flight while it changes
-        row[R_FFLOATS], row[R_FROWS], row[R_NFROWS] = floats.ctypes.data, rows.ctypes.data, rows.shape[0]
-        row[R_FINTS] = ints.ctypes.data
+        row[B.R_FINTS] = 0                      # the cfunc skips the flight while it changes
+        row[B.R_FFLOATS], row[B.R_FROWS], row[B.R_NFROWS] = floats.ctypes.data, rows.ctypes.data, rows.shape[0]
+        row[B.R_FINTS] = ints.ctypes.data
 
 
 def clear_flight(data: mujoco.MjData) -> None:
     """The control cfunc flies ``data`` no more (its aero callbacks stay)."""
     with _lock:
-        for slot in np.nonzero(_REGISTRY[:, R_DATA] == address(data))[0]:
-            _REGISTRY[slot, R_FINTS] = 0
-            _REGISTRY[slot, R_FFLOATS:R_NFROWS + 1] = 0
+        for slot in np.nonzero(_REGISTRY[:, B.R_DATA] == address(data))[0]:
+            _REGISTRY[slot, B.R_FINTS] = 0
+            _REGISTRY[slot, B.R_FFLOATS:B.R_NFROWS + 1] = 0
 
 
 def unregister(data: mujoco.MjData | int) -> None:
     """The cfuncs serve ``data`` (an MjData or its address) no more."""
     where = data if isinstance(data, int) else address(data)
     with _lock:
-        for slot in np.nonzero(_REGISTRY[:, R_DATA] == where)[0]:
-            _REGISTRY[slot, R_DATA] = 0
+        for slot in np.nonzero(_REGISTRY[:, B.R_DATA] == where)[0]:
+            _REGISTRY[slot, B.R_DATA] = 0
             _REGISTRY[slot, 1:] = 0
 
 
 def clear() -> None:
     """Serve no data at all (a test's hygiene after a failure)."""
     with _lock:
-        _REGISTRY[:, R_DATA] = 0
+        _REGISTRY[:, B.R_DATA] = 0
         _REGISTRY[:, 1:] = 0
 
 
 def any_registered() -> bool:
     """Whether the cfuncs serve any data."""
-    return bool(np.any(_REGISTRY[:, R_DATA] != 0))
+    return bool(np.any(_REGISTRY[:, B.R_DATA] != 0))
 
 
 def registered(data: mujoco.MjData) -> bool:
     """Whether the cfuncs serve ``data``."""
-    return bool(np.any(_REGISTRY[:, R_DATA] == address(data)))
+    return bool(np.any(_REGISTRY[:, B.R_DATA] == address(data)))
 
 
 # MuJoCo's process-global callbacks this module installs: name -> (getter, setter)

@@ -18,7 +18,7 @@ import numpy as np
 
 from aero.kinematics import FlapClock, flap_state
 from fwuav_mj.errors import InputError
-from fwuav_mj.sim import flight_loop
+from fwuav_mj.sim import flight_loop, native
 from fwuav_mj.sim.autopilot import Autopilot, AutopilotDesign, Targets
 from fwuav_mj.sim.callback import AeroCallback
 from fwuav_mj.sim.commands import Ramp
@@ -227,10 +227,23 @@ class Simulation:
     # -- stepping ------------------------------------------------------------
     def advance(self, n_steps: int) -> None:
         """Step n_steps without recording (the callback must be installed),
-        exactly as run() steps."""
-        for _ in range(n_steps):
-            self._begin_step()
-            self._end_step()
+        exactly as run() steps: in one native mj_step call, the control
+        callback setting the servo targets (from Python each step with the
+        autopilot or RK4, or without the callback installed)."""
+        if self.controller is not None or self.config.integrator is Integrator.RK4 or not self.callback.installed:
+            for _ in range(n_steps):
+                self._begin_step()
+                self._end_step()
+            return
+        if n_steps <= 0:
+            return
+        self.sync_commands()
+        self.flight.start_driving()
+        native.set_flight(self.data, self.flight.ints, self.flight.floats, self.flight.no_rows)
+        try:
+            mujoco.mj_step(self.model, self.data, n_steps)
+        finally:
+            native.clear_flight(self.data)
 
     def _begin_step(self) -> None:
         """Positions, velocities and the passive (aero) callback at d.time, and

@@ -140,3 +140,18 @@ def test_control_terms_column_is_zero_without_autopilot(vehicle):
     """Without the autopilot the rows' control terms stay zero."""
     r = Simulation(vehicle, FlightConfig.from_case(vehicle, "trim-3hz", duration_s=0.05)).run(progress=False)
     assert not r.raw[:, SLICES["control"]].any()
+
+
+@pytest.mark.parametrize("overrides", [dict(), dict(inertia="rigid"), dict(aero_model="unsteady")],
+                         ids=["multibody", "rigid", "unsteady"])
+def test_advance_equals_python_stepping(vehicle, overrides):
+    """Simulation.advance (one native mj_step call, the control callback
+    driving the servos; the trim's cycle map) ends bit for bit where the
+    same steps stepped from Python end."""
+    cfg = FlightConfig.from_case(vehicle, "climb-3.5hz", **overrides)
+    native_sim, python_sim = Simulation(vehicle, cfg), Simulation(vehicle, cfg)
+    with native_sim:
+        native_sim.advance(400)
+    python_rows(python_sim, 400)     # 400 steps and a last mj_step1 (which leaves these unchanged; it
+    for name in ("qpos", "qvel", "act", "time"):   # re-evaluates the lifting line's warm start in userdata)
+        np.testing.assert_array_equal(getattr(native_sim.data, name), getattr(python_sim.data, name))
