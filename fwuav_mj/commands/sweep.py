@@ -12,7 +12,8 @@ Trim the vehicle (fwuav trim) at every flap frequency of --freqs (and every
 --tail-pitch and --speed given), each point in its own process: a local
 process pool by default (--workers, default the core count), or a Dask
 distributed cluster (--scheduler ADDRESS, or --dask for a local one; needs
-pip install 'fwuav-mj[cluster]'). Results do not depend on how they ran.
+pip install 'fwuav-mj[cluster]'); each trim's finite-difference Jacobian on
+--threads threads of its process. Results do not depend on how they ran.
 Writes a CSV row per point and a trim map (V, pitch, climb rate, power and
 the largest Floquet multiplier against frequency)."""
 
@@ -27,6 +28,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     config_option(p, "aero_model")
     p.add_argument("--workers", type=bounded("workers", 1, 256, integer=True), default=os.cpu_count() or 1,
                    metavar="N", help="parallel processes (default the core count)")
+    p.add_argument("--threads", type=bounded("threads", 1, 256, integer=True), default=1, metavar="N",
+                   help="threads of each trim's Jacobian, [1, 256] (default 1)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address, e.g. tcp://host:8786")
     p.add_argument("--dask", action="store_true", help="run on a local Dask cluster of --workers processes")
     p.add_argument("--csv", metavar="PATH", default="out/sweep/sweep.csv", help="CSV table (default out/sweep/sweep.csv)")
@@ -49,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
         from tqdm import tqdm
         bar = tqdm(total=len(points), desc="sweep", unit="trim", file=sys.stderr)
     rows = run_sweep(points, args.vehicle, args.inertia, aero_model=args.aero_model or "thesis",
-                     workers=args.workers, scheduler=args.scheduler,
+                     workers=args.workers, threads=args.threads, scheduler=args.scheduler,
                      local_dask=args.dask, progress=(lambda d, n: bar.update(1)) if bar else None)
     if bar:
         bar.close()

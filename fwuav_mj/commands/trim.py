@@ -2,8 +2,9 @@
 from __future__ import annotations
 
 import argparse
+import os
 
-from fwuav_mj.commands.common import config_option, vehicle_input, write_json
+from fwuav_mj.commands.common import bounded, config_option, vehicle_input, write_json
 
 SHOWN_LAG_MODES = 4   # the slowest aerodynamic lag modes printed (the unsteady model has 3 x 2N)
 HELP = "periodic trim (shooting over one flap cycle) and Floquet multipliers"
@@ -33,6 +34,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     config_option(p, "with_fin")
     p.add_argument("--longitudinal", action="store_true",
                    help="the longitudinal states only (V, alpha, q, theta), as the thesis; default: all states")
+    p.add_argument("--threads", type=bounded("threads", 1, 256, integer=True), default=os.cpu_count() or 1,
+                   metavar="N", help="the finite-difference Jacobian's cycles on N threads, [1, 256] "
+                                     "(default the core count; the same trim for any N)")
     p.add_argument("--json", metavar="PATH", help="write the result as JSON")
 
 
@@ -54,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
         c = vehicle.cases["trim-3hz"]
         x0 = np.array([args.speed, math.radians(c.aoa_deg), 0.0, math.radians(c.aoa_deg)])
     res = find_trim(vehicle, args.freq, args.tail_pitch, args.inertia, x0=x0, lateral=not args.longitudinal,
-                    with_fin=args.with_fin is not False)
+                    with_fin=args.with_fin is not False, threads=args.threads)
     d = res.to_dict()
     print(f"trim at {args.freq:g} Hz ({args.inertia}): {'converged' if res.converged else 'NOT converged'} in "
           f"{res.iterations} Newton steps, residual {res.residual:.2e}")

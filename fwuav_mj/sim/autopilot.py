@@ -126,6 +126,10 @@ class Autopilot:
         sim.set_commands(*self.commands)
         return True
 
+    def quiet_steps(self, sim: object) -> int:
+        """Steps after this one (its step() done) at which step() would do nothing (CycleSampler.quiet_steps)."""
+        return self.sampler.quiet_steps(sim.flap_clock.total_phase_rad(sim.data.time), sim.flap_clock.omega_radps)
+
     def update(self, x: np.ndarray, t_s: float) -> np.ndarray:
         """The commands (N_INPUTS,) for the cycle that starts at state x (N_FLIGHT_STATE,) at time t_s."""
         d = self.design

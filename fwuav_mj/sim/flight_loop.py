@@ -9,9 +9,10 @@ strips, every ``observer.stride`` steps, which is then the chunk), the
 progress bar, a stop request (Ctrl-C, a signal) and the status.
 
 A boundary row is stepped in two halves (mj_step1, then mj_step2) so that
-the loop sees the state the callback recorded. Flights with the autopilot
+the loop sees the state the callback recorded. A flight with the autopilot
 (it samples the state at each flap cycle's instant and re-commands there)
-and RK4 flights have a boundary every step. MuJoCo calls the control
+has boundaries on the steps around each cycle's instant too
+(Autopilot.quiet_steps), and RK4 flights every step. MuJoCo calls the control
 callback at every RK4 stage too, so there the loop leaves it disarmed and
 calls it itself after the step's forward pass (as the Python loop recorded).
 
@@ -88,7 +89,7 @@ def fly(sim: object, progress: bool | None, observer: StepObserver | None, durat
     rk4 = c.integrator is Integrator.RK4
     controller = sim.controller
     stride = observer.stride if observer is not None else 1
-    chunk = 1 if (rk4 or controller is not None) else (stride if observer is not None else CHUNK_STEPS)
+    chunk = 1 if rk4 else (stride if observer is not None else CHUNK_STEPS)
     flight.start(sim, n_steps, capacity, bad_warnings(d), not rk4, DIVERGED_RATE_RADPS, DIVERGED_SPEED_MPS)
     sim.sync_commands()
     if not rk4:
@@ -118,13 +119,17 @@ def fly(sim: object, progress: bool | None, observer: StepObserver | None, durat
                 wall0 = time.perf_counter()
             if _stopped(sim, flight, rec) or i == n_steps:
                 break
-            if controller is not None and controller.step(sim):
-                sim.set_controls(d.time)   # this cycle's new commands, from this step on
+            quiet = n_steps
+            if controller is not None:
+                if controller.step(sim):
+                    sim.set_controls(d.time)   # this cycle's new commands, from this step on
+                    flight.set_terms(controller.terms)
+                quiet = controller.quiet_steps(sim)
             if rk4:
                 mujoco.mj_step(m, d)
             else:
                 mujoco.mj_step2(m, d)
-            native_steps = 0 if chunk == 1 else min(chunk - 1, n_steps - i - 1, rec.capacity - rec.count)
+            native_steps = 0 if chunk == 1 else min(chunk - 1, n_steps - i - 1, rec.capacity - rec.count, quiet)
             if native_steps > 0:
                 mujoco.mj_step(m, d, native_steps)   # rows i+1 .. i+native_steps, recorded natively
                 if _stopped(sim, flight, rec):

@@ -64,6 +64,23 @@ class CycleSampler:
         self.step_s = step_s
         self._before: tuple[float, np.ndarray] | None = None   # (phase, state) of the step before a crossing
 
+    @property
+    def waiting(self) -> bool:
+        """True between the step before a whole cycle and the step after it (update must see the next step)."""
+        return self._before is not None
+
+    def quiet_steps(self, phase_rad: float, omega_radps: float, margin: int = 2) -> int:
+        """How many of the coming steps after the one at phase_rad (this
+        step's update done) surely need no update: none measures nor
+        samples, at a constant frequency. ``margin`` steps are kept off the
+        end, so that the round-off of the step times cannot matter."""
+        if self._before is not None:
+            return 0
+        two_pi = 2.0 * math.pi
+        edge = two_pi * (math.floor(phase_rad / two_pi) + 1.0)
+        crossing = math.ceil((edge - phase_rad) / (omega_radps * self.step_s))   # steps to the first one past it
+        return max(0, crossing - 2 - margin)     # the step before the crossing measures
+
     def update(self, phase_rad: float, omega_radps: float, measure: object) -> np.ndarray | None:
         """The state at the cycle just completed, or None (see class docstring)."""
         two_pi = 2.0 * math.pi

@@ -27,8 +27,8 @@ def sweep_points(freqs: Iterable[float], tail_pitches: Iterable[float | None] = 
 
 
 def trim_point(point: dict, vehicle_path: str | None = None, inertia: str = "multibody",
-               aero_model: str = "thesis") -> dict:
-    """One sweep point (runs in a worker process): a row of COLUMNS."""
+               aero_model: str = "thesis", threads: int = 1) -> dict:
+    """One sweep point (runs in a worker process, its Jacobian on ``threads`` threads): a row of COLUMNS."""
     import numpy as np
 
     from fwuav_mj.studies.trim import find_trim
@@ -41,7 +41,7 @@ def trim_point(point: dict, vehicle_path: str | None = None, inertia: str = "mul
         x0 = np.array([point["speed_guess_mps"], math.radians(c.aoa_deg), 0.0, math.radians(c.aoa_deg)])
     row = dict(point)
     try:
-        res = find_trim(vehicle, point["freq_hz"], point.get("tail_pitch_deg"), inertia, x0=x0)
+        res = find_trim(vehicle, point["freq_hz"], point.get("tail_pitch_deg"), inertia, x0=x0, threads=threads)
     except Exception as exc:   # a point that fails is a row saying so, not a lost sweep
         row.update(converged=False, residual=None, error=f"{type(exc).__name__}: {exc}")
         return row
@@ -57,11 +57,13 @@ def trim_point(point: dict, vehicle_path: str | None = None, inertia: str = "mul
 
 def run_sweep(points: Sequence[dict], vehicle_path: str | None = None, inertia: str = "multibody", workers: int = 1,
               aero_model: str = "thesis", scheduler: str | None = None, local_dask: bool = False,
-              progress: Callable[[int, int], object] | None = None) -> list[dict]:
+              progress: Callable[[int, int], object] | None = None, threads: int = 1) -> list[dict]:
     """Trim every point; rows in the order of ``points``.
 
     workers 1: serial in this process. workers > 1: a local process pool.
-    scheduler (address) or local_dask: a Dask distributed cluster.
+    scheduler (address) or local_dask: a Dask distributed cluster (a task
+    per point). threads: each trim's Jacobian on that many threads of its
+    process (or Dask worker).
     """
     n = len(points)
     done = 0
@@ -86,7 +88,8 @@ def run_sweep(points: Sequence[dict], vehicle_path: str | None = None, inertia: 
                                    dashboard_address=None)
             client = Client(cluster)
         try:
-            futures = [client.submit(trim_point, p, vehicle_path, inertia, aero_model, pure=False) for p in points]
+            futures = [client.submit(trim_point, p, vehicle_path, inertia, aero_model, threads, pure=False)
+                       for p in points]
             index = {f.key: i for i, f in enumerate(futures)}
             rows = [None] * n
             for fut in as_completed(futures):
@@ -98,7 +101,7 @@ def run_sweep(points: Sequence[dict], vehicle_path: str | None = None, inertia: 
             if cluster is not None:
                 cluster.close()
     from fwuav_mj.studies.parallel import parallel_map
-    return parallel_map(trim_point, [(p, vehicle_path, inertia, aero_model) for p in points], workers,
+    return parallel_map(trim_point, [(p, vehicle_path, inertia, aero_model, threads) for p in points], workers,
                         (lambda d, total: tick()) if progress else None)
 
 

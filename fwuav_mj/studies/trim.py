@@ -87,7 +87,9 @@ class CycleMap:
     """The one-cycle map P of a vehicle configuration (one Simulation, reused)."""
 
     def __init__(self, vehicle: Vehicle, config: FlightConfig, lateral: bool = True) -> None:
+        self.vehicle = vehicle
         self.sim = Simulation(vehicle, config)
+        self._spares: list[CycleMap] = []          # copies for threaded Jacobians
         self.n_body = 8 if lateral else 4        # (V, alpha, q, theta[, beta, p, r, phi])
         self.period_s = 1.0 / config.freq_hz
         self.steps = int(round(self.period_s / config.dt_s))
@@ -138,16 +140,43 @@ class CycleMap:
         self.evaluations += 1
         return self.measure()
 
-    def jacobian(self, x: np.ndarray, steps: Sequence[float] | np.ndarray | None = None) -> np.ndarray:
-        """Central finite differences of P at x."""
+    def jacobian(self, x: np.ndarray, steps: Sequence[float] | np.ndarray | None = None,
+                 threads: int = 1) -> np.ndarray:
+        """Central finite differences of P at x; the columns on ``threads``
+        threads, each with a copy of this map (built once; P(x) depends on x
+        alone, so the result does not depend on the threads)."""
         steps = self.fd_steps() if steps is None else steps
         n = self.size
         J = np.empty((n, n))
-        for j in range(n):
-            e = np.zeros(n)
-            e[j] = steps[j]
-            J[:, j] = (self(x + e) - self(x - e)) / (2 * steps[j])
+        maps = [self] + self._copies(min(threads, n) - 1)
+
+        def columns(k: int) -> None:
+            cmap = maps[k]
+            for j in range(k, n, len(maps)):
+                e = np.zeros(n)
+                e[j] = steps[j]
+                J[:, j] = (cmap(x + e) - cmap(x - e)) / (2 * steps[j])
+
+        if len(maps) == 1:
+            columns(0)
+            return J
+        from fwuav_mj.studies.parallel import thread_map
+        for cmap in maps[1:]:
+            cmap.sim.callback.install()
+        try:
+            thread_map(columns, [(k,) for k in range(len(maps))], len(maps))
+        finally:
+            for cmap in maps[1:]:
+                cmap.sim.callback.remove()
+                self.evaluations += cmap.evaluations
+                cmap.evaluations = 0
         return J
+
+    def _copies(self, count: int) -> list[CycleMap]:
+        """``count`` more maps of the same vehicle and configuration (kept for the next Jacobians)."""
+        while len(self._spares) < count:
+            self._spares.append(CycleMap(self.vehicle, self.sim.config, self.n_body == 8))
+        return self._spares[:count]
 
     def cycle_means(self, x: Sequence[float] | np.ndarray) -> dict:
         """Means over one cycle from x: V, alpha, theta, gamma, climb rate, tail angle, power."""
@@ -242,7 +271,7 @@ def smooth_map_vehicle(vehicle: Vehicle) -> Vehicle:
 def find_trim(vehicle: Vehicle, freq_hz: float, tail_pitch_deg: float | None = None, inertia: str = "multibody",
               dt_s: float = 1e-3, x0: np.ndarray | None = None, tol: float = 1e-9, max_iter: int = 30,
               fd_scale: float = 1.0, case: str = "trim-3hz", log: Callable[[str], object] | None = None,
-              lateral: bool = True, with_fin: bool = True) -> TrimResult:
+              lateral: bool = True, with_fin: bool = True, threads: int = 1) -> TrimResult:
     """Periodic trim at freq_hz by Newton shooting (module docstring), with the
     timestep nearest dt_s that divides the flap period.
 
@@ -251,6 +280,8 @@ def find_trim(vehicle: Vehicle, freq_hz: float, tail_pitch_deg: float | None = N
     fd_scale scales FD_STEPS (for checks of the multipliers' sensitivity).
     lateral: the full state (the lateral states too; False: longitudinal
     only, as the thesis). with_fin: the fin and fuselage side force.
+    threads: the finite-difference Jacobians' columns on that many threads
+    (the same result for any number).
     """
     vehicle = smooth_map_vehicle(vehicle)
     cfg = FlightConfig.from_case(vehicle, case, freq_hz=freq_hz, tail_pitch_deg=tail_pitch_deg, inertia=inertia,
@@ -276,7 +307,7 @@ def find_trim(vehicle: Vehicle, freq_hz: float, tail_pitch_deg: float | None = N
             if res < tol:
                 converged = True
                 break
-            J = cmap.jacobian(x, steps)
+            J = cmap.jacobian(x, steps, threads)
             dx = np.linalg.solve(J - np.eye(cmap.size), -r)
             # damp large steps far from the orbit (the first cycles from the thesis start)
             limit = np.concatenate([[1.0, 0.1, 1.0, 0.1], [0.1, 1.0, 1.0, 0.1][:cmap.n_body - 4],
@@ -284,7 +315,7 @@ def find_trim(vehicle: Vehicle, freq_hz: float, tail_pitch_deg: float | None = N
             scale = min(1.0, float(np.min(limit / np.maximum(np.abs(dx), 1e-300))))
             x = x + scale * dx
         residual = float(np.max(np.abs(cmap(x) - x)))
-        M = cmap.jacobian(x, steps)
+        M = cmap.jacobian(x, steps, threads)
         means = cmap.cycle_means(x)
     if cmap.size == 4:
         mus, classes = np.linalg.eigvals(M), None

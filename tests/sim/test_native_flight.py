@@ -155,3 +155,22 @@ def test_advance_equals_python_stepping(vehicle, overrides):
     python_rows(python_sim, 400)     # 400 steps and a last mj_step1 (which leaves these unchanged; it
     for name in ("qpos", "qvel", "act", "time"):   # re-evaluates the lifting line's warm start in userdata)
         np.testing.assert_array_equal(getattr(native_sim.data, name), getattr(python_sim.data, name))
+
+
+def test_autopilot_flight_chunks_between_its_samples(vehicle, monkeypatch):
+    """With the autopilot the loop steps natively between the steps around
+    each cycle's instant (Autopilot.quiet_steps): a 6 s flight turning to a
+    new heading (commands changing every cycle, the flap frequency as the
+    throttle) gives the rows of the same flight with a boundary at every
+    step, bit for bit."""
+    from fwuav_mj.studies.autopilot_design import design_autopilot
+    cfg = FlightConfig.from_case(vehicle, "trim-3hz", duration_s=6.0, autopilot=True, target_heading_deg=10.0)
+    design = design_autopilot(vehicle, cfg)
+    chunked = Simulation(vehicle, cfg, autopilot=design).run(progress=False)
+    monkeypatch.setattr(flight_loop, "CHUNK_STEPS", 1)
+    every_step = Simulation(vehicle, cfg, autopilot=design).run(progress=False)
+    assert chunked.status == every_step.status
+    np.testing.assert_array_equal(chunked.raw, every_step.raw)
+    control = chunked.raw[:, SLICES["control"]]
+    assert np.ptp(control[:, TERMS.index("freq_cmd_hz")]) > 0.0     # the throttle moved: the clock was retimed
+    assert np.ptp(control[:, TERMS.index("rudder_cmd_rad")]) > 0.0

@@ -190,3 +190,12 @@ def test_bad_input_is_one_line(args):
     assert r.returncode != 0
     assert "Traceback" not in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_threaded_jacobian_is_the_serial_one(vehicle):
+    """The Jacobian's columns flown on 2 threads (each with its own copy of
+    the cycle map) give the serial trim bit for bit: P(x) depends on x alone."""
+    serial = find_trim(vehicle, 3.0, lateral=False, max_iter=3)
+    threaded = find_trim(vehicle, 3.0, lateral=False, max_iter=3, threads=2)
+    np.testing.assert_array_equal(threaded.monodromy, serial.monodromy)
+    np.testing.assert_array_equal(threaded.state, serial.state)
