@@ -25,6 +25,8 @@ import math
 import numpy as np
 from numba import njit
 
+from aero.simd import LANES, Vec4Type, vlane, vload, vmuladd, vzero
+
 QUARTER_PI = 0.25 * math.pi
 
 
@@ -91,37 +93,107 @@ def twist_rate_at_stations(phi_rad: float, phi_dot_radps: float, w_down: float, 
                 out[k] += rate
 
 
+@njit(cache=True, inline="always")
+def _store_rows(g_out: np.ndarray, w_out: np.ndarray, k: int, gs: Vec4Type, ga: Vec4Type, ws: Vec4Type,
+                wa: Vec4Type) -> None:
+    """Rows k..k+3 of the left half and their mirrors from the four partial
+    sums (G's and W's symmetric and antisymmetric parts)."""
+    n2 = g_out.shape[0]
+    for i in range(LANES):
+        s, a, u, v = vlane(gs, i), vlane(ga, i), vlane(ws, i), vlane(wa, i)
+        g_out[k + i] = s + a
+        g_out[n2 - 1 - k - i] = s - a
+        w_out[k + i] = u + v
+        w_out[n2 - 1 - k - i] = u - v
+
+
+@njit(cache=True, inline="always")
+def _rows8(G_halves: np.ndarray, W_halves: np.ndarray, x: np.ndarray, k: int, g_out: np.ndarray,
+           w_out: np.ndarray) -> None:
+    """Rows k..k+7 (and mirrors) of mirror_matvec2: eight partial-sum vectors
+    stay in registers while the j loop streams the blocks' rows once."""
+    n2 = x.shape[0]
+    n = n2 // 2
+    gs0 = gs1 = ga0 = ga1 = ws0 = ws1 = wa0 = wa1 = vzero()
+    for j in range(n):
+        sj = x[j] + x[n2 - 1 - j]
+        aj = x[j] - x[n2 - 1 - j]
+        gs0 = vmuladd(gs0, vload(G_halves[0], j, k), sj)
+        gs1 = vmuladd(gs1, vload(G_halves[0], j, k + 4), sj)
+        ga0 = vmuladd(ga0, vload(G_halves[1], j, k), aj)
+        ga1 = vmuladd(ga1, vload(G_halves[1], j, k + 4), aj)
+        ws0 = vmuladd(ws0, vload(W_halves[0], j, k), sj)
+        ws1 = vmuladd(ws1, vload(W_halves[0], j, k + 4), sj)
+        wa0 = vmuladd(wa0, vload(W_halves[1], j, k), aj)
+        wa1 = vmuladd(wa1, vload(W_halves[1], j, k + 4), aj)
+    _store_rows(g_out, w_out, k, gs0, ga0, ws0, wa0)
+    _store_rows(g_out, w_out, k + 4, gs1, ga1, ws1, wa1)
+
+
+@njit(cache=True, inline="always")
+def _rows4(G_halves: np.ndarray, W_halves: np.ndarray, x: np.ndarray, k: int, g_out: np.ndarray,
+           w_out: np.ndarray) -> None:
+    """Rows k..k+3 (and mirrors) of mirror_matvec2 (as _rows8)."""
+    n2 = x.shape[0]
+    n = n2 // 2
+    gs = ga = ws = wa = vzero()
+    for j in range(n):
+        sj = x[j] + x[n2 - 1 - j]
+        aj = x[j] - x[n2 - 1 - j]
+        gs = vmuladd(gs, vload(G_halves[0], j, k), sj)
+        ga = vmuladd(ga, vload(G_halves[1], j, k), aj)
+        ws = vmuladd(ws, vload(W_halves[0], j, k), sj)
+        wa = vmuladd(wa, vload(W_halves[1], j, k), aj)
+    _store_rows(g_out, w_out, k, gs, ga, ws, wa)
+
+
+@njit(cache=True, inline="always")
+def _row1(G_halves: np.ndarray, W_halves: np.ndarray, x: np.ndarray, k: int, g_out: np.ndarray,
+          w_out: np.ndarray) -> None:
+    """Row k (and its mirror) of mirror_matvec2, in scalars (N < 4 only)."""
+    n2 = x.shape[0]
+    n = n2 // 2
+    gs = ga = ws = wa = 0.0
+    for j in range(n):
+        sj = x[j] + x[n2 - 1 - j]
+        aj = x[j] - x[n2 - 1 - j]
+        gs += G_halves[0, j, k] * sj
+        ga += G_halves[1, j, k] * aj
+        ws += W_halves[0, j, k] * sj
+        wa += W_halves[1, j, k] * aj
+    g_out[k], g_out[n2 - 1 - k] = gs + ga, gs - ga
+    w_out[k], w_out[n2 - 1 - k] = ws + wa, ws - wa
+
+
 @njit(cache=True)
 def mirror_matvec2(G_halves: np.ndarray, W_halves: np.ndarray, x: np.ndarray, g_out: np.ndarray,
                    w_out: np.ndarray) -> None:
     """g_out = G x and w_out = W x from the mirror blocks of G and W.
 
-    G_halves, W_halves: (2, N, N) from aero.lifting_line.mirror_halves, each
-    block stored transposed (row j holds column j), so that the inner loop is
-    an elementwise update that vectorises with a fixed summation order (j
-    ascending): the result does not depend on memory alignment or on the
-    process (no fastmath reassociation). x and the outputs (2N,), lifting-line
-    station order.
+    G_halves, W_halves: (2, N, N) C-contiguous, from
+    aero.lifting_line.mirror_halves, each block stored transposed (row j holds
+    column j). x and the outputs (2N,), lifting-line station order.
+
+    Every output is the sum over j ascending of its block's term in j,
+    starting from 0, each term a multiply then an add: a fixed order that
+    does not depend on memory alignment or on the process (no fastmath
+    reassociation). The rows are done eight (then four) at a time with their
+    partial sums in registers (aero.simd), so that the blocks are read once
+    and nothing is allocated; the last block of four may overlap the one
+    before it, which writes the same values again.
     """
-    n2 = x.shape[0]
-    n = n2 // 2
-    gs = np.zeros(n)
-    ga = np.zeros(n)
-    ws = np.zeros(n)
-    wa = np.zeros(n)
-    for j in range(n):
-        sj = x[j] + x[n2 - 1 - j]
-        aj = x[j] - x[n2 - 1 - j]
-        for k in range(n):
-            gs[k] += G_halves[0, j, k] * sj
-            ga[k] += G_halves[1, j, k] * aj
-            ws[k] += W_halves[0, j, k] * sj
-            wa[k] += W_halves[1, j, k] * aj
-    for k in range(n):
-        g_out[k] = gs[k] + ga[k]
-        g_out[n2 - 1 - k] = gs[k] - ga[k]
-        w_out[k] = ws[k] + wa[k]
-        w_out[n2 - 1 - k] = ws[k] - wa[k]
+    n = x.shape[0] // 2
+    k = 0
+    while k + 8 <= n:
+        _rows8(G_halves, W_halves, x, k, g_out, w_out)
+        k += 8
+    if n < LANES:
+        for r in range(k, n):
+            _row1(G_halves, W_halves, x, r, g_out, w_out)
+        return
+    while k < n:
+        _rows4(G_halves, W_halves, x, min(k, n - LANES), g_out, w_out)
+        k += LANES
 
 
 @njit(cache=True)

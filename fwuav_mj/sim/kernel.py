@@ -32,6 +32,7 @@ from numba import njit
 import aero.kinematics
 import aero.loads
 import aero.polar
+import aero.simd
 import aero.twist
 import aero.unsteady
 from aero.kinematics import cycle_phase, flap_state
@@ -48,10 +49,10 @@ from fwuav_mj.sim.wind_kernel import wind_at
 
 def _drop_stale_cache() -> None:
     """numba's cache of this module is keyed on this file only: a change in
-    the aero kernels it calls (aero.loads, .kinematics, .twist) or in the buffer
+    the aero kernels it calls (aero.loads, .kinematics, .twist, .simd) or in the buffer
     layout (fwuav_mj.sim.layout) would load stale machine code. Keep a hash of those sources beside the cache and
     drop the cache when it changes."""
-    modules = (aero.loads, aero.kinematics, aero.twist, aero.polar, aero.unsteady, lateral_kernel, rigid_motion,
+    modules = (aero.loads, aero.kinematics, aero.twist, aero.polar, aero.simd, aero.unsteady, lateral_kernel, rigid_motion,
                section_kernel, unsteady_kernel, wind_kernel, L)
     sources = [Path(m.__file__) for m in modules] + [Path(__file__)]
     digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
