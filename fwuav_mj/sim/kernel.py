@@ -38,12 +38,13 @@ import aero.unsteady
 from aero.kinematics import cycle_phase, flap_state
 from aero.loads import fuselage_drag, strip_loads, tail_lift, twist_at_stations
 from aero.twist import downstroke_weight
-from fwuav_mj.sim import lateral_kernel, rigid_motion, section_kernel, unsteady_kernel, wind_kernel
+from fwuav_mj.sim import lateral_kernel, rigid_motion, section_kernel, unsteady_kernel, views, wind_kernel
 from fwuav_mj.sim import layout as L
 from fwuav_mj.sim.lateral_kernel import fin_wrench, fuselage_side_force
 from fwuav_mj.sim.rigid_motion import add_force_at, point_velocity
 from fwuav_mj.sim.section_kernel import section_extremes
 from fwuav_mj.sim.unsteady_kernel import unsteady_strip_state
+from fwuav_mj.sim.views import c_view
 from fwuav_mj.sim.wind_kernel import wind_at
 
 
@@ -53,7 +54,7 @@ def _drop_stale_cache() -> None:
     layout (fwuav_mj.sim.layout) would load stale machine code. Keep a hash of those sources beside the cache and
     drop the cache when it changes."""
     modules = (aero.loads, aero.kinematics, aero.twist, aero.polar, aero.simd, aero.unsteady, lateral_kernel, rigid_motion,
-               section_kernel, unsteady_kernel, wind_kernel, L)
+               section_kernel, unsteady_kernel, views, wind_kernel, L)
     sources = [Path(m.__file__) for m in modules] + [Path(__file__)]
     digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
     cache = Path(__file__).parent / "__pycache__"
@@ -110,9 +111,9 @@ def _axis_rotation(axis: np.ndarray, angle: float, out: np.ndarray) -> None:
 
 @njit(cache=True)
 def wing_poses(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.ndarray, ids: np.ndarray, prm: np.ndarray,
-               phi: float, phi_dot: float, pose: np.ndarray) -> None:
+               phi: float, phi_dot: float, pose: np.ndarray, Rh: np.ndarray) -> None:
     """Each wing's frame: pose[w] = R (9, row-major, wing to world), origin (3),
-    angular velocity (3), origin velocity (3); world frame.
+    angular velocity (3), origin velocity (3); world frame. Rh (9,): scratch.
 
     Multibody: MuJoCo's state of the wing bodies. Rigid: the fuselage's state
     with the wing turned by the prescribed phi_w about its hinge axis.
@@ -131,7 +132,6 @@ def wing_poses(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nda
             Rf = xmat[bf]
             axis = prm[L.P_AXIS + 3 * w:L.P_AXIS + 3 * w + 3]
             hinge = prm[L.P_HINGE + 3 * w:L.P_HINGE + 3 * w + 3]
-            Rh = np.empty(9)
             _axis_rotation(axis, phi, Rh)
             for i in range(3):
                 for j in range(3):
@@ -290,18 +290,19 @@ def extra_moments(xmat: np.ndarray, cvel: np.ndarray, ids: np.ndarray, prm: np.n
 @njit(cache=True, inline="always")
 def strip_state(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.ndarray, act: np.ndarray,
                 userdata: np.ndarray, ints: np.ndarray, static: np.ndarray, out: np.ndarray, st: np.ndarray, sc: np.ndarray,
-                pose: np.ndarray) -> np.ndarray:
+                pose: np.ndarray, field: np.ndarray, rot: np.ndarray) -> np.ndarray:
     """Flap state, wing poses, every strip's air velocity and twist, and the
-    strip loads, into st and sc (rows of fwuav_mj.sim.layout)."""
+    strip loads, into st and sc (rows of fwuav_mj.sim.layout); field: the
+    wind field, rot: scratch (9,). Returns the static station rows."""
     n = ints[L.H_N_STATIONS]
     prm = static[:L.N_PRM]
-    stat = static[ints[L.H_STAT]:ints[L.H_G]].reshape((L.N_STAT, n))
+    stat = c_view(static, ints[L.H_STAT], (L.N_STAT, n))
     half = n // 2
-    g_halves = static[ints[L.H_G]:ints[L.H_W]].reshape((2, half, half))
-    w_halves = static[ints[L.H_W]:ints[L.H_GRID]].reshape((2, half, half))
+    g_halves = c_view(static, ints[L.H_G], (2, half, half))
+    w_halves = c_view(static, ints[L.H_W], (2, half, half))
     n_phi = ints[L.H_N_PHI_MAX]
-    tw_grid = static[ints[L.H_GRID]:ints[L.H_TABLE]].reshape((2, n_phi))
-    tw_tab = static[ints[L.H_TABLE]:ints[L.H_UNST]].reshape((2, n_phi, n))
+    tw_grid = c_view(static, ints[L.H_GRID], (2, n_phi))
+    tw_tab = c_view(static, ints[L.H_TABLE], (2, n_phi, n))
     ids = ints[L.N_HEADER:L.N_HEADER + L.N_IDS]
     nh = ints[L.H_N_HARM]
     t_flap, phase0 = t - prm[L.P_FLAP_T0], prm[L.P_FLAP_PHASE0]
@@ -310,8 +311,7 @@ def strip_state(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, 
     phase = cycle_phase(t_flap, prm[L.P_OMEGA], phase0)
     w_down = downstroke_weight(phase, prm[L.P_TOP], prm[L.P_BOT], prm[L.P_BLEND])
     sc[L.C_PHI], sc[L.C_PHI_DOT], sc[L.C_PHI_DDOT], sc[L.C_W_DOWN] = phi, phi_dot, phi_ddot, w_down
-    wing_poses(xpos, xmat, cvel, com, ids, prm, phi, phi_dot, pose)
-    field = static[ints[L.H_WIND]:ints[L.H_WIND_END]].reshape((-1, 3))
+    wing_poses(xpos, xmat, cvel, com, ids, prm, phi, phi_dot, pose, rot)
     strip_air_velocity(pose, stat, prm, field, st[L.S_UX], st[L.S_UZ])
     n_dn, n_up = ints[L.H_N_PHI_DOWN], ints[L.H_N_PHI_UP]
     twist_at_stations(phi, w_down, tw_grid[0, :n_dn], tw_tab[0, :n_dn], tw_grid[1, :n_up],
@@ -345,16 +345,18 @@ def vehicle_loads(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray
     n = ints[L.H_N_STATIONS]
     prm = static[:L.N_PRM]
     ids = ints[L.N_HEADER:L.N_HEADER + L.N_IDS]
-    nv = ints[L.H_NV]
-    chains = ints[L.N_HEADER + L.N_IDS:].reshape((L.N_WRENCH, nv))
-    wrench = out[:L.WRENCH_SIZE].reshape((L.N_WRENCH, L.WRENCH_WIDTH))
-    st = out[ints[L.H_ST]:ints[L.H_SC]].reshape((L.N_ST, n))
+    # views of the buffers (fwuav_mj.sim.views: no reshape call, no allocation)
+    chains = c_view(ints, L.N_HEADER + L.N_IDS, (L.N_WRENCH, ints[L.H_NV]))
+    wrench = c_view(out, 0, (L.N_WRENCH, L.WRENCH_WIDTH))
+    st = c_view(out, ints[L.H_ST], (L.N_ST, n))
     sc = out[ints[L.H_SC]:ints[L.H_RATES]]
     com = subtree_com[ids[L.I_ROOT]]
-    field = static[ints[L.H_WIND]:ints[L.H_WIND_END]].reshape((-1, 3))
-    pose = np.empty((2, 18))
-    scratch = np.empty(11)   # points, velocities, air velocity, tail force: no allocation per part
-    stat = strip_state(t, xpos, xmat, cvel, com, act, userdata, ints, static, out, st, sc, pose)
+    field = c_view(static, ints[L.H_WIND], ((ints[L.H_WIND_END] - ints[L.H_WIND]) // 3, 3))
+    k0 = ints[L.H_SCRATCH]
+    pose = c_view(out, k0 + L.K_POSE, (2, L.POSE_WIDTH))
+    scratch = out[k0 + L.K_PARTS:k0 + L.K_PARTS + L.N_PART_SCRATCH]   # points, velocities, air velocity, tail force
+    rot = out[k0 + L.K_ROTATION:k0 + L.K_ROTATION + 9]
+    stat = strip_state(t, xpos, xmat, cvel, com, act, userdata, ints, static, out, st, sc, pose, field, rot)
     section_extremes(prm, stat, st, sc)
     wing_wrenches(xmat, xpos, ids, prm, stat, st, pose, sc[L.C_PHI], sc[L.C_PHI_DDOT], wrench, sc)
     tail_wrench(xpos, xmat, cvel, com, ids, prm, field, wrench, sc, scratch)

@@ -88,18 +88,27 @@ W_WING_L, W_WING_R, W_TAIL, W_FUS, W_FIN = 0, 1, 2, 3, 4
 N_WRENCH, WRENCH_WIDTH = 5, 9
 WRENCH_SIZE = N_WRENCH * WRENCH_WIDTH
 
+# -- the kernel's scratch (out block "scratch", N_SCRATCH): each wing's pose
+# (2, POSE_WIDTH: R 9, origin 3, omega 3, origin velocity 3), the tail, fin and
+# fuselage's point, velocity, air velocity and force (N_PART_SCRATCH), the
+# rigid model's hinge rotation (9). Kept here so that the kernel allocates nothing.
+K_POSE, POSE_WIDTH = 0, 18
+K_PARTS, N_PART_SCRATCH = 2 * POSE_WIDTH, 11
+K_ROTATION = K_PARTS + N_PART_SCRATCH
+N_SCRATCH = K_ROTATION + 9
+
 # -- the ``ints`` header, then body ids, then dof chains ---------------------
 (H_N_STATIONS, H_N_PHI_MAX, H_N_PHI_DOWN, H_N_PHI_UP, H_N_HARM, H_NV,
  H_STAT, H_G, H_W, H_GRID, H_TABLE, H_UNST, H_STATIC_END, H_ST, H_SC, H_RATES, H_WARM, H_OUT_END,
- H_ACT, H_WIND, H_WIND_END) = range(21)
-N_HEADER = 21              # H_ACT: first activation of the unsteady states in d.act (-1: none)
+ H_ACT, H_WIND, H_WIND_END, H_SCRATCH) = range(22)
+N_HEADER = 22              # H_ACT: first activation of the unsteady states in d.act (-1: none)
 # H_WARM: where the unsteady lifting line keeps its warm start (angle corrections, 2N) in
 # d.userdata, so that it is MuJoCo state too (mj_getState with mjSTATE_INTEGRATION, mj_resetData)
 I_ROOT, I_WING_L, I_WING_R, I_TAIL, I_FUS, I_FIN = range(6)   # I_TAIL, I_FIN < 0: no tail, no fin
 N_IDS = 6
 
 STATIC_BLOCKS = ("prm", "stat", "g_halves", "w_halves", "twist_grid", "twist_table", "unsteady", "wind_field")
-OUT_BLOCKS = ("wrench", "stations", "scalars", "rates")
+OUT_BLOCKS = ("wrench", "stations", "scalars", "rates", "scratch")
 # the "unsteady" block: aero.polar's vector, the lag's, the solver's
 U_POLAR, U_LAG, U_SOLVER = 0, N_POLAR, N_POLAR + N_LAG
 N_UNSTEADY_BLOCK = N_POLAR + N_LAG + N_UNSTEADY
@@ -146,7 +155,7 @@ class KernelLayout:
 
     def out_shapes(self) -> dict:
         return dict(wrench=(N_WRENCH, WRENCH_WIDTH), stations=(N_ST, self.n_stations), scalars=(N_SC,),
-                    rates=(N_STATES, self.n_stations))
+                    rates=(N_STATES, self.n_stations), scratch=(N_SCRATCH,))
 
     def _views(self, buf: np.ndarray, shapes: dict) -> dict:
         return {name: buf[a:b].reshape(shapes[name]) for name, (a, b) in _offsets(shapes).items()}
@@ -177,7 +186,8 @@ class KernelLayout:
         header[H_STATIC_END] = st["unsteady"][1]
         header[H_WIND], header[H_WIND_END] = st["wind_field"]
         header[H_ST], header[H_SC], header[H_RATES] = ot["stations"][0], ot["scalars"][0], ot["rates"][0]
-        header[H_OUT_END] = ot["rates"][1]
+        header[H_OUT_END] = ot["rates"][1]     # the end of the rates (the scratch follows: H_SCRATCH)
+        header[H_SCRATCH] = ot["scratch"][0]
         header[H_WARM] = 0 if act_adr >= 0 else -1   # the lifting line's warm start: d.userdata[0:2N]
         header[H_ACT] = act_adr
         chains = np.asarray(chains, dtype=np.int64)

@@ -16,6 +16,7 @@ from aero.loads import twist_rate_at_stations
 from aero.twist import downstroke_weight_rate
 from aero.unsteady import N_STATES, unsteady_strip_loads
 from fwuav_mj.sim import layout as L
+from fwuav_mj.sim.views import c_view
 
 
 @njit(cache=True, inline="always")
@@ -29,8 +30,8 @@ def unsteady_strip_state(t: float, act: np.ndarray, userdata: np.ndarray, ints: 
     prm = static[:L.N_PRM]
     section_pitch_rate(t, prm, stat, pose, tw_grid, tw_tab, n_dn, n_up, sc, st)
     unst = static[ints[L.H_UNST]:ints[L.H_STATIC_END]]
-    states = act[ints[L.H_ACT]:ints[L.H_ACT] + N_STATES * n].reshape((N_STATES, n))
-    rates = out[ints[L.H_RATES]:ints[L.H_OUT_END]].reshape((N_STATES, n))
+    states = c_view(act, ints[L.H_ACT], (N_STATES, n))
+    rates = c_view(out, ints[L.H_RATES], (N_STATES, n))
     sc[L.C_LL_ITER] = unsteady_strip_loads(
         st[L.S_UX], st[L.S_UZ], st[L.S_TWIST], st[L.S_PITCH_RATE], hddot, states, g_halves, w_halves,
         stat[L.T_CHORD], stat[L.T_WIDTH], prm[L.P_RHO], unst[L.U_POLAR:L.U_LAG], unst[L.U_LAG:L.U_SOLVER],
