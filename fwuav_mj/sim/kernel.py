@@ -49,10 +49,13 @@ from fwuav_mj.sim.wind_kernel import wind_at
 
 
 def _drop_stale_cache() -> None:
-    """numba's cache of this module is keyed on this file only: a change in
-    the aero kernels it calls (aero.loads, .kinematics, .twist, .simd) or in the buffer
-    layout (fwuav_mj.sim.layout) would load stale machine code. Keep a hash of those sources beside the cache and
-    drop the cache when it changes."""
+    """numba's cache of a module is keyed on that module's file only, and a
+    cached function holds the machine code of what it calls: a change in any
+    of the kernel's modules (aero.loads, .kinematics, .twist, .simd, ... or
+    the buffer layout fwuav_mj.sim.layout) would load stale code, here or in
+    an aero module calling another (aero.unsteady calls aero.loads). Keep a
+    hash of their sources beside the kernel's cache and drop all their caches
+    when it changes."""
     modules = (aero.loads, aero.kinematics, aero.twist, aero.polar, aero.simd, aero.unsteady, lateral_kernel, rigid_motion,
                section_kernel, unsteady_kernel, views, wind_kernel, L)
     sources = [Path(m.__file__) for m in modules] + [Path(__file__)]
@@ -62,8 +65,9 @@ def _drop_stale_cache() -> None:
     try:
         if stamp.is_file() and stamp.read_text() == digest:
             return
-        for f in cache.glob("kernel.*.nb[ic]"):
-            f.unlink(missing_ok=True)
+        for source in sources:
+            for f in (source.parent / "__pycache__").glob(f"{source.stem}.*.nb[ic]"):
+                f.unlink(missing_ok=True)
         cache.mkdir(exist_ok=True)
         stamp.write_text(digest)
     except OSError:
