@@ -146,6 +146,18 @@ def wing_poses(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nda
             point_velocity(cvel, bf, com, pose[w, 9:12], pose[w, 15:18])
 
 
+@njit(cache=True, inline="always")
+def _strip_air(pose: np.ndarray, w: int, rx: float, ry: float, wx: float, wy: float, wz: float) -> tuple[float, float]:
+    """(u_x, u_z) of the strip point (rx, ry, 0) of wing w in the wind (wx, wy, wz) (strip_air_velocity)."""
+    r0, r1, r2 = pose[w, 0] * rx + pose[w, 1] * ry, pose[w, 3] * rx + pose[w, 4] * ry, pose[w, 6] * rx + pose[w, 7] * ry
+    w0, w1, w2 = pose[w, 12], pose[w, 13], pose[w, 14]
+    a0 = wx - (pose[w, 15] + w1 * r2 - w2 * r1)
+    a1 = wy - (pose[w, 16] + w2 * r0 - w0 * r2)
+    a2 = wz - (pose[w, 17] + w0 * r1 - w1 * r0)
+    # R^T (world -> wing frame); keep chordwise (x) and normal (z).
+    return pose[w, 0] * a0 + pose[w, 3] * a1 + pose[w, 6] * a2, pose[w, 2] * a0 + pose[w, 5] * a1 + pose[w, 8] * a2
+
+
 @njit(cache=True)
 def strip_air_velocity(pose: np.ndarray, stat: np.ndarray, prm: np.ndarray, field: np.ndarray, u_x: np.ndarray,
                        u_z: np.ndarray) -> None:
@@ -153,24 +165,21 @@ def strip_air_velocity(pose: np.ndarray, stat: np.ndarray, prm: np.ndarray, fiel
 
     Strip quarter-chord points sit at (r_x, r_y, 0) in their wing frame; a
     point p of a wing moves with v_origin + omega x (p - origin). The wind is
-    the one at the strip's own position (fwuav_mj.sim.wind_kernel).
+    the one at the strip's own position (fwuav_mj.sim.wind_kernel). Without a
+    wind field the loop has no branch (the wing is a select), so it vectorises.
     """
-    wx, wy, wz = wind_at(prm, field, 0.0)          # the steady wind (a field varies it per strip)
-    per_strip = field.shape[0] > 0
-    for k in range(stat.shape[1]):
+    n = stat.shape[1]
+    if field.shape[0] == 0:
+        wx, wy, wz = wind_at(prm, field, 0.0)          # the steady wind
+        for k in range(n):
+            w = 0 if stat[L.T_WING, k] == 0.0 else 1
+            u_x[k], u_z[k] = _strip_air(pose, w, stat[L.T_RX, k], stat[L.T_RY, k], wx, wy, wz)
+        return
+    for k in range(n):
         w = 0 if stat[L.T_WING, k] == 0.0 else 1
-        R = pose[w, 0:9]
         rx, ry = stat[L.T_RX, k], stat[L.T_RY, k]
-        r0, r1, r2 = R[0] * rx + R[1] * ry, R[3] * rx + R[4] * ry, R[6] * rx + R[7] * ry   # p - origin, world
-        if per_strip:
-            wx, wy, wz = wind_at(prm, field, pose[w, 9] + r0)
-        w0, w1, w2 = pose[w, 12], pose[w, 13], pose[w, 14]
-        a0 = wx - (pose[w, 15] + w1 * r2 - w2 * r1)
-        a1 = wy - (pose[w, 16] + w2 * r0 - w0 * r2)
-        a2 = wz - (pose[w, 17] + w0 * r1 - w1 * r0)
-        # R^T (world -> wing frame); keep chordwise (x) and normal (z).
-        u_x[k] = R[0] * a0 + R[3] * a1 + R[6] * a2
-        u_z[k] = R[2] * a0 + R[5] * a1 + R[8] * a2
+        wx, wy, wz = wind_at(prm, field, pose[w, 9] + (pose[w, 0] * rx + pose[w, 1] * ry))   # at the strip's world x
+        u_x[k], u_z[k] = _strip_air(pose, w, rx, ry, wx, wy, wz)
 
 
 @njit(cache=True, inline="always")
