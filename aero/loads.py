@@ -51,19 +51,24 @@ def twist_at_stations(phi_rad: float, w_down: float, phi_down: np.ndarray, table
     phi_*: (nphi,) ascending grids; table_*: (nphi, n) twist at the stations
     (from TwistTable.at_stations). Linear in phi; phi is clamped to the grid,
     whose coverage of the flap range is checked when the table is built.
+    out[k] = w_down theta_down + (1 - w_down) theta_up, in one pass.
     """
-    n = out.shape[0]
-    for s in range(2):
-        grid = phi_down if s == 0 else phi_up
-        tab = table_down if s == 0 else table_up
-        weight = w_down if s == 0 else 1.0 - w_down
-        i, t = table_interval(grid, phi_rad)
-        for k in range(n):
-            v = (1.0 - t) * tab[i, k] + t * tab[i + 1, k]
-            if s == 0:
-                out[k] = weight * v
-            else:
-                out[k] += weight * v
+    i, t = table_interval(phi_down, phi_rad)
+    m, u = table_interval(phi_up, phi_rad)
+    w_up = 1.0 - w_down
+    for k in range(out.shape[0]):
+        down = (1.0 - t) * table_down[i, k] + t * table_down[i + 1, k]
+        up = (1.0 - u) * table_up[m, k] + u * table_up[m + 1, k]
+        out[k] = w_down * down + w_up * up
+
+
+@njit(cache=True, inline="always")
+def _table_slope(grid: np.ndarray, phi_rad: float, phi_dot_radps: float) -> tuple[int, float, float]:
+    """(i, t, dphi): the table interval of phi_rad and phi_dot over its width
+    (0 where phi is clamped to the grid)."""
+    inside = grid[0] < phi_rad < grid[grid.shape[0] - 1]
+    i, t = table_interval(grid, phi_rad)
+    return i, t, phi_dot_radps / (grid[i + 1] - grid[i]) if inside else 0.0
 
 
 @njit(cache=True)
@@ -75,22 +80,15 @@ def twist_rate_at_stations(phi_rad: float, phi_dot_radps: float, w_down: float, 
     blend weight's rate (1/s): sum_s w_s (d theta_s / d phi) phi_dot +
     w_dot (theta_down - theta_up). The slope is the table interval's (0
     where phi is clamped to the grid)."""
-    n = out.shape[0]
-    for s in range(2):
-        grid = phi_down if s == 0 else phi_up
-        tab = table_down if s == 0 else table_up
-        weight = w_down if s == 0 else 1.0 - w_down
-        sign = 1.0 if s == 0 else -1.0
-        inside = grid[0] < phi_rad < grid[grid.shape[0] - 1]
-        i, t = table_interval(grid, phi_rad)
-        dphi = phi_dot_radps / (grid[i + 1] - grid[i]) if inside else 0.0
-        for k in range(n):
-            value = (1.0 - t) * tab[i, k] + t * tab[i + 1, k]
-            rate = weight * (tab[i + 1, k] - tab[i, k]) * dphi + sign * w_down_rate_per_s * value
-            if s == 0:
-                out[k] = rate
-            else:
-                out[k] += rate
+    i, t, di = _table_slope(phi_down, phi_rad, phi_dot_radps)
+    m, u, dm = _table_slope(phi_up, phi_rad, phi_dot_radps)
+    w_up, w_up_rate = 1.0 - w_down, -w_down_rate_per_s
+    for k in range(out.shape[0]):
+        down = (1.0 - t) * table_down[i, k] + t * table_down[i + 1, k]
+        up = (1.0 - u) * table_up[m, k] + u * table_up[m + 1, k]
+        rate_down = w_down * (table_down[i + 1, k] - table_down[i, k]) * di + w_down_rate_per_s * down
+        rate_up = w_up * (table_up[m + 1, k] - table_up[m, k]) * dm + w_up_rate * up
+        out[k] = rate_down + rate_up
 
 
 @njit(cache=True, inline="always")
