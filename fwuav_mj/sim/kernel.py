@@ -41,7 +41,7 @@ from aero.twist import downstroke_weight
 from fwuav_mj.sim import lateral_kernel, rigid_motion, section_kernel, unsteady_kernel, views, wind_kernel
 from fwuav_mj.sim import layout as L
 from fwuav_mj.sim.lateral_kernel import fin_wrench, fuselage_side_force
-from fwuav_mj.sim.rigid_motion import add_force_at, point_velocity
+from fwuav_mj.sim.rigid_motion import axis_rotation, point_velocity, rigid_wing_terms
 from fwuav_mj.sim.section_kernel import section_extremes
 from fwuav_mj.sim.unsteady_kernel import unsteady_strip_state
 from fwuav_mj.sim.views import c_view
@@ -103,17 +103,6 @@ def apply_wrench(cdof: np.ndarray, com: np.ndarray, chain: np.ndarray, wrench_ro
 
 
 @njit(cache=True)
-def _axis_rotation(axis: np.ndarray, angle: float, out: np.ndarray) -> None:
-    """Row-major rotation matrix about a unit axis (Rodrigues)."""
-    c, s = np.cos(angle), np.sin(angle)
-    x, y, z = axis[0], axis[1], axis[2]
-    t = 1.0 - c
-    out[0], out[1], out[2] = t * x * x + c, t * x * y - s * z, t * x * z + s * y
-    out[3], out[4], out[5] = t * x * y + s * z, t * y * y + c, t * y * z - s * x
-    out[6], out[7], out[8] = t * x * z - s * y, t * y * z + s * x, t * z * z + c
-
-
-@njit(cache=True)
 def wing_poses(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.ndarray, ids: np.ndarray, prm: np.ndarray,
                phi: float, phi_dot: float, pose: np.ndarray, Rh: np.ndarray) -> None:
     """Each wing's frame: pose[w] = R (9, row-major, wing to world), origin (3),
@@ -136,7 +125,7 @@ def wing_poses(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nda
             Rf = xmat[bf]
             axis = prm[L.P_AXIS + 3 * w:L.P_AXIS + 3 * w + 3]
             hinge = prm[L.P_HINGE + 3 * w:L.P_HINGE + 3 * w + 3]
-            _axis_rotation(axis, phi, Rh)
+            axis_rotation(axis, phi, Rh)
             for i in range(3):
                 for j in range(3):
                     pose[w, 3 * i + j] = Rf[3 * i] * Rh[j] + Rf[3 * i + 1] * Rh[3 + j] + Rf[3 * i + 2] * Rh[6 + j]
@@ -189,25 +178,25 @@ def wing_wrenches(xmat: np.ndarray, xpos: np.ndarray, ids: np.ndarray, prm: np.n
 
     Sums the strips in the wing frame (strip at (r_x, r_y, 0), force
     (f_x, 0, f_z)) and rotates to world once; the rigid mode adds its
-    thesis terms (_rigid_wing_terms). Also the hinge moments sc[C_HINGE_*].
+    thesis terms (rigid_motion.rigid_wing_terms). Also the hinge moments sc[C_HINGE_*].
     """
     aero = prm[L.P_AERO]   # 0 or 1: the loads are still evaluated (logs), not applied
     n = stat.shape[1]
     # the unsteady model's non-circulatory force acts at mid-chord, c/4 behind the strip point
     mid_chord = 0.25 if prm[L.P_MODEL] == L.MODEL_UNSTEADY else 0.0
+    # both wings in one pass, each summed over its strips in ascending order
+    fxl = fzl = txl = tyl = tzl = fxr = fzr = txr = tyr = tzr = 0.0
+    for k in range(n):
+        gx = aero * st[L.S_FX, k]
+        gz = aero * (st[L.S_FZ, k] + st[L.S_AMZ, k])
+        ry = stat[L.T_RY, k]
+        my = mid_chord * stat[L.T_CHORD, k] * aero * st[L.S_AMZ, k] - stat[L.T_RX, k] * gz
+        if stat[L.T_WING, k] == 0.0:
+            fxl, fzl, txl, tyl, tzl = fxl + gx, fzl + gz, txl + ry * gz, tyl + my, tzl - ry * gx
+        else:
+            fxr, fzr, txr, tyr, tzr = fxr + gx, fzr + gz, txr + ry * gz, tyr + my, tzr - ry * gx
     for wing in range(2):
-        fx = fz = tx = ty = tz = 0.0
-        for k in range(n):
-            if stat[L.T_WING, k] != wing:
-                continue
-            gx = aero * st[L.S_FX, k]
-            gz = aero * (st[L.S_FZ, k] + st[L.S_AMZ, k])
-            ry = stat[L.T_RY, k]
-            fx += gx
-            fz += gz
-            tx += ry * gz
-            ty += mid_chord * stat[L.T_CHORD, k] * aero * st[L.S_AMZ, k] - stat[L.T_RX, k] * gz
-            tz -= ry * gx
+        fx, fz, tx, ty, tz = (fxl, fzl, txl, tyl, tzl) if wing == 0 else (fxr, fzr, txr, tyr, tzr)
         # tx is about the wing frame's x; the right wing's flap axis is -x.
         sc[L.C_HINGE_L if wing == 0 else L.C_HINGE_R] = tx if wing == 0 else -tx
         R = pose[wing, 0:9]
@@ -217,7 +206,7 @@ def wing_wrenches(xmat: np.ndarray, xpos: np.ndarray, ids: np.ndarray, prm: np.n
             wrench[row, 3 + i] = R[3 * i] * tx + R[3 * i + 1] * ty + R[3 * i + 2] * tz
             wrench[row, 6 + i] = pose[wing, 9 + i]
         if prm[L.P_RIGID] != 0.0:
-            _rigid_wing_terms(xmat[ids[L.I_FUS]], xpos[ids[L.I_FUS]], R, prm, phi, phi_ddot, wrench[row])
+            rigid_wing_terms(xmat[ids[L.I_FUS]], xpos[ids[L.I_FUS]], R, prm, phi, phi_ddot, wrench[row])
 
 
 @njit(cache=True, inline="always")
@@ -380,25 +369,3 @@ def vehicle_loads(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray
     if prm[L.P_APPLY] != 0.0:
         for row in range(L.N_WRENCH):
             apply_wrench(cdof, com, chains[row], wrench[row], qfrc)
-
-
-@njit(cache=True)
-def _rigid_wing_terms(Rf: np.ndarray, x_cg: np.ndarray, R: np.ndarray, prm: np.ndarray, phi: float, phi_ddot: float,
-                      row: np.ndarray) -> None:
-    """Rigid mode, thesis eqs 5.2-5.7, for one wing's wrench row (about its hinge):
-
-    - eq 5.7 CG shift in the moment arms of eq 5.5: the vehicle CG rises by
-      dz = slope * phi_w, so the wing's aerodynamic forces' arms about it
-      shrink: torque -= (dz z_b) x F_aero;
-    - eq 3.18 wing inertia force F = -m_w r phi_ddot along body z, in the
-      force equation only (eqs 5.2, 5.16; eq 5.5's moment holds the
-      aerodynamic forces): applied at the vehicle CG x_cg.
-    """
-    zb0, zb1, zb2 = Rf[2], Rf[5], Rf[8]
-    dz = prm[L.P_CG_SHIFT_M_PER_RAD] * phi
-    F0, F1, F2 = row[0], row[1], row[2]
-    row[3] -= dz * (zb1 * F2 - zb2 * F1)
-    row[4] -= dz * (zb2 * F0 - zb0 * F2)
-    row[5] -= dz * (zb0 * F1 - zb1 * F0)
-    f = -prm[L.P_WING_MASS] * prm[L.P_WING_CG_R] * phi_ddot
-    add_force_at(row, x_cg[0], x_cg[1], x_cg[2], f * zb0, f * zb1, f * zb2)
