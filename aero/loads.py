@@ -163,7 +163,7 @@ def _row1(G_halves: np.ndarray, W_halves: np.ndarray, x: np.ndarray, k: int, g_o
     w_out[k], w_out[n2 - 1 - k] = ws + wa, ws - wa
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def mirror_matvec2(G_halves: np.ndarray, W_halves: np.ndarray, x: np.ndarray, g_out: np.ndarray,
                    w_out: np.ndarray) -> None:
     """g_out = G x and w_out = W x from the mirror blocks of G and W.
@@ -194,7 +194,7 @@ def mirror_matvec2(G_halves: np.ndarray, W_halves: np.ndarray, x: np.ndarray, g_
         k += LANES
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray, G_halves: np.ndarray,
                 W_halves: np.ndarray, chord_m: np.ndarray, width_m: np.ndarray, rho: float, cd0: float,
                 hddot_mps2: np.ndarray, f_x: np.ndarray, f_z: np.ndarray, am_z: np.ndarray, gamma: np.ndarray,
