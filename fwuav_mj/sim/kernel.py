@@ -32,27 +32,32 @@ from numba import njit
 import aero.kinematics
 import aero.loads
 import aero.polar
+import aero.simd
 import aero.twist
 import aero.unsteady
 from aero.kinematics import cycle_phase, flap_state
 from aero.loads import fuselage_drag, strip_loads, tail_lift, twist_at_stations
 from aero.twist import downstroke_weight
-from fwuav_mj.sim import lateral_kernel, rigid_motion, section_kernel, unsteady_kernel, wind_kernel
+from fwuav_mj.sim import lateral_kernel, rigid_motion, section_kernel, unsteady_kernel, views, wind_kernel
 from fwuav_mj.sim import layout as L
 from fwuav_mj.sim.lateral_kernel import fin_wrench, fuselage_side_force
-from fwuav_mj.sim.rigid_motion import add_force_at, point_velocity
+from fwuav_mj.sim.rigid_motion import axis_rotation, point_velocity, rigid_wing_terms
 from fwuav_mj.sim.section_kernel import section_extremes
 from fwuav_mj.sim.unsteady_kernel import unsteady_strip_state
+from fwuav_mj.sim.views import c_view
 from fwuav_mj.sim.wind_kernel import wind_at
 
 
 def _drop_stale_cache() -> None:
-    """numba's cache of this module is keyed on this file only: a change in
-    the aero kernels it calls (aero.loads, .kinematics, .twist) or in the buffer
-    layout (fwuav_mj.sim.layout) would load stale machine code. Keep a hash of those sources beside the cache and
-    drop the cache when it changes."""
-    modules = (aero.loads, aero.kinematics, aero.twist, aero.polar, aero.unsteady, lateral_kernel, rigid_motion,
-               section_kernel, unsteady_kernel, wind_kernel, L)
+    """numba's cache of a module is keyed on that module's file only, and a
+    cached function holds the machine code of what it calls: a change in any
+    of the kernel's modules (aero.loads, .kinematics, .twist, .simd, ... or
+    the buffer layout fwuav_mj.sim.layout) would load stale code, here or in
+    an aero module calling another (aero.unsteady calls aero.loads). Keep a
+    hash of their sources beside the kernel's cache and drop all their caches
+    when it changes."""
+    modules = (aero.loads, aero.kinematics, aero.twist, aero.polar, aero.simd, aero.unsteady, lateral_kernel, rigid_motion,
+               section_kernel, unsteady_kernel, views, wind_kernel, L)
     sources = [Path(m.__file__) for m in modules] + [Path(__file__)]
     digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
     cache = Path(__file__).parent / "__pycache__"
@@ -60,8 +65,9 @@ def _drop_stale_cache() -> None:
     try:
         if stamp.is_file() and stamp.read_text() == digest:
             return
-        for f in cache.glob("kernel.*.nb[ic]"):
-            f.unlink(missing_ok=True)
+        for source in sources:
+            for f in (source.parent / "__pycache__").glob(f"{source.stem}.*.nb[ic]"):
+                f.unlink(missing_ok=True)
         cache.mkdir(exist_ok=True)
         stamp.write_text(digest)
     except OSError:
@@ -97,21 +103,10 @@ def apply_wrench(cdof: np.ndarray, com: np.ndarray, chain: np.ndarray, wrench_ro
 
 
 @njit(cache=True)
-def _axis_rotation(axis: np.ndarray, angle: float, out: np.ndarray) -> None:
-    """Row-major rotation matrix about a unit axis (Rodrigues)."""
-    c, s = np.cos(angle), np.sin(angle)
-    x, y, z = axis[0], axis[1], axis[2]
-    t = 1.0 - c
-    out[0], out[1], out[2] = t * x * x + c, t * x * y - s * z, t * x * z + s * y
-    out[3], out[4], out[5] = t * x * y + s * z, t * y * y + c, t * y * z - s * x
-    out[6], out[7], out[8] = t * x * z - s * y, t * y * z + s * x, t * z * z + c
-
-
-@njit(cache=True)
 def wing_poses(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.ndarray, ids: np.ndarray, prm: np.ndarray,
-               phi: float, phi_dot: float, pose: np.ndarray) -> None:
+               phi: float, phi_dot: float, pose: np.ndarray, Rh: np.ndarray) -> None:
     """Each wing's frame: pose[w] = R (9, row-major, wing to world), origin (3),
-    angular velocity (3), origin velocity (3); world frame.
+    angular velocity (3), origin velocity (3); world frame. Rh (9,): scratch.
 
     Multibody: MuJoCo's state of the wing bodies. Rigid: the fuselage's state
     with the wing turned by the prescribed phi_w about its hinge axis.
@@ -130,8 +125,7 @@ def wing_poses(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nda
             Rf = xmat[bf]
             axis = prm[L.P_AXIS + 3 * w:L.P_AXIS + 3 * w + 3]
             hinge = prm[L.P_HINGE + 3 * w:L.P_HINGE + 3 * w + 3]
-            Rh = np.empty(9)
-            _axis_rotation(axis, phi, Rh)
+            axis_rotation(axis, phi, Rh)
             for i in range(3):
                 for j in range(3):
                     pose[w, 3 * i + j] = Rf[3 * i] * Rh[j] + Rf[3 * i + 1] * Rh[3 + j] + Rf[3 * i + 2] * Rh[6 + j]
@@ -141,6 +135,18 @@ def wing_poses(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nda
             point_velocity(cvel, bf, com, pose[w, 9:12], pose[w, 15:18])
 
 
+@njit(cache=True, inline="always")
+def _strip_air(pose: np.ndarray, w: int, rx: float, ry: float, wx: float, wy: float, wz: float) -> tuple[float, float]:
+    """(u_x, u_z) of the strip point (rx, ry, 0) of wing w in the wind (wx, wy, wz) (strip_air_velocity)."""
+    r0, r1, r2 = pose[w, 0] * rx + pose[w, 1] * ry, pose[w, 3] * rx + pose[w, 4] * ry, pose[w, 6] * rx + pose[w, 7] * ry
+    w0, w1, w2 = pose[w, 12], pose[w, 13], pose[w, 14]
+    a0 = wx - (pose[w, 15] + w1 * r2 - w2 * r1)
+    a1 = wy - (pose[w, 16] + w2 * r0 - w0 * r2)
+    a2 = wz - (pose[w, 17] + w0 * r1 - w1 * r0)
+    # R^T (world -> wing frame); keep chordwise (x) and normal (z).
+    return pose[w, 0] * a0 + pose[w, 3] * a1 + pose[w, 6] * a2, pose[w, 2] * a0 + pose[w, 5] * a1 + pose[w, 8] * a2
+
+
 @njit(cache=True)
 def strip_air_velocity(pose: np.ndarray, stat: np.ndarray, prm: np.ndarray, field: np.ndarray, u_x: np.ndarray,
                        u_z: np.ndarray) -> None:
@@ -148,24 +154,21 @@ def strip_air_velocity(pose: np.ndarray, stat: np.ndarray, prm: np.ndarray, fiel
 
     Strip quarter-chord points sit at (r_x, r_y, 0) in their wing frame; a
     point p of a wing moves with v_origin + omega x (p - origin). The wind is
-    the one at the strip's own position (fwuav_mj.sim.wind_kernel).
+    the one at the strip's own position (fwuav_mj.sim.wind_kernel). Without a
+    wind field the loop has no branch (the wing is a select), so it vectorises.
     """
-    wx, wy, wz = wind_at(prm, field, 0.0)          # the steady wind (a field varies it per strip)
-    per_strip = field.shape[0] > 0
-    for k in range(stat.shape[1]):
+    n = stat.shape[1]
+    if field.shape[0] == 0:
+        wx, wy, wz = wind_at(prm, field, 0.0)          # the steady wind
+        for k in range(n):
+            w = 0 if stat[L.T_WING, k] == 0.0 else 1
+            u_x[k], u_z[k] = _strip_air(pose, w, stat[L.T_RX, k], stat[L.T_RY, k], wx, wy, wz)
+        return
+    for k in range(n):
         w = 0 if stat[L.T_WING, k] == 0.0 else 1
-        R = pose[w, 0:9]
         rx, ry = stat[L.T_RX, k], stat[L.T_RY, k]
-        r0, r1, r2 = R[0] * rx + R[1] * ry, R[3] * rx + R[4] * ry, R[6] * rx + R[7] * ry   # p - origin, world
-        if per_strip:
-            wx, wy, wz = wind_at(prm, field, pose[w, 9] + r0)
-        w0, w1, w2 = pose[w, 12], pose[w, 13], pose[w, 14]
-        a0 = wx - (pose[w, 15] + w1 * r2 - w2 * r1)
-        a1 = wy - (pose[w, 16] + w2 * r0 - w0 * r2)
-        a2 = wz - (pose[w, 17] + w0 * r1 - w1 * r0)
-        # R^T (world -> wing frame); keep chordwise (x) and normal (z).
-        u_x[k] = R[0] * a0 + R[3] * a1 + R[6] * a2
-        u_z[k] = R[2] * a0 + R[5] * a1 + R[8] * a2
+        wx, wy, wz = wind_at(prm, field, pose[w, 9] + (pose[w, 0] * rx + pose[w, 1] * ry))   # at the strip's world x
+        u_x[k], u_z[k] = _strip_air(pose, w, rx, ry, wx, wy, wz)
 
 
 @njit(cache=True, inline="always")
@@ -175,25 +178,25 @@ def wing_wrenches(xmat: np.ndarray, xpos: np.ndarray, ids: np.ndarray, prm: np.n
 
     Sums the strips in the wing frame (strip at (r_x, r_y, 0), force
     (f_x, 0, f_z)) and rotates to world once; the rigid mode adds its
-    thesis terms (_rigid_wing_terms). Also the hinge moments sc[C_HINGE_*].
+    thesis terms (rigid_motion.rigid_wing_terms). Also the hinge moments sc[C_HINGE_*].
     """
     aero = prm[L.P_AERO]   # 0 or 1: the loads are still evaluated (logs), not applied
     n = stat.shape[1]
     # the unsteady model's non-circulatory force acts at mid-chord, c/4 behind the strip point
     mid_chord = 0.25 if prm[L.P_MODEL] == L.MODEL_UNSTEADY else 0.0
+    # both wings in one pass, each summed over its strips in ascending order
+    fxl = fzl = txl = tyl = tzl = fxr = fzr = txr = tyr = tzr = 0.0
+    for k in range(n):
+        gx = aero * st[L.S_FX, k]
+        gz = aero * (st[L.S_FZ, k] + st[L.S_AMZ, k])
+        ry = stat[L.T_RY, k]
+        my = mid_chord * stat[L.T_CHORD, k] * aero * st[L.S_AMZ, k] - stat[L.T_RX, k] * gz
+        if stat[L.T_WING, k] == 0.0:
+            fxl, fzl, txl, tyl, tzl = fxl + gx, fzl + gz, txl + ry * gz, tyl + my, tzl - ry * gx
+        else:
+            fxr, fzr, txr, tyr, tzr = fxr + gx, fzr + gz, txr + ry * gz, tyr + my, tzr - ry * gx
     for wing in range(2):
-        fx = fz = tx = ty = tz = 0.0
-        for k in range(n):
-            if stat[L.T_WING, k] != wing:
-                continue
-            gx = aero * st[L.S_FX, k]
-            gz = aero * (st[L.S_FZ, k] + st[L.S_AMZ, k])
-            ry = stat[L.T_RY, k]
-            fx += gx
-            fz += gz
-            tx += ry * gz
-            ty += mid_chord * stat[L.T_CHORD, k] * aero * st[L.S_AMZ, k] - stat[L.T_RX, k] * gz
-            tz -= ry * gx
+        fx, fz, tx, ty, tz = (fxl, fzl, txl, tyl, tzl) if wing == 0 else (fxr, fzr, txr, tyr, tzr)
         # tx is about the wing frame's x; the right wing's flap axis is -x.
         sc[L.C_HINGE_L if wing == 0 else L.C_HINGE_R] = tx if wing == 0 else -tx
         R = pose[wing, 0:9]
@@ -203,7 +206,7 @@ def wing_wrenches(xmat: np.ndarray, xpos: np.ndarray, ids: np.ndarray, prm: np.n
             wrench[row, 3 + i] = R[3 * i] * tx + R[3 * i + 1] * ty + R[3 * i + 2] * tz
             wrench[row, 6 + i] = pose[wing, 9 + i]
         if prm[L.P_RIGID] != 0.0:
-            _rigid_wing_terms(xmat[ids[L.I_FUS]], xpos[ids[L.I_FUS]], R, prm, phi, phi_ddot, wrench[row])
+            rigid_wing_terms(xmat[ids[L.I_FUS]], xpos[ids[L.I_FUS]], R, prm, phi, phi_ddot, wrench[row])
 
 
 @njit(cache=True, inline="always")
@@ -289,18 +292,19 @@ def extra_moments(xmat: np.ndarray, cvel: np.ndarray, ids: np.ndarray, prm: np.n
 @njit(cache=True, inline="always")
 def strip_state(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.ndarray, act: np.ndarray,
                 userdata: np.ndarray, ints: np.ndarray, static: np.ndarray, out: np.ndarray, st: np.ndarray, sc: np.ndarray,
-                pose: np.ndarray) -> np.ndarray:
+                pose: np.ndarray, field: np.ndarray, rot: np.ndarray) -> np.ndarray:
     """Flap state, wing poses, every strip's air velocity and twist, and the
-    strip loads, into st and sc (rows of fwuav_mj.sim.layout)."""
+    strip loads, into st and sc (rows of fwuav_mj.sim.layout); field: the
+    wind field, rot: scratch (9,). Returns the static station rows."""
     n = ints[L.H_N_STATIONS]
     prm = static[:L.N_PRM]
-    stat = static[ints[L.H_STAT]:ints[L.H_G]].reshape((L.N_STAT, n))
+    stat = c_view(static, ints[L.H_STAT], (L.N_STAT, n))
     half = n // 2
-    g_halves = static[ints[L.H_G]:ints[L.H_W]].reshape((2, half, half))
-    w_halves = static[ints[L.H_W]:ints[L.H_GRID]].reshape((2, half, half))
+    g_halves = c_view(static, ints[L.H_G], (2, half, half))
+    w_halves = c_view(static, ints[L.H_W], (2, half, half))
     n_phi = ints[L.H_N_PHI_MAX]
-    tw_grid = static[ints[L.H_GRID]:ints[L.H_TABLE]].reshape((2, n_phi))
-    tw_tab = static[ints[L.H_TABLE]:ints[L.H_UNST]].reshape((2, n_phi, n))
+    tw_grid = c_view(static, ints[L.H_GRID], (2, n_phi))
+    tw_tab = c_view(static, ints[L.H_TABLE], (2, n_phi, n))
     ids = ints[L.N_HEADER:L.N_HEADER + L.N_IDS]
     nh = ints[L.H_N_HARM]
     t_flap, phase0 = t - prm[L.P_FLAP_T0], prm[L.P_FLAP_PHASE0]
@@ -309,8 +313,7 @@ def strip_state(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, 
     phase = cycle_phase(t_flap, prm[L.P_OMEGA], phase0)
     w_down = downstroke_weight(phase, prm[L.P_TOP], prm[L.P_BOT], prm[L.P_BLEND])
     sc[L.C_PHI], sc[L.C_PHI_DOT], sc[L.C_PHI_DDOT], sc[L.C_W_DOWN] = phi, phi_dot, phi_ddot, w_down
-    wing_poses(xpos, xmat, cvel, com, ids, prm, phi, phi_dot, pose)
-    field = static[ints[L.H_WIND]:ints[L.H_WIND_END]].reshape((-1, 3))
+    wing_poses(xpos, xmat, cvel, com, ids, prm, phi, phi_dot, pose, rot)
     strip_air_velocity(pose, stat, prm, field, st[L.S_UX], st[L.S_UZ])
     n_dn, n_up = ints[L.H_N_PHI_DOWN], ints[L.H_N_PHI_UP]
     twist_at_stations(phi, w_down, tw_grid[0, :n_dn], tw_tab[0, :n_dn], tw_grid[1, :n_up],
@@ -344,16 +347,18 @@ def vehicle_loads(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray
     n = ints[L.H_N_STATIONS]
     prm = static[:L.N_PRM]
     ids = ints[L.N_HEADER:L.N_HEADER + L.N_IDS]
-    nv = ints[L.H_NV]
-    chains = ints[L.N_HEADER + L.N_IDS:].reshape((L.N_WRENCH, nv))
-    wrench = out[:L.WRENCH_SIZE].reshape((L.N_WRENCH, L.WRENCH_WIDTH))
-    st = out[ints[L.H_ST]:ints[L.H_SC]].reshape((L.N_ST, n))
+    # views of the buffers (fwuav_mj.sim.views: no reshape call, no allocation)
+    chains = c_view(ints, L.N_HEADER + L.N_IDS, (L.N_WRENCH, ints[L.H_NV]))
+    wrench = c_view(out, 0, (L.N_WRENCH, L.WRENCH_WIDTH))
+    st = c_view(out, ints[L.H_ST], (L.N_ST, n))
     sc = out[ints[L.H_SC]:ints[L.H_RATES]]
     com = subtree_com[ids[L.I_ROOT]]
-    field = static[ints[L.H_WIND]:ints[L.H_WIND_END]].reshape((-1, 3))
-    pose = np.empty((2, 18))
-    scratch = np.empty(11)   # points, velocities, air velocity, tail force: no allocation per part
-    stat = strip_state(t, xpos, xmat, cvel, com, act, userdata, ints, static, out, st, sc, pose)
+    field = c_view(static, ints[L.H_WIND], ((ints[L.H_WIND_END] - ints[L.H_WIND]) // 3, 3))
+    k0 = ints[L.H_SCRATCH]
+    pose = c_view(out, k0 + L.K_POSE, (2, L.POSE_WIDTH))
+    scratch = out[k0 + L.K_PARTS:k0 + L.K_PARTS + L.N_PART_SCRATCH]   # points, velocities, air velocity, tail force
+    rot = out[k0 + L.K_ROTATION:k0 + L.K_ROTATION + 9]
+    stat = strip_state(t, xpos, xmat, cvel, com, act, userdata, ints, static, out, st, sc, pose, field, rot)
     section_extremes(prm, stat, st, sc)
     wing_wrenches(xmat, xpos, ids, prm, stat, st, pose, sc[L.C_PHI], sc[L.C_PHI_DDOT], wrench, sc)
     tail_wrench(xpos, xmat, cvel, com, ids, prm, field, wrench, sc, scratch)
@@ -364,25 +369,3 @@ def vehicle_loads(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray
     if prm[L.P_APPLY] != 0.0:
         for row in range(L.N_WRENCH):
             apply_wrench(cdof, com, chains[row], wrench[row], qfrc)
-
-
-@njit(cache=True)
-def _rigid_wing_terms(Rf: np.ndarray, x_cg: np.ndarray, R: np.ndarray, prm: np.ndarray, phi: float, phi_ddot: float,
-                      row: np.ndarray) -> None:
-    """Rigid mode, thesis eqs 5.2-5.7, for one wing's wrench row (about its hinge):
-
-    - eq 5.7 CG shift in the moment arms of eq 5.5: the vehicle CG rises by
-      dz = slope * phi_w, so the wing's aerodynamic forces' arms about it
-      shrink: torque -= (dz z_b) x F_aero;
-    - eq 3.18 wing inertia force F = -m_w r phi_ddot along body z, in the
-      force equation only (eqs 5.2, 5.16; eq 5.5's moment holds the
-      aerodynamic forces): applied at the vehicle CG x_cg.
-    """
-    zb0, zb1, zb2 = Rf[2], Rf[5], Rf[8]
-    dz = prm[L.P_CG_SHIFT_M_PER_RAD] * phi
-    F0, F1, F2 = row[0], row[1], row[2]
-    row[3] -= dz * (zb1 * F2 - zb2 * F1)
-    row[4] -= dz * (zb2 * F0 - zb0 * F2)
-    row[5] -= dz * (zb0 * F1 - zb1 * F0)
-    f = -prm[L.P_WING_MASS] * prm[L.P_WING_CG_R] * phi_ddot
-    add_force_at(row, x_cg[0], x_cg[1], x_cg[2], f * zb0, f * zb1, f * zb2)
