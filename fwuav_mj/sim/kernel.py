@@ -23,7 +23,6 @@ fills them.
 """
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 
 import numpy as np
@@ -41,40 +40,17 @@ from aero.twist import downstroke_weight
 from fwuav_mj.sim import lateral_kernel, rigid_motion, section_kernel, unsteady_kernel, views, wind_kernel
 from fwuav_mj.sim import layout as L
 from fwuav_mj.sim.lateral_kernel import fin_wrench, fuselage_side_force
+from fwuav_mj.sim.numba_cache import drop_stale_cache
 from fwuav_mj.sim.rigid_motion import axis_rotation, point_velocity, rigid_wing_terms
 from fwuav_mj.sim.section_kernel import section_extremes
 from fwuav_mj.sim.unsteady_kernel import unsteady_strip_state
 from fwuav_mj.sim.views import c_view
 from fwuav_mj.sim.wind_kernel import wind_at
 
-
-def _drop_stale_cache() -> None:
-    """numba's cache of a module is keyed on that module's file only, and a
-    cached function holds the machine code of what it calls: a change in any
-    of the kernel's modules (aero.loads, .kinematics, .twist, .simd, ... or
-    the buffer layout fwuav_mj.sim.layout) would load stale code, here or in
-    an aero module calling another (aero.unsteady calls aero.loads). Keep a
-    hash of their sources beside the kernel's cache and drop all their caches
-    when it changes."""
-    modules = (aero.loads, aero.kinematics, aero.twist, aero.polar, aero.simd, aero.unsteady, lateral_kernel, rigid_motion,
-               section_kernel, unsteady_kernel, views, wind_kernel, L)
-    sources = [Path(m.__file__) for m in modules] + [Path(__file__)]
-    digest = hashlib.sha256(b"".join(p.read_bytes() for p in sources)).hexdigest()
-    cache = Path(__file__).parent / "__pycache__"
-    stamp = cache / "kernel.deps-sha256"
-    try:
-        if stamp.is_file() and stamp.read_text() == digest:
-            return
-        for source in sources:
-            for f in (source.parent / "__pycache__").glob(f"{source.stem}.*.nb[ic]"):
-                f.unlink(missing_ok=True)
-        cache.mkdir(exist_ok=True)
-        stamp.write_text(digest)
-    except OSError:
-        pass   # a read-only install: numba then does not cache either
-
-
-_drop_stale_cache()
+# the modules whose kernels this one calls or whose constants it reads (fwuav_mj.sim.numba_cache)
+CACHE_DEPENDENCIES = (aero.loads, aero.kinematics, aero.twist, aero.polar, aero.simd, aero.unsteady, lateral_kernel,
+                      rigid_motion, section_kernel, unsteady_kernel, views, wind_kernel, L)
+drop_stale_cache(__file__, CACHE_DEPENDENCIES)
 
 
 def needs_compiling() -> bool:

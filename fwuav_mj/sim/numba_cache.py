@@ -1,11 +1,12 @@
 """numba's on-disk cache, kept honest about the modules a cached kernel calls.
 
-numba keys a cached function on its own source file only: a change in a
-kernel it calls or inlines from another module, or in a constant it reads
-from one (a buffer layout), would load stale machine code. A module that
-caches its kernels calls :func:`drop_stale_cache` before defining them: it
-keeps a hash of its own and its dependencies' sources beside the cache and
-drops the module's cache files when the hash changes.
+numba keys a cached function on its own source file only, and a cached
+function holds the machine code of what it calls: a change in a kernel it
+calls or inlines from another module, or in a constant it reads from one (a
+buffer layout), would load stale code, in it or in a dependency calling
+another. A module that caches its kernels calls :func:`drop_stale_cache`
+before defining them: it keeps a hash of its own and its dependencies'
+sources beside its cache and drops all their cache files when it changes.
 """
 from __future__ import annotations
 
@@ -27,8 +28,9 @@ def drop_stale_cache(module_file: str, dependencies: Sequence[ModuleType | Path]
     try:
         if stamp.is_file() and stamp.read_text() == digest:
             return
-        for f in cache.glob(f"{own.stem}.*.nb[ic]"):
-            f.unlink(missing_ok=True)
+        for source in sources:
+            for f in (source.parent / "__pycache__").glob(f"{source.stem}.*.nb[ic]"):
+                f.unlink(missing_ok=True)
         cache.mkdir(exist_ok=True)
         stamp.write_text(digest)
     except OSError:
