@@ -50,7 +50,6 @@ from fwuav_mj.sim import layout as L
 from fwuav_mj.sim import recorder as recording
 from fwuav_mj.sim.memory import run_bytes
 from fwuav_mj.sim.recorder import WIDTH
-from fwuav_mj.sim.section_kernel import capture_strips
 
 if TYPE_CHECKING:
     from fwuav_mj.sim.result import FlightResult
@@ -171,7 +170,6 @@ class FlightLogger:
         # chunk at least every flush_s); small batches let a background sink
         # write while the simulation runs.
         self.send_s = min(0.02, flush_s)
-        self._rho = sim.vehicle.environment.air_density_kgpm3
         self._last_send = time.perf_counter()
         self.finished = False
         self.write_time_s = 0.0  # wall time spent encoding and writing
@@ -226,12 +224,12 @@ class FlightLogger:
     # -- per step -------------------------------------------------------------
     @property
     def stride(self) -> int:
-        """Simulation.run calls on_step every this many steps (a strip sample)."""
+        """A strip sample every this many steps."""
         return self.strip_every
 
     @staticmethod
     def strip_samples(n_rows: int, strip_every: int) -> int:
-        """on_step's calls (strip samples) in a run of n_rows rows."""
+        """Strip samples in a run of n_rows rows."""
         return (n_rows - 1) // strip_every + 1
 
     def memory_bytes(self, n_rows: int) -> int:
@@ -269,17 +267,19 @@ class FlightLogger:
         self.sink.sync()
         self._next_row = self._n_strips = self._sent_strips = 0
 
+    def strip_buffers(self) -> tuple[np.ndarray, np.ndarray]:
+        """The /wings/strips samples' shared memory, which the flight's native
+        callback fills every ``stride`` rows (StepObserver)."""
+        if self.buffers is None:
+            raise RuntimeError("FlightLogger.strip_buffers before recorder_rows (Simulation.run calls them)")
+        return self.buffers.strips, self.buffers.strip_t_s
+
     def on_step(self, sim: Simulation) -> None:
-        """Called on every strip sample (stride): keep the strips, and
-        send the batch every send_s of wall time."""
-        b, k = self.buffers, self._n_strips
-        if b is None:
+        """Called on every strip sample (stride), which the native callback
+        took: count it, and send the batch every send_s of wall time."""
+        if self.buffers is None:
             raise RuntimeError("FlightLogger.on_step outside Simulation.run(observer=logger)")
-        if k < b.strip_t_s.shape[0]:
-            cb = sim.callback
-            capture_strips(b.strips[k], cb.stations, cb.stat[L.T_CHORD], cb.aero_states, self._rho)
-            b.strip_t_s[k] = sim.data.time
-            self._n_strips = k + 1
+        self._n_strips = sim.flight.strip_samples
         if time.perf_counter() - self._last_send >= self.send_s:
             t0 = time.perf_counter()
             self._write_pending()

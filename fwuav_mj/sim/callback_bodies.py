@@ -32,6 +32,7 @@ from numba.extending import intrinsic
 import aero
 from fwuav_mj.sim import flight_kernel as F
 from fwuav_mj.sim import kernel as K
+from fwuav_mj.sim.layout import N_STRIP_LOG
 from fwuav_mj.sim.numba_cache import drop_stale_cache
 
 drop_stale_cache(__file__, sorted(Path(aero.__file__).parent.glob("*.py")) + sorted(Path(__file__).parent.glob("*.py")))
@@ -40,8 +41,8 @@ drop_stale_cache(__file__, sorted(Path(aero.__file__).parent.glob("*.py")) + sor
 (R_DATA, R_TIME, R_XPOS, R_XMAT, R_CVEL, R_COM, R_CDOF, R_QFRC, R_ACT, R_USERDATA, R_INTS, R_STATIC, R_OUT,
  R_ACT_DOT, R_RATES, R_NBODY, R_NV, R_NA, R_NUSERDATA, R_NINTS, R_NSTATIC, R_NOUT, R_NRATES,
  R_QPOS, R_QVEL, R_XQUAT, R_SUBTREE_LINVEL, R_ACT_FORCE, R_CTRL, R_WARNING, R_NQ, R_NU,
- R_FINTS, R_FFLOATS, R_FROWS, R_NFROWS) = range(36)
-N_FIELDS = 36
+ R_FINTS, R_FFLOATS, R_FROWS, R_NFROWS, R_FSTRIPS, R_FSTRIP_T, R_NFSTRIPS, R_NSTATIONS) = range(40)
+N_FIELDS = 40
 MAX_DATAS = 64
 # MuJoCo's warnings of a bad state (mj_checkPos/Vel/Acc), which stop a flight
 BAD_WARNINGS = (int(mujoco.mjtWarning.mjWARN_BADQACC), int(mujoco.mjtWarning.mjWARN_BADQPOS),
@@ -128,10 +129,13 @@ def control_body(registry_address: int, d: object) -> None:
                       carray(_void_ptr(r[R_COM]), (nb, 3), np.float64),
                       carray(_void_ptr(r[R_SUBTREE_LINVEL]), (nb, 3), np.float64),
                       carray(_void_ptr(r[R_ACT_FORCE]), (nu,), np.float64),
-                      carray(_void_ptr(r[R_CTRL]), (nu,), np.float64), warnings,
+                      carray(_void_ptr(r[R_CTRL]), (nu,), np.float64),
+                      carray(_void_ptr(r[R_ACT]), (r[R_NA],), np.float64), warnings,
                       carray(_void_ptr(r[R_INTS]), (r[R_NINTS],), np.int64),
                       carray(_void_ptr(r[R_STATIC]), (r[R_NSTATIC],), np.float64),
                       carray(_void_ptr(r[R_OUT]), (r[R_NOUT],), np.float64),
                       carray(_void_ptr(r[R_FINTS]), (F.N_INTS,), np.int64),
                       carray(_void_ptr(r[R_FFLOATS]), (F.N_FLOATS,), np.float64),
-                      carray(_void_ptr(r[R_FROWS]), (r[R_NFROWS], F.ROW_WIDTH), np.float64))
+                      carray(_void_ptr(r[R_FROWS]), (r[R_NFROWS], F.ROW_WIDTH), np.float64),
+                      carray(_void_ptr(r[R_FSTRIPS]), (r[R_NFSTRIPS], N_STRIP_LOG, r[R_NSTATIONS]), np.float64),
+                      carray(_void_ptr(r[R_FSTRIP_T]), (r[R_NFSTRIPS],), np.float64))

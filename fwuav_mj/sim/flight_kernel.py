@@ -36,8 +36,10 @@ import numpy as np
 from numba import njit
 
 import aero.kinematics
+import aero.unsteady
 from aero.kinematics import flap_state
-from fwuav_mj.sim import autopilot, commands, index, recorder
+from aero.unsteady import N_STATES
+from fwuav_mj.sim import autopilot, commands, index, recorder, section_kernel
 from fwuav_mj.sim import layout as L
 from fwuav_mj.sim.autopilot import TAIL_TERM
 from fwuav_mj.sim.autopilot import TERMS as CONTROL_TERMS
@@ -45,8 +47,9 @@ from fwuav_mj.sim.commands import COMMAND_RAMP_S
 from fwuav_mj.sim.index import ACTUATOR_ORDER
 from fwuav_mj.sim.numba_cache import drop_stale_cache
 from fwuav_mj.sim.recorder import WIDTH, write_row
+from fwuav_mj.sim.section_kernel import capture_strips
 
-drop_stale_cache(__file__, (aero.kinematics, autopilot, commands, index, L, recorder))
+drop_stale_cache(__file__, (aero.kinematics, aero.unsteady, autopilot, commands, index, L, recorder, section_kernel))
 
 N_ACT = len(ACTUATOR_ORDER)
 N_TERMS = len(CONTROL_TERMS)
@@ -69,7 +72,9 @@ F_WARN0 = F_ROW + 5                # MuJoCo's bad-state warnings counted before 
 F_TERMS_ON = F_ROW + 6             # 1: the autopilot's terms (the tail's on its ramp) in the row
 F_LAST_ROW = F_ROW + 7             # the run's last row: recorded and checked, no servo targets after it
 F_RECORD = F_ROW + 8               # 1: record and check each row (a run); 0: drive the servos only (advance)
-N_INTS = F_ROW + 9
+F_STRIP_EVERY = F_ROW + 9          # a /wings/strips sample every this many rows (0: none)
+F_STRIP_COUNT = F_ROW + 10         # samples in the segment's strip buffer
+N_INTS = F_ROW + 11
 TRIP_NONE, TRIP_NONFINITE, TRIP_LIMITS, TRIP_GROUND = 0, 1, 2, 3
 
 # -- floats (float64) ------------------------------------------------------------
@@ -139,13 +144,25 @@ def _check(qpos: np.ndarray, qvel: np.ndarray, com: np.ndarray, com_vel: np.ndar
 
 
 @njit(cache=True)
+def _strip_sample(t: float, act: np.ndarray, kernel_ints: np.ndarray, static: np.ndarray, out: np.ndarray,
+                  sample: np.ndarray) -> None:
+    """One /wings/strips sample (N_STRIP_LOG, 2N) from the aero kernel's station outputs (section_kernel)."""
+    n = kernel_ints[L.H_N_STATIONS]
+    stations = out[kernel_ints[L.H_ST]:kernel_ints[L.H_SC]].reshape((L.N_ST, n))
+    chord = static[kernel_ints[L.H_STAT]:kernel_ints[L.H_G]].reshape((L.N_STAT, n))[L.T_CHORD]
+    a = kernel_ints[L.H_ACT]
+    states = act[a:a + N_STATES * n].reshape((N_STATES, n)) if a >= 0 else act[0:0].reshape((N_STATES, 0))
+    capture_strips(sample, stations, chord, states, static[L.P_RHO])
+
+
+@njit(cache=True)
 def _record_and_check(t: float, qpos: np.ndarray, qvel: np.ndarray, xpos: np.ndarray, xquat: np.ndarray,
-                      subtree_com: np.ndarray, subtree_linvel: np.ndarray, actuator_force: np.ndarray, warnings: int,
-                      kernel_ints: np.ndarray, out: np.ndarray, ints: np.ndarray, floats: np.ndarray,
-                      rows: np.ndarray) -> bool:
-    """The row at time t and its check (module docstring, 1 and 2); False
-    if the flight drives nothing more: a check tripped, the run's last row,
-    or the segment full."""
+                      subtree_com: np.ndarray, subtree_linvel: np.ndarray, actuator_force: np.ndarray, act: np.ndarray,
+                      warnings: int, kernel_ints: np.ndarray, static: np.ndarray, out: np.ndarray, ints: np.ndarray,
+                      floats: np.ndarray, rows: np.ndarray, strips: np.ndarray, strip_t: np.ndarray) -> bool:
+    """The row at time t, its strip sample if due, and its check (module
+    docstring, 1 and 2); False if the flight drives nothing more: a check
+    tripped, the run's last row, or the segment full."""
     count = ints[F_COUNT]
     if count >= ints[F_CAPACITY]:      # never past the segment: the loop hands full segments on first
         return False
@@ -166,6 +183,11 @@ def _record_and_check(t: float, qpos: np.ndarray, qvel: np.ndarray, xpos: np.nda
     ints[F_COUNT] = count + 1
     row = ints[F_ROW]
     ints[F_ROW] = row + 1
+    every, k = ints[F_STRIP_EVERY], ints[F_STRIP_COUNT]
+    if every > 0 and row % every == 0 and k < strips.shape[0]:
+        _strip_sample(t, act, kernel_ints, static, out, strips[k])
+        strip_t[k] = t
+        ints[F_STRIP_COUNT] = k + 1
     if row % CHECK_EVERY == 0:
         kind = _check(qpos, qvel, subtree_com[fid], subtree_linvel[fid], warnings, ints, floats)
         if kind != TRIP_NONE:
@@ -179,21 +201,24 @@ def _record_and_check(t: float, qpos: np.ndarray, qvel: np.ndarray, xpos: np.nda
 @njit(cache=True)
 def flight_step(t: float, qpos: np.ndarray, qvel: np.ndarray, xpos: np.ndarray, xquat: np.ndarray,
                 subtree_com: np.ndarray, subtree_linvel: np.ndarray, actuator_force: np.ndarray, ctrl: np.ndarray,
-                warnings: int, kernel_ints: np.ndarray, static: np.ndarray, out: np.ndarray, ints: np.ndarray,
-                floats: np.ndarray, rows: np.ndarray) -> None:
+                act: np.ndarray, warnings: int, kernel_ints: np.ndarray, static: np.ndarray, out: np.ndarray,
+                ints: np.ndarray, floats: np.ndarray, rows: np.ndarray, strips: np.ndarray, strip_t: np.ndarray) -> None:
     """One armed call of the control callback (module docstring): record the
     row at time t into rows[ints[F_COUNT]], check it, set the servos.
     MuJoCo arrays: qpos (nq,), qvel (nv,), xpos, subtree_com, subtree_linvel
     (nbody, 3), xquat (nbody, 4), actuator_force, ctrl (nu,); warnings: the
-    bad-state warnings' count; kernel_ints, static, out: the aero kernel's
-    buffers (fwuav_mj.sim.layout); ints, floats: this module's; rows: the
-    recorder's segment (capacity, recorder.WIDTH)."""
+    bad-state warnings' count; act (na,): the activations (the unsteady
+    states); kernel_ints, static, out: the aero kernel's buffers
+    (fwuav_mj.sim.layout); ints, floats: this module's; rows: the recorder's
+    segment (capacity, recorder.WIDTH); strips (samples, N_STRIP_LOG, 2N),
+    strip_t (samples,): the /wings/strips samples and their times."""
     if ints[F_ARMED] == 0:
         return
     if ints[F_REARM] == 0:
         ints[F_ARMED] = 0
     if ints[F_RECORD] != 0 and not _record_and_check(t, qpos, qvel, xpos, xquat, subtree_com, subtree_linvel,
-                                                     actuator_force, warnings, kernel_ints, out, ints, floats, rows):
+                                                     actuator_force, act, warnings, kernel_ints, static, out, ints,
+                                                     floats, rows, strips, strip_t):
         ints[F_ARMED] = 0
         return
     set_servos(t, qpos, qvel, ctrl, kernel_ints, static, ints, floats)
@@ -213,6 +238,7 @@ class FlightBuffers:
         self.ints = np.zeros(N_INTS, dtype=np.int64)
         self.floats = np.zeros(N_FLOATS)
         self.no_rows = np.zeros((1, ROW_WIDTH))      # the rows while only driving (start_driving)
+        self.no_strips = np.zeros((0, L.N_STRIP_LOG, sim.wing.n_stations)), np.zeros(0)   # no strip samples
         i = self.ints
         i[F_RIGID] = 1 if sim.rigid else 0
         i[F_SERVO:F_SERVO + 6] = sim.index.actuator_ids()
@@ -231,7 +257,7 @@ class FlightBuffers:
         (RK4 calls it at each stage too)."""
         i, f = self.ints, self.floats
         i[F_ARMED], i[F_REARM], i[F_RECORD] = 0, 1 if one_call_a_step else 0, 1
-        i[F_ROW] = i[F_COUNT] = 0
+        i[F_ROW] = i[F_COUNT] = i[F_STRIP_COUNT] = i[F_STRIP_EVERY] = 0
         i[F_LAST_ROW] = n_steps
         i[F_CAPACITY] = capacity
         i[F_TRIP_ROW], i[F_TRIP_KIND] = -1, TRIP_NONE
@@ -251,6 +277,19 @@ class FlightBuffers:
         """The tail command's ramp (Ramp.start, .target, .t0_s) and the rudder command, rad."""
         f = self.floats
         f[G_TAIL_START], f[G_TAIL_TARGET], f[G_TAIL_T0], f[G_RUDDER] = tail_start_rad, tail_target_rad, tail_t0_s, rudder_rad
+
+    def sample_strips(self, every: int) -> None:
+        """Take a /wings/strips sample every ``every`` rows (0: none) into the strips given to native.set_flight."""
+        self.ints[F_STRIP_EVERY] = every
+
+    @property
+    def strip_samples(self) -> int:
+        """Strip samples taken in the segment."""
+        return int(self.ints[F_STRIP_COUNT])
+
+    def restart_strips(self) -> None:
+        """The next sample goes to strips[0] (a new segment)."""
+        self.ints[F_STRIP_COUNT] = 0
 
     def set_terms(self, terms: np.ndarray) -> None:
         """The control terms the next rows record (the autopilot's)."""

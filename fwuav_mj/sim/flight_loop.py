@@ -4,8 +4,9 @@ The native control callback (fwuav_mj.sim.flight_kernel, installed by
 fwuav_mj.sim.native) records each step's row, checks it and sets the servo
 targets, so the loop steps ``mj_step(m, d, n)`` for up to CHUNK_STEPS steps
 at a time. Between chunks ("boundary" rows) it does the work that is Python:
-a long run's recorder segment handed on, an observer's sample (a logger's
-strips, every ``observer.stride`` steps, which is then the chunk), the
+a long run's recorder segment handed on, an observer's call every
+``observer.stride`` steps, which is then the chunk (a logger's strip
+samples are taken natively; the call hands its batch to the writer), the
 progress bar, a stop request (Ctrl-C, a signal) and the status.
 
 A boundary row is stepped in two halves (mj_step1, then mj_step2) so that
@@ -89,12 +90,15 @@ def fly(sim: object, progress: bool | None, observer: StepObserver | None, durat
     rk4 = c.integrator is Integrator.RK4
     controller = sim.controller
     stride = observer.stride if observer is not None else 1
+    strips = observer.strip_buffers() if observer is not None else None
     chunk = 1 if rk4 else (stride if observer is not None else CHUNK_STEPS)
     flight.start(sim, n_steps, capacity, bad_warnings(d), not rk4, DIVERGED_RATE_RADPS, DIVERGED_SPEED_MPS)
     sim.sync_commands()
     if not rk4:
         flight.arm()
-    native.set_flight(d, flight.ints, flight.floats, rec.data)
+    if strips is not None:
+        flight.sample_strips(stride)
+    native.set_flight(d, flight.ints, flight.floats, rec.data, *(strips if strips is not None else flight.no_strips))
     sim.status, sim.message = STATUS_OK, "completed"
     wall0 = time.perf_counter()
     i = 0
@@ -105,6 +109,7 @@ def fly(sim: object, progress: bool | None, observer: StepObserver | None, durat
                     observer.segment_end(sim)
                 history.take(rec)
                 rec.next_segment()
+                flight.restart_strips()
             if controller is not None:
                 flight.set_terms(controller.terms)
             if rk4:   # RK4 cannot split: evaluate now (the callback disarmed), record row i after it

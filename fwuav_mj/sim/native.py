@@ -171,13 +171,18 @@ def register(data: mujoco.MjData, ints: np.ndarray, static: np.ndarray, out: np.
         _REGISTRY[slot, B.R_DATA] = row[B.R_DATA]
 
 
-def set_flight(data: mujoco.MjData, ints: np.ndarray, floats: np.ndarray, rows: np.ndarray) -> None:
+def set_flight(data: mujoco.MjData, ints: np.ndarray, floats: np.ndarray, rows: np.ndarray,
+               strips: np.ndarray, strip_t: np.ndarray) -> None:
     """Let the control cfunc fly the registered ``data`` (fwuav_mj.sim.flight_kernel): its
-    int and float buffers and the recorder rows (capacity, WIDTH), kept alive by the caller."""
+    int and float buffers, the recorder rows (capacity, WIDTH) and the strip
+    samples (samples, N_STRIP_LOG, 2N) with their times (samples,), kept alive by the caller."""
     if ints.shape != (F.N_INTS,) or floats.shape != (F.N_FLOATS,) or ints.dtype != np.int64:
         raise ValueError("native.set_flight: the buffers of fwuav_mj.sim.flight_kernel")
     if rows.ndim != 2 or rows.shape[1] != F.ROW_WIDTH or not rows.flags.c_contiguous:
         raise ValueError("native.set_flight: rows must be contiguous (capacity, recorder.WIDTH)")
+    if (strips.ndim != 3 or strips.shape[1] != B.N_STRIP_LOG or strip_t.shape != strips.shape[:1]
+            or not (strips.flags.c_contiguous and strip_t.flags.c_contiguous)):
+        raise ValueError("native.set_flight: strips must be contiguous (samples, N_STRIP_LOG, 2N), strip_t (samples,)")
     with _lock:
         slot = np.nonzero(_REGISTRY[:, B.R_DATA] == address(data))[0]
         if not slot.size:
@@ -185,6 +190,8 @@ def set_flight(data: mujoco.MjData, ints: np.ndarray, floats: np.ndarray, rows: 
         row = _REGISTRY[slot[0]]
         row[B.R_FINTS] = 0                      # the cfunc skips the flight while it changes
         row[B.R_FFLOATS], row[B.R_FROWS], row[B.R_NFROWS] = floats.ctypes.data, rows.ctypes.data, rows.shape[0]
+        row[B.R_FSTRIPS], row[B.R_FSTRIP_T] = strips.ctypes.data, strip_t.ctypes.data
+        row[B.R_NFSTRIPS], row[B.R_NSTATIONS] = strips.shape[0], strips.shape[2]
         row[B.R_FINTS] = ints.ctypes.data
 
 
@@ -193,7 +200,7 @@ def clear_flight(data: mujoco.MjData) -> None:
     with _lock:
         for slot in np.nonzero(_REGISTRY[:, B.R_DATA] == address(data))[0]:
             _REGISTRY[slot, B.R_FINTS] = 0
-            _REGISTRY[slot, B.R_FFLOATS:B.R_NFROWS + 1] = 0
+            _REGISTRY[slot, B.R_FFLOATS:B.R_NSTATIONS + 1] = 0
 
 
 def unregister(data: mujoco.MjData | int) -> None:

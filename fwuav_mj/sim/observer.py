@@ -23,10 +23,19 @@ class StepObserver(Protocol):
     recorder_rows may give fewer rows than asked: a long run then records in
     segments of that many rows, and segment_end(sim) is called when one is
     full, before the recorder starts over at row 0.
+
+    strip_buffers(): after recorder_rows, memory (samples, N_STRIP_LOG, 2N)
+    and (samples,) for a /wings/strips sample (fwuav_mj.sim.section_kernel)
+    and its time every ``stride`` rows, which the flight's native callback
+    takes (from index 0 again in each segment); None for none. on_step
+    reads the samples taken so far in the segment from
+    ``sim.flight.strip_samples``.
     """
     stride: int
 
     def recorder_rows(self, n_rows: int) -> np.ndarray | None: ...
+
+    def strip_buffers(self) -> tuple[np.ndarray, np.ndarray] | None: ...
 
     def memory_bytes(self, n_rows: int) -> int: ...
 
@@ -42,6 +51,9 @@ class EveryStep:
     stride: int = 1
 
     def recorder_rows(self, n_rows: int) -> None:
+        return None
+
+    def strip_buffers(self) -> None:
         return None
 
     def memory_bytes(self, n_rows: int) -> int:

@@ -239,7 +239,7 @@ class Simulation:
             return
         self.sync_commands()
         self.flight.start_driving()
-        native.set_flight(self.data, self.flight.ints, self.flight.floats, self.flight.no_rows)
+        native.set_flight(self.data, self.flight.ints, self.flight.floats, self.flight.no_rows, *self.flight.no_strips)
         try:
             mujoco.mj_step(self.model, self.data, n_steps)
         finally:
