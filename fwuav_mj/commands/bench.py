@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     with tempfile.TemporaryDirectory(prefix="fwuav-bench-") as tmp:
         try:
             res = run_bench(vehicle, dt_s=args.dt, steps=args.steps, log_dir=tmp if args.log else None,
-                            inertia=args.inertia)
+                            inertia=args.inertia, batch=True)
         except BenchError as exc:
             print(f"fwuav bench: no timing: {exc}", file=sys.stderr)
             return 1

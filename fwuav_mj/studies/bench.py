@@ -10,8 +10,9 @@ each, the four kinds alternating. With the unsteady model,
 lifting_line_iterations_mean / _max: the nonlinear lifting line's iterations
 per evaluation over a block of steps (a separate block, so that reading them
 does not slow the timed ones). realtime_factor: simulated seconds per wall second of a whole
-``fwuav fly --case trim-3hz`` run (recording included, no log); flight_step_us
-its wall time per step and flight_overhead_ratio that over bare_step_us.
+``fwuav fly --case trim-3hz`` run (recording and the result included, no
+log; the best of FLIGHT_REPEATS); flight_step_us its wall time per step and
+flight_overhead_ratio that over bare_step_us.
 batch_speedup: the wall time of BATCH_FLIGHTS whole flights of the case
 flown by fwuav_mj.fly_many on one thread against on as many threads as the
 machine has cores (batch_identical: their results equal bit for bit).
@@ -163,6 +164,7 @@ def logging_overhead(sim: Simulation, log_dir: str | Path, pairs: int = 9) -> di
 
 
 BATCH_FLIGHTS = 16
+FLIGHT_REPEATS = 3
 
 
 def batch_speedup(vehicle: Vehicle, config: FlightConfig, threads: int | None = None,
@@ -187,18 +189,21 @@ def batch_speedup(vehicle: Vehicle, config: FlightConfig, threads: int | None = 
 
 
 def run_bench(vehicle: Vehicle, case: str = "trim-3hz", dt_s: float = 1e-3, steps: int = 2000, repeats: int = 10,
-              log_dir: str | Path | None = None, inertia: str = "multibody", batch: bool = True) -> dict:
-    """Every speed measurement of the module docstring, in one run on one model."""
+              log_dir: str | Path | None = None, inertia: str = "multibody", batch: bool = False) -> dict:
+    """Every speed measurement of the module docstring, in one run on one
+    model; batch_speedup (about 15 s) only with ``batch``."""
     cfg = FlightConfig.from_case(vehicle, case, dt_s=dt_s, inertia=inertia)
     sim = Simulation(vehicle, cfg)
     warm = sim.run(progress=False)          # warm-up: numba compilation and caches
     if warm.status != STATUS_OK:   # timing a diverged model would measure nothing
         raise BenchError(f"the {case} run at dt {dt_s:g} s ended '{warm.status}': {warm.message}")
     times = _stepping_us(sim, steps, repeats)
-    sim.reset()
-    t0 = time.perf_counter()
-    res = fly_simulation(sim)
-    wall = time.perf_counter() - t0
+    wall = float("inf")
+    for _ in range(FLIGHT_REPEATS):      # best of a few whole flights, as the step blocks
+        sim.reset()
+        t0 = time.perf_counter()
+        res = fly_simulation(sim)
+        wall = min(wall, time.perf_counter() - t0)
     sim.reset()
     kernel_t0 = time.perf_counter()
     for _ in range(steps):

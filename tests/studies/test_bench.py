@@ -13,7 +13,7 @@ def test_bench_reports_every_step_kind_and_their_ratios():
     with the servos driven from Python), positive and finite; the ratios
     are their quotients; the native aero step and the driven one both cost
     more than their aero-off counterparts (the kernel does work)."""
-    res = run_bench(load_vehicle(), steps=200, repeats=2, batch=False)
+    res = run_bench(load_vehicle(), steps=200, repeats=2)
     for key in STEP_KINDS:
         assert 0.0 < res[key] < 1e4, key
     assert res["aero_step_ratio"] == pytest.approx(res["aero_step_us"] / res["bare_step_us"], rel=1e-12)
