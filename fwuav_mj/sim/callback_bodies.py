@@ -15,13 +15,10 @@ trampolines (tens of ms), not the aero kernel they call.
 - control_body: while a flight runs, its row, checks and servo targets
   (fwuav_mj.sim.flight_kernel); nothing for a data that is not flying.
 
-A data with no registry row gets nothing. The cache is dropped when any
-source of the aero package or of this package's modules changes
-(fwuav_mj.sim.numba_cache): the bodies inline kernels from many modules.
+A data with no registry row gets nothing. The cache is dropped when a
+source of the kernels they call changes (fwuav_mj.sim.numba_cache).
 """
 from __future__ import annotations
-
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -29,13 +26,12 @@ from numba import carray, cfunc, njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-import aero
 from fwuav_mj.sim import flight_kernel as F
 from fwuav_mj.sim import kernel as K
 from fwuav_mj.sim.layout import N_STRIP_LOG
 from fwuav_mj.sim.numba_cache import drop_stale_cache
 
-drop_stale_cache(__file__, sorted(Path(aero.__file__).parent.glob("*.py")) + sorted(Path(__file__).parent.glob("*.py")))
+drop_stale_cache(__file__, (K, F, *K.CACHE_DEPENDENCIES, *F.CACHE_DEPENDENCIES))
 
 # registry row: addresses, then sizes; the R_F* fields serve a flight's control callback (0: none)
 (R_DATA, R_TIME, R_XPOS, R_XMAT, R_CVEL, R_COM, R_CDOF, R_QFRC, R_ACT, R_USERDATA, R_INTS, R_STATIC, R_OUT,

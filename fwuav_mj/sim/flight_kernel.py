@@ -49,7 +49,9 @@ from fwuav_mj.sim.numba_cache import drop_stale_cache
 from fwuav_mj.sim.recorder import WIDTH, write_row
 from fwuav_mj.sim.section_kernel import capture_strips
 
-drop_stale_cache(__file__, (aero.kinematics, aero.unsteady, autopilot, commands, index, L, recorder, section_kernel))
+# the modules whose kernels this one calls or whose constants it reads (fwuav_mj.sim.numba_cache)
+CACHE_DEPENDENCIES = (aero.kinematics, aero.unsteady, autopilot, commands, index, L, recorder, section_kernel)
+drop_stale_cache(__file__, CACHE_DEPENDENCIES)
 
 N_ACT = len(ACTUATOR_ORDER)
 N_TERMS = len(CONTROL_TERMS)

@@ -269,14 +269,21 @@ class Simulation:
     def sample_cycle(self, max_cycles: float = 2.0) -> np.ndarray:
         """Step (the callback must be installed) to the next whole flap
         cycle and return the flight state there (fwuav_mj.sim.flight_state,
-        interpolated between the steps around it)."""
+        interpolated between the steps around it). The steps between the
+        ones around the cycle's instant go natively (advance)."""
         sampler, clock, d = CycleSampler(self.config.dt_s), self.flap_clock, self.data
-        for _ in range(int(max_cycles * 2.0 * math.pi / (clock.omega_radps * self.config.dt_s)) + 2):
+        limit = int(max_cycles * 2.0 * math.pi / (clock.omega_radps * self.config.dt_s)) + 2
+        i = 0
+        while i < limit:
             self._begin_step()
-            x = sampler.update(clock.total_phase_rad(d.time), clock.omega_radps, lambda: flight_state(self))
+            phase = clock.total_phase_rad(d.time)
+            x = sampler.update(phase, clock.omega_radps, lambda: flight_state(self))
             if x is not None:
                 return x
+            quiet = min(sampler.quiet_steps(phase, clock.omega_radps), limit - i - 1)
             self._end_step()
+            self.advance(quiet)
+            i += quiet + 1
         raise RuntimeError("sample_cycle: no whole flap cycle within max_cycles")
 
     # -- running -------------------------------------------------------------

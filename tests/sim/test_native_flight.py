@@ -174,3 +174,20 @@ def test_autopilot_flight_chunks_between_its_samples(vehicle, monkeypatch):
     control = chunked.raw[:, SLICES["control"]]
     assert np.ptp(control[:, TERMS.index("freq_cmd_hz")]) > 0.0     # the throttle moved: the clock was retimed
     assert np.ptp(control[:, TERMS.index("rudder_cmd_rad")]) > 0.0
+
+
+def test_sample_cycle_steps_natively_between_the_samples(vehicle, monkeypatch):
+    """Simulation.sample_cycle (the autopilot design's flown cycles) steps
+    natively between the steps around the cycle's instant: the state it
+    returns equals, bit for bit, the one found stepping every step from Python."""
+    from fwuav_mj.sim.flight_state import CycleSampler
+    cfg = FlightConfig.from_case(vehicle, "trim-3hz")
+    chunked, every_step = Simulation(vehicle, cfg), Simulation(vehicle, cfg)
+    with chunked:
+        x_chunked = chunked.sample_cycle()
+    monkeypatch.setattr(CycleSampler, "quiet_steps", lambda self, phase, omega, margin=2: 0)
+    with every_step:
+        x_every = every_step.sample_cycle()
+    np.testing.assert_array_equal(x_chunked, x_every)
+    np.testing.assert_array_equal(chunked.data.qpos, every_step.data.qpos)
+    assert chunked.data.time > 0.3      # a whole 3 Hz cycle was flown
