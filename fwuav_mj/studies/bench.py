@@ -134,7 +134,9 @@ def overhead_fraction(plain_s: list[float], logged_s: list[float]) -> float:
 def logging_overhead(sim: Simulation, log_dir: str | Path, pairs: int = 9) -> dict:
     """Wall time of the whole run with its MCAP log against without.
 
-    Both go through fwuav_mj.flight.fly_simulation, as ``fwuav fly`` does;
+    Both go through fwuav_mj.flight.fly_simulation and compute the run's
+    summary, as ``fwuav fly`` does (the logger writes it into the file, so
+    a logged run computes it inside fly_simulation, a plain one after);
     the logged time counts everything logging adds: the logger's start
     (metadata, attachments), the run, and waiting for the writer to finish
     the file. Runs alternate plain / logged (overhead_fraction).
@@ -152,7 +154,7 @@ def logging_overhead(sim: Simulation, log_dir: str | Path, pairs: int = 9) -> di
         for runs, log in ((plain, None), (logged, LogOptions(path=Path(log_dir) / f"bench-{k}.mcap"))):
             sim.reset()
             t0 = time.perf_counter()
-            fly_simulation(sim, log)
+            _ = fly_simulation(sim, log).summary   # fwuav fly prints it; the logger also writes it (both pay once)
             runs.append(time.perf_counter() - t0)
         if bar is not None:
             bar.update(1)
