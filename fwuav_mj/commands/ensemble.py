@@ -13,7 +13,10 @@ inside their vehicle-file bounds (--vary section.key ..., or
 --vary-estimates: every bounded parameter whose source is an estimate, of
 the sections the aerodynamic model uses), seeded (--seed: the same seed, the
 same flights), on --threads threads (MuJoCo steps the flights natively, in
-parallel) of --workers processes each. Prints, for the mean airspeed
+parallel) of --workers processes each, or on a Dask cluster (--scheduler
+ADDRESS, or --dask for a local one of --workers processes; needs pip
+install 'fwuav-mj[cluster]'), a task per chunk of members on --threads
+threads of its worker. Prints, for the mean airspeed
 (m/s), pitch, AoA and tail angle (deg) and climb rate (m/s) over the last
 5 flap cycles, the 5/50/95 percentiles beside the nominal flight, and the
 parameters each depends on most (Spearman rank correlation). Writes a plot
@@ -34,6 +37,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    metavar="N", help="flights at once on threads of a process, [1, 256] (default the core count)")
     p.add_argument("--workers", type=bounded("workers", 1, 256, integer=True), default=1,
                    metavar="N", help="processes, each with --threads threads, [1, 256] (default 1)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address, e.g. tcp://host:8786")
+    p.add_argument("--dask", action="store_true", help="run on a local Dask cluster of --workers processes")
     p.add_argument("--plot", metavar="PATH", default="out/ensemble/ensemble.png",
                    help="PNG of the bands and rank correlations (default out/ensemble/ensemble.png)")
     p.add_argument("--csv", metavar="PATH", help="CSV row per member")
@@ -65,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
         from tqdm import tqdm
         bar = tqdm(total=args.n + 1, desc="ensemble", unit="flight", file=sys.stderr)
     res = run_ensemble(vehicle, args.case, args.n, names, seed=args.seed or 0, workers=args.workers,
-                       threads=args.threads,
+                       threads=args.threads, scheduler=args.scheduler, local_dask=args.dask,
                        aero_model=aero, duration_s=args.duration_s,
                        progress=(lambda done, total: bar.update(done - bar.n)) if bar else None)
     if bar:

@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
         bar = tqdm(total=len(points), desc="sweep", unit="trim", file=sys.stderr)
     rows = run_sweep(points, args.vehicle, args.inertia, aero_model=args.aero_model or "thesis",
                      workers=args.workers, threads=args.threads, scheduler=args.scheduler,
-                     local_dask=args.dask, progress=(lambda d, n: bar.update(1)) if bar else None)
+                     local_dask=args.dask, progress=(lambda done, total: bar.update(done - bar.n)) if bar else None)
     if bar:
         bar.close()
     csv_path = write_csv(rows, args.csv)

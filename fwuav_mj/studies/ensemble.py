@@ -155,18 +155,25 @@ class EnsembleResult:
 
 def run_ensemble(vehicle: Vehicle, case: str, n: int, names: Sequence[str], seed: int = 0, workers: int = 1,
                  aero_model: str = "thesis", duration_s: float | None = None,
-                 progress: Callable[[int, int], object] | None = None, threads: int = 1) -> EnsembleResult:
+                 progress: Callable[[int, int], object] | None = None, threads: int = 1,
+                 scheduler: str | None = None, local_dask: bool = False) -> EnsembleResult:
     """Fly the nominal case and n members (module docstring) on ``workers``
-    processes of ``threads`` threads (fwuav_mj.studies.parallel). The members
-    fly the vehicle file at vehicle.path with their drawn values (each
-    flight loads it), so ``vehicle`` must be that file as loaded."""
-    from fwuav_mj.studies.parallel import parallel_map
+    processes of ``threads`` threads, or on a Dask cluster (``scheduler``
+    address, or ``local_dask``: one of ``workers`` processes), a task per
+    chunk of members flown on ``threads`` threads of its worker
+    (fwuav_mj.studies.parallel). The members fly the vehicle file at
+    vehicle.path with their drawn values (each flight loads it), so
+    ``vehicle`` must be that file as loaded."""
+    from fwuav_mj.studies.parallel import dask_map, parallel_map
     names = check_names(vehicle, names)
     values, draws = draw(vehicle.for_model(aero_model), names, n, seed)
     path = str(vehicle.path)
     jobs = [(path, case, aero_model, {}, duration_s)]
     jobs += [(path, case, aero_model, dict(zip(names, map(float, v))), duration_s) for v in values]
-    rows = parallel_map(ensemble_flight, jobs, workers, progress, threads=threads)
+    if scheduler or local_dask:
+        rows = dask_map(ensemble_flight, jobs, scheduler, workers, progress, threads=threads)
+    else:
+        rows = parallel_map(ensemble_flight, jobs, workers, progress, threads=threads)
     result = EnsembleResult(case, aero_model, seed, list(names), values, draws, rows[1:], rows[0])
     result.summarise()
     return result

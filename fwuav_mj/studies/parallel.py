@@ -1,4 +1,4 @@
-"""Independent jobs on threads, on a local process pool, or serially; results in order.
+"""Independent jobs on threads, on a local process pool, on Dask, or serially; results in order.
 
 A flight steps in native code with Python's GIL released (MuJoCo's
 mj_step(m, d, n) with the numba callbacks: fwuav_mj.sim.flight_loop), and
@@ -6,13 +6,20 @@ the native callbacks serve each MjData from its own buffers, so flights in
 threads of one process run in parallel. A job's Python work (building the
 model, the result's statistics) holds the GIL, so long jobs gain most.
 Processes (spawned: a fresh interpreter per worker) take any job; with both,
-each process flies its share of the jobs on its threads. Every job is
-deterministic, so the results do not depend on the number of workers or
-threads.
+each process flies its share of the jobs on its threads. A Dask cluster
+(:func:`dask_map`) takes the jobs as tasks, or with threads a task per
+chunk of jobs flown on its worker's threads. Every job is deterministic, so
+the results do not depend on the number of workers or threads.
 """
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Sequence
+
+from fwuav_mj.errors import InputError
+
+SCHEDULER_TIMEOUT_S = 10.0
+_ADDRESS = re.compile(r"^(tcp|tls|inproc|ucx|ws|wss)://[^\s/:]+(:\d{1,5})?/?$")
 
 
 def _serial(fn: Callable, jobs: Sequence[tuple], progress: Callable[[int, int], object] | None) -> list:
@@ -56,6 +63,13 @@ def _chunk_on_threads(fn: Callable, jobs: Sequence[tuple], threads: int) -> list
     return thread_map(fn, jobs, threads)
 
 
+def _chunks(jobs: Sequence[tuple], parts: int) -> list[list[tuple]]:
+    """The jobs in order, in chunks for about ``parts`` parts (a few per
+    process, for the balance)."""
+    per = max(1, -(-len(jobs) // parts))
+    return [list(jobs[i:i + per]) for i in range(0, len(jobs), per)]
+
+
 def parallel_map(fn: Callable, jobs: Sequence[tuple], workers: int = 1,
                  progress: Callable[[int, int], object] | None = None, threads: int = 1) -> list:
     """[fn(*job) for job in jobs] on ``workers`` processes (fn must be
@@ -68,8 +82,59 @@ def parallel_map(fn: Callable, jobs: Sequence[tuple], workers: int = 1,
     with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
         if threads <= 1:
             return _on_pool(pool, fn, jobs, progress)
-        per = max(1, -(-len(jobs) // (workers * 4)))      # a few chunks per process, for the balance
-        chunks = [list(jobs[i:i + per]) for i in range(0, len(jobs), per)]
+        chunks = _chunks(jobs, workers * 4)
         parts = _on_pool(pool, _chunk_on_threads, [(fn, c, threads) for c in chunks], progress,
                          sizes=[len(c) for c in chunks])
     return [r for part in parts for r in part]
+
+
+def connect(client_cls: type, address: str) -> object:
+    """A Dask client on the scheduler at address, or one InputError: a
+    malformed address at once, an unreachable one after SCHEDULER_TIMEOUT_S."""
+    if not _ADDRESS.match(address):
+        raise InputError(f"--scheduler: {address!r} is not a scheduler address (expected e.g. tcp://host:8786)")
+    try:
+        return client_cls(address, timeout=SCHEDULER_TIMEOUT_S)
+    except (OSError, TimeoutError) as exc:
+        raise InputError(f"--scheduler: no Dask scheduler answered at {address} within "
+                         f"{SCHEDULER_TIMEOUT_S:g} s ({type(exc).__name__})") from None
+
+
+def dask_map(fn: Callable, jobs: Sequence[tuple], scheduler: str | None = None, workers: int = 1,
+             progress: Callable[[int, int], object] | None = None, threads: int = 1) -> list:
+    """[fn(*job) for job in jobs] on a Dask cluster: the scheduler at
+    ``scheduler``, or a local cluster of ``workers`` processes. threads > 1:
+    a task per chunk of jobs, flown on that many threads of its worker.
+    Needs the ``cluster`` extra."""
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise InputError("--dask/--scheduler: needs the optional extra: pip install 'fwuav-mj[cluster]'") from None
+    cluster = None
+    if scheduler:
+        client = connect(Client, scheduler)
+    else:
+        cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
+                               dashboard_address=None)
+        client = Client(cluster)
+    try:
+        if threads > 1:
+            chunks = _chunks(jobs, max(1, workers) * 4)
+            futures = [client.submit(_chunk_on_threads, fn, c, threads, pure=False) for c in chunks]
+            sizes = [len(c) for c in chunks]
+        else:
+            futures = [client.submit(fn, *job, pure=False) for job in jobs]
+            sizes = [1] * len(jobs)
+        index = {f.key: i for i, f in enumerate(futures)}
+        parts, done = [None] * len(futures), 0
+        for fut in as_completed(futures):
+            i = index[fut.key]
+            parts[i] = fut.result()
+            done += sizes[i]
+            if progress:
+                progress(done, len(jobs))
+        return [r for part in parts for r in part] if threads > 1 else parts
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()

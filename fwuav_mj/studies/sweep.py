@@ -11,7 +11,6 @@ from __future__ import annotations
 import csv
 import itertools
 import math
-import re
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 
@@ -65,61 +64,12 @@ def run_sweep(points: Sequence[dict], vehicle_path: str | None = None, inertia: 
     per point). threads: each trim's Jacobian on that many threads of its
     process (or Dask worker).
     """
-    n = len(points)
-    done = 0
-
-    def tick() -> None:
-        nonlocal done
-        done += 1
-        if progress:
-            progress(done, n)
-
+    jobs = [(p, vehicle_path, inertia, aero_model, threads) for p in points]
     if scheduler or local_dask:
-        try:
-            from dask.distributed import Client, LocalCluster, as_completed
-        except ImportError:
-            from fwuav_mj.errors import InputError
-            raise InputError("--dask/--scheduler: needs the optional extra: pip install 'fwuav-mj[cluster]'") from None
-        cluster = None
-        if scheduler:
-            client = connect(Client, scheduler)
-        else:
-            cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
-                                   dashboard_address=None)
-            client = Client(cluster)
-        try:
-            futures = [client.submit(trim_point, p, vehicle_path, inertia, aero_model, threads, pure=False)
-                       for p in points]
-            index = {f.key: i for i, f in enumerate(futures)}
-            rows = [None] * n
-            for fut in as_completed(futures):
-                rows[index[fut.key]] = fut.result()
-                tick()
-            return rows
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+        from fwuav_mj.studies.parallel import dask_map
+        return dask_map(trim_point, jobs, scheduler, workers, progress)
     from fwuav_mj.studies.parallel import parallel_map
-    return parallel_map(trim_point, [(p, vehicle_path, inertia, aero_model, threads) for p in points], workers,
-                        (lambda d, total: tick()) if progress else None)
-
-
-SCHEDULER_TIMEOUT_S = 10.0
-_ADDRESS = re.compile(r"^(tcp|tls|inproc|ucx|ws|wss)://[^\s/:]+(:\d{1,5})?/?$")
-
-
-def connect(client_cls: type, address: str) -> object:
-    """A Dask client on the scheduler at address, or one InputError: a
-    malformed address at once, an unreachable one after SCHEDULER_TIMEOUT_S."""
-    from fwuav_mj.errors import InputError
-    if not _ADDRESS.match(address):
-        raise InputError(f"--scheduler: {address!r} is not a scheduler address (expected e.g. tcp://host:8786)")
-    try:
-        return client_cls(address, timeout=SCHEDULER_TIMEOUT_S)
-    except (OSError, TimeoutError) as exc:
-        raise InputError(f"--scheduler: no Dask scheduler answered at {address} within "
-                         f"{SCHEDULER_TIMEOUT_S:g} s ({type(exc).__name__})") from None
+    return parallel_map(trim_point, jobs, workers, progress)
 
 
 def write_csv(rows: Iterable[dict], path: str | Path) -> Path:

@@ -257,6 +257,11 @@ def build_rows() -> None:
         expect=("vary", "bounds"))
     row("ensemble-vary-both", "ensemble", "--vary", "tail.area_m2", "--vary-estimates", expect="vary")
     row("ensemble-vary-none", "ensemble", expect="vary")
+    row("ensemble-threads-0", "ensemble", "--threads", "0", "--vary-estimates", expect="--threads")
+    row("ensemble-scheduler-notanaddress", "ensemble", "--n", "1", "--vary", "tail.arm_m", "--scheduler",
+        "notanaddress", expect=("--scheduler", "notanaddress"))
+    row("trim-threads-0", "trim", "--freq", "3", "--threads", "0", expect="--threads")
+    row("sweep-threads-257", "sweep", "--threads", "257", expect="--threads")
     row("ensemble-case-unknown", "ensemble", "--case", "nope", "--vary-estimates", expect=("case", "nope"))
     row("autopilot-no-fin", "fly", "--autopilot", "--no-fin", expect=("autopilot", "fin"))
     row("turbulence-scale-2", "fly", "--turbulence-scale", "2", expect="--turbulence-scale")

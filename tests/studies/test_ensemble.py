@@ -66,3 +66,13 @@ def test_threads_do_not_change_the_members():
     serial = run_ensemble(VEHICLE, "trim-3hz", 3, ["tail.arm_m"], seed=4, duration_s=1.0)
     threaded = run_ensemble(VEHICLE, "trim-3hz", 3, ["tail.arm_m"], seed=4, duration_s=1.0, threads=2)
     assert threaded.rows == serial.rows and threaded.nominal == serial.nominal
+
+
+def test_local_dask_gives_the_serial_members():
+    """On a local Dask cluster (2 processes, each task a chunk of members on
+    2 threads) the members are the serial ones, in order."""
+    pytest.importorskip("dask.distributed")
+    serial = run_ensemble(VEHICLE, "trim-3hz", 3, ["tail.arm_m"], seed=4, duration_s=1.0)
+    on_dask = run_ensemble(VEHICLE, "trim-3hz", 3, ["tail.arm_m"], seed=4, duration_s=1.0, workers=2, threads=2,
+                           local_dask=True)
+    assert on_dask.rows == serial.rows and on_dask.nominal == serial.nominal
