@@ -74,6 +74,40 @@ def _stopped(sim: object, flight: F.FlightBuffers, rec: Recorder) -> bool:
     return False
 
 
+def _evaluate_row(m: mujoco.MjModel, d: mujoco.MjData, flight: F.FlightBuffers, rk4: bool) -> None:
+    """The step's first half: its state evaluated, its row recorded and its
+    servo targets set by the control callback."""
+    if rk4:   # RK4 cannot split: evaluate now (the callback disarmed), record the row after it
+        mujoco.mj_forward(m, d)
+        flight.arm()
+        native.call_control(d)
+    else:
+        mujoco.mj_step1(m, d)
+
+
+def _integrate(m: mujoco.MjModel, d: mujoco.MjData, rk4: bool) -> None:
+    """The step's second half: actuation, acceleration and integration."""
+    if rk4:
+        mujoco.mj_step(m, d)
+    else:
+        mujoco.mj_step2(m, d)
+
+
+def _start(sim: object, observer: StepObserver | None, n_steps: int, capacity: int, rows: object) -> Recorder:
+    """The recorder of the run and the native flight's buffers, registered with the callback."""
+    flight, d, rk4 = sim.flight, sim.data, sim.config.integrator is Integrator.RK4
+    rec = sim.recorder = Recorder(capacity, data=rows, counter=flight.count)
+    strips = observer.strip_buffers() if observer is not None else None
+    flight.start(sim, n_steps, capacity, bad_warnings(d), not rk4, DIVERGED_RATE_RADPS, DIVERGED_SPEED_MPS)
+    sim.sync_commands()
+    if not rk4:
+        flight.arm()
+    if strips is not None:
+        flight.sample_strips(observer.stride)
+    native.set_flight(d, flight.ints, flight.floats, rec.data, *(strips if strips is not None else flight.no_strips))
+    return rec
+
+
 def fly(sim: object, progress: bool | None, observer: StepObserver | None, duration_s: float) -> FlightResult:
     """Fly ``sim`` (a Simulation whose callback is installed) from its
     state for duration_s; the FlightResult of its rows (module docstring)."""
@@ -83,22 +117,13 @@ def fly(sim: object, progress: bool | None, observer: StepObserver | None, durat
     n_rows = n_steps + 1
     rows = observer.recorder_rows(n_rows) if observer is not None else None
     capacity = rows.shape[0] if rows is not None else recording.segment_rows(n_rows)
-    flight = sim.flight
-    rec = sim.recorder = Recorder(capacity, data=rows, counter=flight.count)
     history = History(n_rows, sim.window_rows()) if capacity < n_rows else None
     bar = FlightProgress(duration_s, c.dt_s, c.case or "flight", progress, every=_PROGRESS_EVERY)
     rk4 = c.integrator is Integrator.RK4
-    controller = sim.controller
+    flight, controller = sim.flight, sim.controller
     stride = observer.stride if observer is not None else 1
-    strips = observer.strip_buffers() if observer is not None else None
     chunk = 1 if rk4 else (stride if observer is not None else CHUNK_STEPS)
-    flight.start(sim, n_steps, capacity, bad_warnings(d), not rk4, DIVERGED_RATE_RADPS, DIVERGED_SPEED_MPS)
-    sim.sync_commands()
-    if not rk4:
-        flight.arm()
-    if strips is not None:
-        flight.sample_strips(stride)
-    native.set_flight(d, flight.ints, flight.floats, rec.data, *(strips if strips is not None else flight.no_strips))
+    rec = _start(sim, observer, n_steps, capacity, rows)
     sim.status, sim.message = STATUS_OK, "completed"
     wall0 = time.perf_counter()
     i = 0
@@ -112,12 +137,7 @@ def fly(sim: object, progress: bool | None, observer: StepObserver | None, durat
                 flight.restart_strips()
             if controller is not None:
                 flight.set_terms(controller.terms)
-            if rk4:   # RK4 cannot split: evaluate now (the callback disarmed), record row i after it
-                mujoco.mj_forward(m, d)
-                flight.arm()
-                native.call_control(d)
-            else:
-                mujoco.mj_step1(m, d)       # row i recorded, its servo targets set
+            _evaluate_row(m, d, flight, rk4)      # row i recorded, its servo targets set
             if observer is not None and i % stride == 0:
                 observer.on_step(sim)
             if i == 0:   # the clock starts after the first step, which compiles what numba has not cached
@@ -130,10 +150,7 @@ def fly(sim: object, progress: bool | None, observer: StepObserver | None, durat
                     sim.set_controls(d.time)   # this cycle's new commands, from this step on
                     flight.set_terms(controller.terms)
                 quiet = controller.quiet_steps(sim)
-            if rk4:
-                mujoco.mj_step(m, d)
-            else:
-                mujoco.mj_step2(m, d)
+            _integrate(m, d, rk4)
             native_steps = 0 if chunk == 1 else min(chunk - 1, n_steps - i - 1, rec.capacity - rec.count, quiet)
             if native_steps > 0:
                 mujoco.mj_step(m, d, native_steps)   # rows i+1 .. i+native_steps, recorded natively
