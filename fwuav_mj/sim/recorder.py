@@ -92,6 +92,7 @@ class Recorder:
     rows: fwuav_mj.sim.flight_kernel); its own if None."""
 
     def __init__(self, capacity: int, data: np.ndarray | None = None, counter: np.ndarray | None = None) -> None:
+        self.owns_data = data is None        # False: given memory (a logger's), which outlives the run
         if data is None:
             data = np.zeros((capacity, WIDTH))
         elif data.shape != (capacity, WIDTH) or data.dtype != np.float64:

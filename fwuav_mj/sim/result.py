@@ -125,6 +125,7 @@ class FlightResult:
     config: dict = field(default_factory=dict)
     log_path: Path | None = None        # the run's MCAP log, if it was logged
     log_error: str | None = None        # why the log could not be finished, if so
+    R_b_to_w: np.ndarray | None = field(default=None, repr=False)   # (n, 3, 3) fuselage attitude, body to world
 
     @property
     def climb_rate_mps(self) -> np.ndarray:
@@ -140,9 +141,11 @@ class FlightResult:
         """The result of ``sim``'s run from its recorder ``rec``. A long run
         (recorded in segments) keeps every k-th row of its earlier segments
         (``history``) and every row of its last one."""
-        raw = rec.data[: rec.count].copy()
+        raw = rec.data[: rec.count]
         if history is not None:
             raw = np.concatenate([history.rows(), raw])
+        elif not rec.owns_data:      # a logger's shared memory, which its next run reuses
+            raw = raw.copy()
         # Keep only the finite prefix: a diverged run's last rows may be NaN.
         finite = np.all(np.isfinite(raw), axis=1)
         if not finite.all():
@@ -160,7 +163,7 @@ class FlightResult:
                    tail_angle_rad=tail, flap_angle_rad=col("flap_angle_rad").copy(), raw=raw,
                    status=sim.status, message=sim.message, freq_hz=sim.config.freq_hz,
                    window_cycles=sim.config.window_cycles, wall_time_s=wall_time_s,
-                   config=sim.config.to_dict())
+                   config=sim.config.to_dict(), R_b_to_w=dv["R_b_to_w"])
 
     def window(self) -> np.ndarray:
         """Boolean mask of the last window_cycles flap cycles of the run."""
@@ -173,7 +176,7 @@ class FlightResult:
     def body_aero_force_N(self) -> np.ndarray:
         """All aerodynamic forces (wings, tail, fuselage) in the fuselage's
         body axes (n, 3), N: x nose, y left, z up."""
-        R = attitude_and_air_data(self.raw)["R_b_to_w"]
+        R = self.R_b_to_w if self.R_b_to_w is not None else attitude_and_air_data(self.raw)["R_b_to_w"]
         f_w = wrenches(self.raw)[:, :, 0:3].sum(axis=1)
         return np.einsum("nji,nj->ni", R, f_w)
 
