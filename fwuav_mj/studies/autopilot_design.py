@@ -22,6 +22,7 @@ gains, with Bryson's weights from the vehicle file's [autopilot] section:
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
@@ -103,8 +104,10 @@ def lqr_gains(Aa: np.ndarray, Ba: np.ndarray, typical: np.ndarray, authority: np
     return np.linalg.solve(R + Ba.T @ P @ Ba, Ba.T @ P @ Aa)
 
 
-def design_autopilot(vehicle: Vehicle, config: FlightConfig) -> AutopilotDesign:
-    """The autopilot of a flight at config's flap frequency (module docstring)."""
+def design_autopilot(vehicle: Vehicle, config: FlightConfig, threads: int | None = None) -> AutopilotDesign:
+    """The autopilot of a flight at config's flap frequency (module
+    docstring); its trim's Jacobians on ``threads`` threads (default the
+    cores; the same design for any number)."""
     ap = vehicle.autopilot
     f = config.freq_hz
     if not ap.freq_min_hz < ap.freq_max_hz:
@@ -115,7 +118,8 @@ def design_autopilot(vehicle: Vehicle, config: FlightConfig) -> AutopilotDesign:
                          f"(the vehicle file's [autopilot]), got {f:g}")
     case = config.case or "trim-3hz"
     vehicle = vehicle.for_model(config.aero_model.value)
-    trim = find_trim(vehicle, f, tail_pitch_deg=config.tail_pitch_deg, case=case, dt_s=config.dt_s)
+    trim = find_trim(vehicle, f, tail_pitch_deg=config.tail_pitch_deg, case=case, dt_s=config.dt_s,
+                     threads=threads or os.cpu_count() or 1)
     if not trim.converged:
         raise InputError(f"autopilot: no periodic trim at {f:g} Hz to design it on (residual {trim.residual:.2e})")
     cfg = FlightConfig.from_case(vehicle, case, freq_hz=f, dt_s=exact_dt(f, config.dt_s), duration_s=1.0,
