@@ -31,7 +31,7 @@ from fwuav_mj.vehicle import Vehicle
 
 
 class CallbackBusyError(RuntimeError):
-    """A callback that is not ours owns MuJoCo's process-global passive or act_dyn callback."""
+    """A callback that is not ours owns MuJoCo's process-global passive, act_dyn or control callback."""
 
 
 class AeroCallback:

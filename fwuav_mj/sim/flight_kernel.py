@@ -62,21 +62,22 @@ CHECK_EVERY = 10          # rows between stop checks (the Python loop's cadence)
 F_ARMED = 0               # 1: record and drive at the next call; 0: do nothing
 F_REARM = 1               # 1: stay armed after a call (mj_step's one call a step); 0: one call only (RK4)
 F_RIGID = 2               # 1: pose the wings (the thesis' rigid model) instead of driving servos
-F_SERVO = 3               # 6 actuator ids: flap left, its rate, flap right, its rate, tail, rudder (-1: none)
-F_FLAP_QPOS, F_FLAP_QVEL = 9, 11      # 2 each: left, right
-F_TAIL_QPOS, F_FUS, F_OMEGA_ADR = 13, 14, 15   # tail hinge qpos (-1: none), fuselage body, its qvel[3:6] address
-F_ACT_IDS = 16            # N_ACT ids of ACTUATOR_ORDER (-1: absent)
+F_FLAP_QPOS, F_FLAP_QVEL = 3, 5      # 2 each: left, right
+F_TAIL_QPOS, F_FUS, F_OMEGA_ADR = 7, 8, 9   # tail hinge qpos (-1: none), fuselage body, its qvel[3:6] address
+# N_ACT actuator ids in ACTUATOR_ORDER (-1: absent): flap left, its rate, flap right, its rate, tail, rudder;
+# the servos the callback drives and the recorder's actuator_force columns
+F_ACT_IDS = 10
 F_ROW = F_ACT_IDS + N_ACT          # the run's index of the next row
 F_COUNT = F_ROW + 1                # rows in the recorder's segment (Recorder.count)
 F_CAPACITY = F_ROW + 2             # the segment's rows
-F_TRIP_ROW, F_TRIP_KIND = F_ROW + 3, F_ROW + 4   # the row a check tripped at (-1: none), TRIP_*
-F_WARN0 = F_ROW + 5                # MuJoCo's bad-state warnings counted before the run
-F_TERMS_ON = F_ROW + 6             # 1: the autopilot's terms (the tail's on its ramp) in the row
-F_LAST_ROW = F_ROW + 7             # the run's last row: recorded and checked, no servo targets after it
-F_RECORD = F_ROW + 8               # 1: record and check each row (a run); 0: drive the servos only (advance)
-F_STRIP_EVERY = F_ROW + 9          # a /wings/strips sample every this many rows (0: none)
-F_STRIP_COUNT = F_ROW + 10         # samples in the segment's strip buffer
-N_INTS = F_ROW + 11
+F_TRIP_KIND = F_ROW + 3            # the check that tripped (TRIP_*; its row is the last one recorded)
+F_WARN0 = F_ROW + 4                # MuJoCo's bad-state warnings counted before the run
+F_TERMS_ON = F_ROW + 5             # 1: the autopilot's terms (the tail's on its ramp) in the row
+F_LAST_ROW = F_ROW + 6             # the run's last row: recorded and checked, no servo targets after it
+F_RECORD = F_ROW + 7               # 1: record and check each row (a run); 0: drive the servos only (advance)
+F_STRIP_EVERY = F_ROW + 8          # a /wings/strips sample every this many rows (0: none)
+F_STRIP_COUNT = F_ROW + 9          # samples in the segment's strip buffer
+N_INTS = F_ROW + 10
 TRIP_NONE, TRIP_NONFINITE, TRIP_LIMITS, TRIP_GROUND = 0, 1, 2, 3
 
 # -- floats (float64) ------------------------------------------------------------
@@ -112,7 +113,7 @@ def set_servos(t: float, qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray, k
             qpos[ints[F_FLAP_QPOS + w]] = phi
             qvel[ints[F_FLAP_QVEL + w]] = phi_dot
         return
-    s = F_SERVO
+    s = F_ACT_IDS                 # ACTUATOR_ORDER: the flap servos, then tail and rudder
     ctrl[ints[s]] = phi
     ctrl[ints[s + 2]] = phi
     ctrl[ints[s + 1]] = phi_dot
@@ -193,7 +194,7 @@ def _record_and_check(t: float, qpos: np.ndarray, qvel: np.ndarray, xpos: np.nda
     if row % CHECK_EVERY == 0:
         kind = _check(qpos, qvel, subtree_com[fid], subtree_linvel[fid], warnings, ints, floats)
         if kind != TRIP_NONE:
-            ints[F_TRIP_ROW], ints[F_TRIP_KIND] = row, kind
+            ints[F_TRIP_KIND] = kind
             return False
     if row == ints[F_LAST_ROW]:
         return False
@@ -243,7 +244,6 @@ class FlightBuffers:
         self.no_strips = np.zeros((0, L.N_STRIP_LOG, sim.wing.n_stations)), np.zeros(0)   # no strip samples
         i = self.ints
         i[F_RIGID] = 1 if sim.rigid else 0
-        i[F_SERVO:F_SERVO + 6] = sim.index.actuator_ids()
         i[F_FLAP_QPOS:F_FLAP_QPOS + 2], i[F_FLAP_QVEL:F_FLAP_QVEL + 2] = ix.flap_qpos, ix.flap_qvel
         i[F_TAIL_QPOS] = ix.tail_qpos if ix.tail_qpos is not None else -1
         i[F_FUS], i[F_OMEGA_ADR] = ix.fuselage, ix.angular_velocity().start
@@ -262,7 +262,7 @@ class FlightBuffers:
         i[F_ROW] = i[F_COUNT] = i[F_STRIP_COUNT] = i[F_STRIP_EVERY] = 0
         i[F_LAST_ROW] = n_steps
         i[F_CAPACITY] = capacity
-        i[F_TRIP_ROW], i[F_TRIP_KIND] = -1, TRIP_NONE
+        i[F_TRIP_KIND] = TRIP_NONE
         i[F_WARN0] = warnings_before
         i[F_TERMS_ON] = 1 if sim.controller is not None else 0
         f[G_TAIL_FIXED] = sim.tail_setting_rad if sim.has_tail else 0.0
@@ -302,9 +302,9 @@ class FlightBuffers:
         self.ints[F_ARMED] = 1
 
     @property
-    def trip(self) -> tuple[int, int]:
-        """(row, TRIP_*) of the run's tripped check; (-1, TRIP_NONE) if none."""
-        return int(self.ints[F_TRIP_ROW]), int(self.ints[F_TRIP_KIND])
+    def trip_kind(self) -> int:
+        """TRIP_* of the run's tripped check (TRIP_NONE if none); its row is the last one recorded."""
+        return int(self.ints[F_TRIP_KIND])
 
     @property
     def trip_rate_speed(self) -> tuple[float, float]:

@@ -51,7 +51,7 @@ def bad_warnings(d: mujoco.MjData) -> int:
 
 def _stopped(sim: object, flight: F.FlightBuffers, rec: Recorder) -> bool:
     """Set the status if the run stops here (a tripped check, a stop request); True to stop."""
-    row, kind = flight.trip
+    kind = flight.trip_kind
     if kind != F.TRIP_NONE:
         t = float(rec.data[rec.count - 1, 0])      # the tripped row is the last one recorded
         if kind == F.TRIP_GROUND:
@@ -135,8 +135,6 @@ def fly(sim: object, progress: bool | None, observer: StepObserver | None, durat
                 history.take(rec)
                 rec.next_segment()
                 flight.restart_strips()
-            if controller is not None:
-                flight.set_terms(controller.terms)
             _evaluate_row(m, d, flight, rk4)      # row i recorded, its servo targets set
             if observer is not None and i % stride == 0:
                 observer.on_step(sim)

@@ -33,7 +33,8 @@ X_V, X_ALPHA, X_Q, X_THETA, X_BETA, X_P, X_R, X_PHI, X_H, X_PSI = range(N_FLIGHT
 def flight_state(sim: object, wind_w_mps: np.ndarray | None = None) -> np.ndarray:
     """The state (N_FLIGHT_STATE,) of a Simulation's data as it stands: its
     positions, velocities and subtree velocities must be current (after
-    mj_step1 and mj_subtreeVel, or mj_forward and mj_subtreeVel). wind_w_mps
+    mj_step1 or mj_forward: the model's subtreelinvel sensor makes MuJoCo
+    compute the subtree velocities). wind_w_mps
     (3,): the wind at the vehicle, world axes (None: still air)."""
     d, ix = sim.data, sim.index
     fid = ix.fuselage

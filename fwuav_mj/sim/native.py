@@ -236,7 +236,7 @@ _CALLBACKS = {"passive": (mujoco.get_mjcb_passive, mujoco.set_mjcb_passive),
 
 
 class ForeignCallbackError(RuntimeError):
-    """Another (Python) passive or act_dyn callback is installed."""
+    """Another (Python) passive, act_dyn or control callback is installed."""
 
 
 def attach(data: mujoco.MjData, ints: np.ndarray, static: np.ndarray, out: np.ndarray,

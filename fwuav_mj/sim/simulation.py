@@ -135,8 +135,7 @@ class Simulation:
         beta, p, r, phi = lateral if lateral is not None else (0.0, 0.0, 0.0, 0.0)
         d.qpos[ix.quat()] = quat_from_euler(phi, pitch_rad, 0.0)
         d.qvel[ix.angular_velocity()] = (p, -pitch_rate_radps, -r if r else 0.0)   # body y left, z up
-        mujoco.mj_forward(m, d)
-        mujoco.mj_subtreeVel(m, d)
+        mujoco.mj_forward(m, d)        # the subtree velocities too (the model's subtreelinvel sensor)
         gamma, ca, cb = pitch_rad - aoa_rad, math.cos(aoa_rad), math.cos(beta)
         v_b = airspeed_mps * np.array([ca * cb, -math.sin(beta), -math.sin(aoa_rad) * cb])   # body x nose, y left, z up
         target = (airspeed_mps * np.array([math.cos(gamma), 0.0, math.sin(gamma)]) if lateral is None
@@ -247,13 +246,13 @@ class Simulation:
 
     def _begin_step(self) -> None:
         """Positions, velocities and the passive (aero) callback at d.time, and
-        the subtree velocities the records and the altitude hold read."""
+        the subtree velocities the flight state reads (the model's
+        subtreelinvel sensor makes MuJoCo compute them)."""
         m, d = self.model, self.data
         if self.config.integrator is not Integrator.RK4:
             mujoco.mj_step1(m, d)
         else:
             mujoco.mj_forward(m, d)    # RK4 cannot split: evaluate now, step whole below
-        mujoco.mj_subtreeVel(m, d)
 
     def _end_step(self) -> None:
         """Controls at d.time, then actuation, acceleration and integration."""

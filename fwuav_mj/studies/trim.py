@@ -122,8 +122,7 @@ class CycleMap:
     def measure(self) -> np.ndarray:
         sim = self.sim
         m, d = sim.model, sim.data
-        mujoco.mj_forward(m, d)
-        mujoco.mj_subtreeVel(m, d)
+        mujoco.mj_forward(m, d)        # the subtree velocities too (the model's subtreelinvel sensor)
         R = rotation_from_quat(d.xquat[sim.index.fuselage])
         a = air_data(d.subtree_linvel[sim.index.fuselage], R)
         roll, pitch, _ = euler_from_rotation(R)
