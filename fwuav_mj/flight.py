@@ -113,9 +113,9 @@ def fly_many(configs: Sequence[FlightConfig], vehicle: str | Path | Vehicle | Se
     The results are the same for any number of threads (each flight's
     arithmetic is its own). progress(done, total) as flights finish.
     """
-    from fwuav_mj.studies.parallel import thread_map
-    if isinstance(threads, bool) or not isinstance(threads, int) or not 1 <= threads <= 256:
-        raise InputError(f"threads: a whole number in [1, 256], got {threads!r}")
+    from fwuav_mj.studies.parallel import MAX_THREADS, thread_map
+    if isinstance(threads, bool) or not isinstance(threads, int) or not 1 <= threads <= MAX_THREADS:
+        raise InputError(f"threads: a whole number in [1, {MAX_THREADS}], got {threads!r}")
     if isinstance(vehicle, Sequence) and not isinstance(vehicle, str):
         vehicles = list(vehicle)
         if len(vehicles) != len(configs):

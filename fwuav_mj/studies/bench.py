@@ -4,8 +4,8 @@ bare_step_us / aero_step_us: mean wall time of one MuJoCo step of the same
 model at the same dt, ctrl held, stepped by mj_step(m, d, nstep) with no
 callback and with the native aero callbacks (fwuav_mj.sim.native);
 aero_step_ratio is their ratio. aero_off_step_us / aero_on_step_us: the same
-with the flap servos' targets set from Python every step (a step of today's
-flight loop), driven_aero_step_ratio their ratio. Best of ``repeats`` blocks
+with the flap servos' targets set from Python every step (a step of the
+Python flight loop before native stepping), driven_aero_step_ratio their ratio. Best of ``repeats`` blocks
 each, the four kinds alternating. With the unsteady model,
 lifting_line_iterations_mean / _max: the nonlinear lifting line's iterations
 per evaluation over a block of steps (a separate block, so that reading them

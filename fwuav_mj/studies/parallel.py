@@ -18,6 +18,7 @@ from collections.abc import Callable, Sequence
 
 from fwuav_mj.errors import InputError
 
+MAX_THREADS = 256         # the most threads a map (or a flight batch) takes
 SCHEDULER_TIMEOUT_S = 10.0
 _ADDRESS = re.compile(r"^(tcp|tls|inproc|ucx|ws|wss)://[^\s/:]+(:\d{1,5})?/?$")
 
@@ -58,16 +59,23 @@ def thread_map(fn: Callable, jobs: Sequence[tuple], threads: int,
         return _on_pool(pool, fn, jobs, progress)
 
 
-def _chunk_on_threads(fn: Callable, jobs: Sequence[tuple], threads: int) -> list:
-    """One process's share of the jobs, on its threads."""
-    return thread_map(fn, jobs, threads)
-
-
 def _chunks(jobs: Sequence[tuple], parts: int) -> list[list[tuple]]:
     """The jobs in order, in chunks for about ``parts`` parts (a few per
     process, for the balance)."""
     per = max(1, -(-len(jobs) // parts))
     return [list(jobs[i:i + per]) for i in range(0, len(jobs), per)]
+
+
+def _map_on(pool: object, fn: Callable, jobs: Sequence[tuple], workers: int, threads: int,
+            progress: Callable[[int, int], object] | None) -> list:
+    """[fn(*job) for job in jobs] on an executor of ``workers`` processes
+    (a local pool or a Dask cluster's): a task per job, or with threads > 1
+    a task per chunk of jobs flown on that many threads of its process."""
+    if threads <= 1:
+        return _on_pool(pool, fn, jobs, progress)
+    chunks = _chunks(jobs, max(1, workers) * 4)
+    parts = _on_pool(pool, thread_map, [(fn, c, threads) for c in chunks], progress, sizes=[len(c) for c in chunks])
+    return [r for part in parts for r in part]
 
 
 def parallel_map(fn: Callable, jobs: Sequence[tuple], workers: int = 1,
@@ -80,12 +88,7 @@ def parallel_map(fn: Callable, jobs: Sequence[tuple], workers: int = 1,
     import multiprocessing as mp
     from concurrent.futures import ProcessPoolExecutor
     with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
-        if threads <= 1:
-            return _on_pool(pool, fn, jobs, progress)
-        chunks = _chunks(jobs, workers * 4)
-        parts = _on_pool(pool, _chunk_on_threads, [(fn, c, threads) for c in chunks], progress,
-                         sizes=[len(c) for c in chunks])
-    return [r for part in parts for r in part]
+        return _map_on(pool, fn, jobs, workers, threads, progress)
 
 
 def connect(client_cls: type, address: str) -> object:
@@ -107,7 +110,7 @@ def dask_map(fn: Callable, jobs: Sequence[tuple], scheduler: str | None = None, 
     a task per chunk of jobs, flown on that many threads of its worker.
     Needs the ``cluster`` extra."""
     try:
-        from dask.distributed import Client, LocalCluster, as_completed
+        from dask.distributed import Client, LocalCluster
     except ImportError:
         raise InputError("--dask/--scheduler: needs the optional extra: pip install 'fwuav-mj[cluster]'") from None
     cluster = None
@@ -118,22 +121,7 @@ def dask_map(fn: Callable, jobs: Sequence[tuple], scheduler: str | None = None, 
                                dashboard_address=None)
         client = Client(cluster)
     try:
-        if threads > 1:
-            chunks = _chunks(jobs, max(1, workers) * 4)
-            futures = [client.submit(_chunk_on_threads, fn, c, threads, pure=False) for c in chunks]
-            sizes = [len(c) for c in chunks]
-        else:
-            futures = [client.submit(fn, *job, pure=False) for job in jobs]
-            sizes = [1] * len(jobs)
-        index = {f.key: i for i, f in enumerate(futures)}
-        parts, done = [None] * len(futures), 0
-        for fut in as_completed(futures):
-            i = index[fut.key]
-            parts[i] = fut.result()
-            done += sizes[i]
-            if progress:
-                progress(done, len(jobs))
-        return [r for part in parts for r in part] if threads > 1 else parts
+        return _map_on(client.get_executor(pure=False), fn, jobs, workers, threads, progress)
     finally:
         client.close()
         if cluster is not None:
