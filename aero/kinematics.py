@@ -16,7 +16,7 @@ from numba import njit
 from aero.errors import check_range
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def flap_state(t_s: float, fourier_a: np.ndarray, fourier_b: np.ndarray,
                omega_radps: float, phase0_rad: float = 0.0) -> tuple[float, float, float]:
     """(phi_w, phi_w_dot, phi_w_ddot) of eq 3.1 at one time, rad, rad/s, rad/s^2.
@@ -42,7 +42,7 @@ def flap_state(t_s: float, fourier_a: np.ndarray, fourier_b: np.ndarray,
     return phi, rate, acc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def cycle_phase(t_s: float, omega_radps: float, phase0_rad: float = 0.0) -> float:
     """The flap cycle's phase in [0, 1) at the flap phase omega t_s + phase0_rad (flap_state)."""
     return ((t_s * omega_radps + phase0_rad) / (2.0 * np.pi)) % 1.0

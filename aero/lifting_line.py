@@ -14,8 +14,10 @@ where V is the station's own airspeed, the monoplane equation becomes
     sum_n A_n sin(n theta_k) (4 b / (a0 c_k) + n / sin theta_k) = alpha_g,k V_k / U.
 
 The matrix depends on geometry only. Inverting it once gives
-Gamma = G (alpha_g * V) and w = W (alpha_g * V), two matrix-vector products per
-evaluation, independent of the reference speed U.
+Gamma = G (alpha_g * V) and w = W (alpha_g * V), independent of the reference
+speed U. The section law itself gives w = alpha_g V - 2 Gamma / (a0 c), that
+is W = I - diag(2 / (a0 c)) G, so the per-step kernels do one product (G)
+and take w from ``downwash_per_circulation`` (2 / (a0 c)).
 
 Station order: theta ascending, so y_m runs from the left tip (+b/2, body y is
 left) to the right tip (-b/2). Indices 0..N-1 are the left wing (tip to root),
@@ -48,7 +50,7 @@ def mirror_halves(M: np.ndarray) -> np.ndarray:
         (M x)_L = S s + D a,   (M x)_P = S s - D a,
     S = (A + C) / 2, D = (A - C) / 2. Half the work of the full product,
     exact for any (also asymmetric) loading. Returns (2, N, N): S^T and D^T
-    (transposed, the layout aero.loads.mirror_matvec2 streams through).
+    (transposed, the layout aero.loads.mirror_matvec streams through).
     """
     n2 = M.shape[0]
     n = n2 // 2
@@ -69,8 +71,9 @@ class LiftingLine:
         theta_rad: Glauert angles of the stations
         G: (2N, 2N) matrix, Gamma [m^2/s] = G @ (alpha_g [rad] * V [m/s])
         W: (2N, 2N) matrix, w [m/s] = W @ (alpha_g * V)
-        G_halves, W_halves: (2, N, N) mirror blocks of G and W (mirror_halves),
-            used by the per-step kernel
+        G_halves: (2, N, N) mirror blocks of G (mirror_halves), used by the
+            per-step kernels
+        downwash_per_circulation: 2 / (a0 c), 1/m: w = alpha_g V - this * Gamma
     """
 
     def __init__(self, semi_span_m: float, edges_m: np.ndarray, chord_m: np.ndarray, lift_slope_per_rad: float = TWO_PI):
@@ -110,7 +113,7 @@ class LiftingLine:
         self.G = np.ascontiguousarray(G)
         self.W = np.ascontiguousarray(W)
         self.G_halves = mirror_halves(self.G)
-        self.W_halves = mirror_halves(self.W)
+        self.downwash_per_circulation = 2.0 / (a0 * self.chord_m)
 
     @classmethod
     def from_chord(cls, semi_span_m: float, chord_of_y: Callable[[np.ndarray], np.ndarray], strips_per_wing: int = 50,

@@ -9,8 +9,9 @@ normal. A station's air velocity relative to it, with the spanwise part
 dropped, is (u_x, u_z); V = |(u_x, u_z)|.
   inflow  = atan2(u_z, -u_x)                   (positive with air from below)
   alpha_g = inflow + theta_gt
-  Gamma   = G (alpha_g V),  w = W (alpha_g V)  (lifting line, aero.lifting_line,
-            evaluated through its mirror blocks)
+  Gamma   = G (alpha_g V)  (lifting line, aero.lifting_line, evaluated
+            through its mirror blocks)
+  w       = alpha_g V - 2 Gamma / (a0 c)  (its section law; the same as W (alpha_g V))
   drag direction e_D = (u_x, u_z) / V (along the air's motion)
   lift direction e_L = (u_z, -u_x) / V (normal to it, up for air from ahead)
 Per span, Kutta-Joukowski with the downwash w tilting the lift back by
@@ -26,6 +27,7 @@ import numpy as np
 from numba import njit
 
 from aero.simd import LANES, Vec4Type, vlane, vload, vmuladd, vzero
+from aero.trig import atan2
 
 QUARTER_PI = 0.25 * math.pi
 
@@ -43,7 +45,7 @@ def table_interval(grid: np.ndarray, phi_rad: float) -> tuple[int, float]:
     return i, (phi_rad - grid[i]) / (grid[i + 1] - grid[i])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def twist_at_stations(phi_rad: float, w_down: float, phi_down: np.ndarray, table_down: np.ndarray,
                       phi_up: np.ndarray, table_up: np.ndarray, out: np.ndarray) -> None:
     """theta_gt at all stations for flap angle phi_rad, blended by w_down.
@@ -92,141 +94,128 @@ def twist_rate_at_stations(phi_rad: float, phi_dot_radps: float, w_down: float, 
 
 
 @njit(cache=True, inline="always")
-def _store_rows(g_out: np.ndarray, w_out: np.ndarray, k: int, gs: Vec4Type, ga: Vec4Type, ws: Vec4Type,
-                wa: Vec4Type) -> None:
-    """Rows k..k+3 of the left half and their mirrors from the four partial
-    sums (G's and W's symmetric and antisymmetric parts)."""
-    n2 = g_out.shape[0]
+def _store_rows(out: np.ndarray, k: int, s: Vec4Type, a: Vec4Type) -> None:
+    """Rows k..k+3 of the left half and their mirrors from the symmetric and
+    antisymmetric partial sums."""
+    n2 = out.shape[0]
     for i in range(LANES):
-        s, a, u, v = vlane(gs, i), vlane(ga, i), vlane(ws, i), vlane(wa, i)
-        g_out[k + i] = s + a
-        g_out[n2 - 1 - k - i] = s - a
-        w_out[k + i] = u + v
-        w_out[n2 - 1 - k - i] = u - v
+        si, ai = vlane(s, i), vlane(a, i)
+        out[k + i] = si + ai
+        out[n2 - 1 - k - i] = si - ai
 
 
 @njit(cache=True, inline="always")
-def _rows8(G_halves: np.ndarray, W_halves: np.ndarray, x: np.ndarray, k: int, g_out: np.ndarray,
-           w_out: np.ndarray) -> None:
-    """Rows k..k+7 (and mirrors) of mirror_matvec2: eight partial-sum vectors
+def _rows16(halves: np.ndarray, x: np.ndarray, k: int, out: np.ndarray) -> None:
+    """Rows k..k+15 (and mirrors) of mirror_matvec: eight partial-sum vectors
     stay in registers while the j loop streams the blocks' rows once."""
     n2 = x.shape[0]
     n = n2 // 2
-    gs0 = gs1 = ga0 = ga1 = ws0 = ws1 = wa0 = wa1 = vzero()
+    s0 = s1 = s2 = s3 = a0 = a1 = a2 = a3 = vzero()
     for j in range(n):
         sj = x[j] + x[n2 - 1 - j]
         aj = x[j] - x[n2 - 1 - j]
-        gs0 = vmuladd(gs0, vload(G_halves[0], j, k), sj)
-        gs1 = vmuladd(gs1, vload(G_halves[0], j, k + 4), sj)
-        ga0 = vmuladd(ga0, vload(G_halves[1], j, k), aj)
-        ga1 = vmuladd(ga1, vload(G_halves[1], j, k + 4), aj)
-        ws0 = vmuladd(ws0, vload(W_halves[0], j, k), sj)
-        ws1 = vmuladd(ws1, vload(W_halves[0], j, k + 4), sj)
-        wa0 = vmuladd(wa0, vload(W_halves[1], j, k), aj)
-        wa1 = vmuladd(wa1, vload(W_halves[1], j, k + 4), aj)
-    _store_rows(g_out, w_out, k, gs0, ga0, ws0, wa0)
-    _store_rows(g_out, w_out, k + 4, gs1, ga1, ws1, wa1)
+        s0 = vmuladd(s0, vload(halves[0], j, k), sj)
+        s1 = vmuladd(s1, vload(halves[0], j, k + 4), sj)
+        s2 = vmuladd(s2, vload(halves[0], j, k + 8), sj)
+        s3 = vmuladd(s3, vload(halves[0], j, k + 12), sj)
+        a0 = vmuladd(a0, vload(halves[1], j, k), aj)
+        a1 = vmuladd(a1, vload(halves[1], j, k + 4), aj)
+        a2 = vmuladd(a2, vload(halves[1], j, k + 8), aj)
+        a3 = vmuladd(a3, vload(halves[1], j, k + 12), aj)
+    _store_rows(out, k, s0, a0)
+    _store_rows(out, k + 4, s1, a1)
+    _store_rows(out, k + 8, s2, a2)
+    _store_rows(out, k + 12, s3, a3)
 
 
 @njit(cache=True, inline="always")
-def _rows4(G_halves: np.ndarray, W_halves: np.ndarray, x: np.ndarray, k: int, g_out: np.ndarray,
-           w_out: np.ndarray) -> None:
-    """Rows k..k+3 (and mirrors) of mirror_matvec2 (as _rows8)."""
+def _rows4(halves: np.ndarray, x: np.ndarray, k: int, out: np.ndarray) -> None:
+    """Rows k..k+3 (and mirrors) of mirror_matvec (as _rows16)."""
     n2 = x.shape[0]
     n = n2 // 2
-    gs = ga = ws = wa = vzero()
+    s = a = vzero()
     for j in range(n):
-        sj = x[j] + x[n2 - 1 - j]
-        aj = x[j] - x[n2 - 1 - j]
-        gs = vmuladd(gs, vload(G_halves[0], j, k), sj)
-        ga = vmuladd(ga, vload(G_halves[1], j, k), aj)
-        ws = vmuladd(ws, vload(W_halves[0], j, k), sj)
-        wa = vmuladd(wa, vload(W_halves[1], j, k), aj)
-    _store_rows(g_out, w_out, k, gs, ga, ws, wa)
+        s = vmuladd(s, vload(halves[0], j, k), x[j] + x[n2 - 1 - j])
+        a = vmuladd(a, vload(halves[1], j, k), x[j] - x[n2 - 1 - j])
+    _store_rows(out, k, s, a)
 
 
 @njit(cache=True, inline="always")
-def _row1(G_halves: np.ndarray, W_halves: np.ndarray, x: np.ndarray, k: int, g_out: np.ndarray,
-          w_out: np.ndarray) -> None:
-    """Row k (and its mirror) of mirror_matvec2, in scalars (N < 4 only)."""
+def _row1(halves: np.ndarray, x: np.ndarray, k: int, out: np.ndarray) -> None:
+    """Row k (and its mirror) of mirror_matvec, in scalars (N < 4 only)."""
     n2 = x.shape[0]
     n = n2 // 2
-    gs = ga = ws = wa = 0.0
+    s = a = 0.0
     for j in range(n):
-        sj = x[j] + x[n2 - 1 - j]
-        aj = x[j] - x[n2 - 1 - j]
-        gs += G_halves[0, j, k] * sj
-        ga += G_halves[1, j, k] * aj
-        ws += W_halves[0, j, k] * sj
-        wa += W_halves[1, j, k] * aj
-    g_out[k], g_out[n2 - 1 - k] = gs + ga, gs - ga
-    w_out[k], w_out[n2 - 1 - k] = ws + wa, ws - wa
+        s += halves[0, j, k] * (x[j] + x[n2 - 1 - j])
+        a += halves[1, j, k] * (x[j] - x[n2 - 1 - j])
+    out[k], out[n2 - 1 - k] = s + a, s - a
 
 
 @njit(cache=True, inline="always")
-def mirror_matvec2(G_halves: np.ndarray, W_halves: np.ndarray, x: np.ndarray, g_out: np.ndarray,
-                   w_out: np.ndarray) -> None:
-    """g_out = G x and w_out = W x from the mirror blocks of G and W.
+def mirror_matvec(halves: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
+    """out = M x from the mirror blocks of M (the lifting line's G).
 
-    G_halves, W_halves: (2, N, N) C-contiguous, from
-    aero.lifting_line.mirror_halves, each block stored transposed (row j holds
-    column j). x and the outputs (2N,), lifting-line station order.
+    halves: (2, N, N) C-contiguous, from aero.lifting_line.mirror_halves,
+    each block stored transposed (row j holds column j). x and out (2N,),
+    lifting-line station order.
 
     Every output is the sum over j ascending of its block's term in j,
     starting from 0, each term a multiply then an add: a fixed order that
     does not depend on memory alignment or on the process (no fastmath
-    reassociation). The rows are done eight (then four) at a time with their
-    partial sums in registers (aero.simd), so that the blocks are read once
-    and nothing is allocated; the last block of four may overlap the one
-    before it, which writes the same values again.
+    reassociation). The rows are done sixteen (then four) at a time with
+    their partial sums in registers (aero.simd), so that the blocks are read
+    once and nothing is allocated; the last block of four may overlap the
+    one before it, which writes the same values again.
     """
     n = x.shape[0] // 2
-    k = 0
-    while k + 8 <= n:
-        _rows8(G_halves, W_halves, x, k, g_out, w_out)
-        k += 8
     if n < LANES:
-        for r in range(k, n):
-            _row1(G_halves, W_halves, x, r, g_out, w_out)
+        for r in range(n):
+            _row1(halves, x, r, out)
         return
+    k = 0
+    while k + 4 * LANES <= n:
+        _rows16(halves, x, k, out)
+        k += 4 * LANES
     while k < n:
-        _rows4(G_halves, W_halves, x, min(k, n - LANES), g_out, w_out)
+        _rows4(halves, x, min(k, n - LANES), out)
         k += LANES
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray, G_halves: np.ndarray,
-                W_halves: np.ndarray, chord_m: np.ndarray, width_m: np.ndarray, rho: float, cd0: float,
+                w_per_gamma: np.ndarray, chord_m: np.ndarray, width_m: np.ndarray, rho: float, cd0: float,
                 hddot_mps2: np.ndarray, f_x: np.ndarray, f_z: np.ndarray, am_z: np.ndarray, gamma: np.ndarray,
                 alpha_i: np.ndarray, alpha_e: np.ndarray, speed: np.ndarray) -> None:
     """Loads on all 2N lifting-line stations, each in its wing frame.
 
     Inputs, (2N,): u_x, u_z air velocity [m/s], twist_rad [rad], chord_m,
     width_m [m], hddot_mps2 heave acceleration along the wing normal [m/s^2].
-    G_halves, W_halves: (2, N, N) mirror blocks of the lifting-line matrices
-    (LiftingLine.G_halves, W_halves). rho [kg/m^3], cd0 [-].
+    G_halves: (2, N, N) mirror blocks of the lifting line's G
+    (LiftingLine.G_halves); w_per_gamma (2N,): its downwash per circulation
+    2 / (a0 c) [1/m] (LiftingLine.downwash_per_circulation), so that
+    w = alpha_g V - w_per_gamma Gamma. rho [kg/m^3], cd0 [-].
     Outputs, (2N,), written in place: f_x, f_z aerodynamic strip force
     (chordwise, normal) [N] (per strip: times the width); am_z added-mass
     force along the normal [N]; gamma [m^2/s]; alpha_i, alpha_e [rad];
     speed [m/s]. alpha_e and f_x are used as scratch before their final values.
+    Both loops have no call and no branch (aero.trig.atan2, selects), so they vectorise.
     """
     n = u_x.shape[0]
     for k in range(n):
         v = math.sqrt(u_x[k] * u_x[k] + u_z[k] * u_z[k])
         speed[k] = v
-        alpha_g = math.atan2(u_z[k], -u_x[k]) + twist_rad[k]
+        alpha_g = atan2(u_z[k], -u_x[k]) + twist_rad[k]
         alpha_e[k] = alpha_g
         f_x[k] = alpha_g * v                      # right-hand side alpha_g V
-    mirror_matvec2(G_halves, W_halves, f_x, gamma, alpha_i)  # alpha_i holds the downwash w for now
+    mirror_matvec(G_halves, f_x, gamma)
     for k in range(n):
         v = speed[k]
-        w = alpha_i[k]
-        if v > 1e-9:
-            ai = w / v
-            drag_over_v = rho * gamma[k] * w / v + 0.5 * rho * v * chord_m[k] * cd0
-        else:
-            ai = 0.0
-            drag_over_v = 0.0
+        w = f_x[k] - w_per_gamma[k] * gamma[k]    # the section law Gamma = 0.5 a0 c (alpha_g V - w)
+        moving = v > 1e-9                          # selects, not branches: the loop vectorises
+        v_or_1 = v if moving else 1.0
+        ai = w / v_or_1 if moving else 0.0
+        drag_over_v = rho * gamma[k] * w / v_or_1 + 0.5 * rho * v * chord_m[k] * cd0 if moving else 0.0
         alpha_i[k] = ai
         alpha_e[k] -= ai
         dy = width_m[k]
@@ -236,7 +225,7 @@ def strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray, G_halve
         am_z[k] = -QUARTER_PI * rho * chord_m[k] * chord_m[k] * hddot_mps2[k] * dy
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tail_lift(u_x: float, u_z: float, rho: float, area_m2: float, cl0: float, cla_per_rad: float,
               wake_factor: float, out: np.ndarray) -> float:
     """Tail lift (eqs 5.11, 5.12) in the tail frame; returns the tail angle.
@@ -261,7 +250,7 @@ def tail_lift(u_x: float, u_z: float, rho: float, area_m2: float, cl0: float, cl
     return theta_t
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def fuselage_drag(u: np.ndarray, rho: float, drag_area_m2: float, out: np.ndarray) -> None:
     """Fuselage drag (eq 5.1) along the air velocity u (3,) relative to it, N."""
     v = math.sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2])

@@ -2,7 +2,7 @@
 
 numba's loop vectoriser vectorises an inner loop over memory, not a set of
 accumulators that live in registers across an outer loop (its SLP vectoriser
-is off by default). A register-blocked mat-vec (aero.loads.mirror_matvec2)
+is off by default). A register-blocked mat-vec (aero.loads.mirror_matvec)
 keeps several output rows' partial sums in registers while it streams the
 matrix once; this module gives it that as a numba type whose LLVM value is a
 ``<4 x double>`` vector and four operations on it.

@@ -37,7 +37,7 @@ DOWN, UP = 0, 1
 STROKE_NAMES = ("down", "up")
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def downstroke_weight(phase: float, top_phase: float, bottom_phase: float, blend_fraction: float) -> float:
     """Weight of the downstroke table at cycle phase t/T (scalar), in [0, 1].
 

@@ -41,8 +41,9 @@ import numpy as np
 from numba import njit
 
 from aero.lag import LAG_A1, LAG_A2, LAG_B1, LAG_B2
-from aero.loads import mirror_matvec2
+from aero.loads import mirror_matvec
 from aero.polar import PL_A0, PL_ALPHA0, PL_CD0, forces_from_trig, lift_and_slope, static_fraction
+from aero.trig import atan2
 
 X_LAG1, X_LAG2, X_ATTACHED = range(3)
 N_STATES = 3
@@ -67,9 +68,9 @@ def rest_states(alpha_qs_rad: np.ndarray, alpha_e_rad: np.ndarray, lag: np.ndarr
     states[X_ATTACHED] = [static_fraction(a - polar[PL_ALPHA0], polar) for a in alpha_e_rad]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray, pitch_rate_radps: np.ndarray,
-                         hddot_mps2: np.ndarray, states: np.ndarray, G_halves: np.ndarray, W_halves: np.ndarray,
+                         hddot_mps2: np.ndarray, states: np.ndarray, G_halves: np.ndarray, w_per_gamma: np.ndarray,
                          chord_m: np.ndarray, width_m: np.ndarray, rho: float, polar: np.ndarray, lag: np.ndarray,
                          solver: np.ndarray, correction: np.ndarray, f_x: np.ndarray, f_z: np.ndarray,
                          am_z: np.ndarray, gamma: np.ndarray, alpha_i: np.ndarray, alpha_e: np.ndarray,
@@ -81,8 +82,9 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
     pitch_rate_radps: the section's nose-up pitch rate [rad/s]; hddot_mps2
     heave acceleration along the normal [m/s^2]; chord_m, width_m [m].
     states (N_STATES, 2N): lag angles [rad] and attached fraction f.
-    G_halves, W_halves: the lifting line's mirror blocks (built with the
-    polar's a0). polar (N_POLAR,), lag (N_LAG,), solver (N_UNSTEADY,).
+    G_halves: the lifting line's mirror blocks of G, and w_per_gamma its
+    2 / (a0 c) [1/m] (both built with the polar's a0: w = rhs - w_per_gamma
+    Gamma). polar (N_POLAR,), lag (N_LAG,), solver (N_UNSTEADY,).
     correction (2N,): the angle corrections [rad], read as the warm start and
     left converged. Outputs (2N,), written: f_x, f_z aerodynamic strip force
     [N] (non-circulatory x part included); am_z non-circulatory force along
@@ -107,7 +109,7 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
         iv = 1.0 / v if v > 1e-9 else 0.0
         inv_v[k] = iv
         two_over_vc[k] = 2.0 * iv / chord_m[k]
-        aq = math.atan2(u_z[k], -u_x[k]) + twist_rad[k] + 0.5 * chord_m[k] * pitch_rate_radps[k] * iv
+        aq = atan2(u_z[k], -u_x[k]) + twist_rad[k] + 0.5 * chord_m[k] * pitch_rate_radps[k] * iv
         alpha_qs[k] = aq
         target[k] = a_qs * aq + states[X_LAG1, k] + states[X_LAG2, k] - alpha0
         rhs[k] = (target[k] + correction[k]) * v
@@ -117,9 +119,10 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
     iterations = 0
     while True:
         iterations += 1
-        mirror_matvec2(G_halves, W_halves, rhs, gamma, alpha_i)     # alpha_i holds w for now
+        mirror_matvec(G_halves, rhs, gamma)
         worst = 0.0
         for k in range(n):
+            alpha_i[k] = rhs[k] - w_per_gamma[k] * gamma[k]        # the downwash w for now
             if speed[k] <= 1e-9:
                 continue
             ae = target[k] - alpha_i[k] * inv_v[k]

@@ -78,7 +78,7 @@ class UnsteadyWingPair(WingPair):
         c = np.ascontiguousarray
         self.iterations = unsteady_strip_loads(
             c(u_x, dtype=float), c(u_z, dtype=float), c(twist_rad, dtype=float), c(pitch_rate_radps, dtype=float),
-            c(hddot_mps2, dtype=float), c(states), self.G_halves, self.W_halves, self.chord_m, self.width_m, self.rho,
+            c(hddot_mps2, dtype=float), c(states), self.G_halves, self.w_per_gamma, self.chord_m, self.width_m, self.rho,
             self.polar_vec, self.lag, self.solver, self.correction, out["f_x"], out["f_z"], out["am_z"], out["gamma"],
             out["alpha_i"], out["alpha_e"], out["speed"], out["alpha_qs"], out["section_cl"], out["rates"],
             self._scratch)

@@ -48,7 +48,7 @@ class WingPair:
         self.hinge_inertia_kgm2 = wing_mass_kg * wing_radius_of_gyration_m ** 2   # about the flap axis
         self.chord_m = np.ascontiguousarray(self.line.chord_m)
         self.width_m = np.ascontiguousarray(self.line.width_m)
-        self.G_halves, self.W_halves = self.line.G_halves, self.line.W_halves
+        self.G_halves, self.w_per_gamma = self.line.G_halves, self.line.downwash_per_circulation
 
     @property
     def n_stations(self) -> int:
@@ -77,7 +77,7 @@ class WingPair:
         out = dict(gamma=np.empty(n), alpha_i=np.empty(n), alpha_e=np.empty(n), speed=np.empty(n))
         hddot = self.span_y_m * phi_ddot_radps2
         loads.strip_loads(np.ascontiguousarray(u_x, dtype=float), np.ascontiguousarray(u_z, dtype=float),
-                          np.ascontiguousarray(twist_rad, dtype=float), self.G_halves, self.W_halves,
+                          np.ascontiguousarray(twist_rad, dtype=float), self.G_halves, self.w_per_gamma,
                           self.chord_m, self.width_m, self.rho, self.cd0, hddot,
                           f_x, f_z, am_z, out["gamma"], out["alpha_i"], out["alpha_e"], out["speed"])
         out["f_aero"] = np.column_stack([f_x, f_z])

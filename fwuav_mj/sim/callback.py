@@ -75,7 +75,6 @@ class AeroCallback:
         self.static, sv = self.layout.new_static()
         _fill_stations(sv["stat"], wing)
         sv["g_halves"][:] = wing.G_halves
-        sv["w_halves"][:] = wing.W_halves
         for s, (grid, tab) in enumerate(((wing.phi_down, wing.table_down), (wing.phi_up, wing.table_up))):
             sv["twist_grid"][s, :grid.size] = grid
             sv["twist_table"][s, :grid.size] = tab
@@ -192,13 +191,15 @@ class AeroCallback:
 
 
 def _fill_stations(stat: np.ndarray, wing: WingPair) -> None:
-    """Static station rows: strip point (x, +-y, 0) in its wing frame, wing, y, chord, width."""
+    """Static station rows: strip point (x, +-y, 0) in its wing frame, wing, y, chord, width,
+    the lifting line's downwash per circulation."""
     stat[L.T_RY] = wing.side * wing.span_y_m
     stat[L.T_WING] = np.where(wing.side > 0, 0.0, 1.0)
     stat[L.T_SPAN_Y] = wing.span_y_m
     stat[L.T_CHORD] = wing.chord_m
     stat[L.T_WIDTH] = wing.width_m
     stat[L.T_RX] = wing.quarter_chord_x_m
+    stat[L.T_W_PER_GAMMA] = wing.w_per_gamma
 
 
 def _fill_parameters(prm: np.ndarray, vehicle: Vehicle, wing: WingPair, wind_w: Sequence[float] | np.ndarray, apply: bool,

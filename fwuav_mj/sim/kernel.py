@@ -32,6 +32,7 @@ import aero.kinematics
 import aero.loads
 import aero.polar
 import aero.simd
+import aero.trig
 import aero.twist
 import aero.unsteady
 from aero.kinematics import cycle_phase, flap_state
@@ -48,8 +49,8 @@ from fwuav_mj.sim.views import c_view
 from fwuav_mj.sim.wind_kernel import wind_at
 
 # the modules whose kernels this one calls or whose constants it reads (fwuav_mj.sim.numba_cache)
-CACHE_DEPENDENCIES = (aero.loads, aero.kinematics, aero.twist, aero.polar, aero.simd, aero.unsteady, lateral_kernel,
-                      rigid_motion, section_kernel, unsteady_kernel, views, wind_kernel, L)
+CACHE_DEPENDENCIES = (aero.loads, aero.kinematics, aero.twist, aero.polar, aero.simd, aero.trig, aero.unsteady,
+                      lateral_kernel, rigid_motion, section_kernel, unsteady_kernel, views, wind_kernel, L)
 drop_stale_cache(__file__, CACHE_DEPENDENCIES)
 
 
@@ -62,7 +63,7 @@ def needs_compiling() -> bool:
     return not any(cache.glob("kernel.vehicle_loads-*.nbi"))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def apply_wrench(cdof: np.ndarray, com: np.ndarray, chain: np.ndarray, wrench_row: np.ndarray, qfrc: np.ndarray) -> None:
     """qfrc += J^T [f; tau] for a wrench row (f, tau, point) on a dof chain."""
     f0, f1, f2 = wrench_row[0], wrench_row[1], wrench_row[2]
@@ -78,7 +79,7 @@ def apply_wrench(cdof: np.ndarray, com: np.ndarray, chain: np.ndarray, wrench_ro
                     + cdof[j, 3] * f0 + cdof[j, 4] * f1 + cdof[j, 5] * f2)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def wing_poses(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.ndarray, ids: np.ndarray, prm: np.ndarray,
                phi: float, phi_dot: float, pose: np.ndarray, Rh: np.ndarray) -> None:
     """Each wing's frame: pose[w] = R (9, row-major, wing to world), origin (3),
@@ -112,39 +113,58 @@ def wing_poses(xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, com: np.nda
 
 
 @njit(cache=True, inline="always")
-def _strip_air(pose: np.ndarray, w: int, rx: float, ry: float, wx: float, wy: float, wz: float) -> tuple[float, float]:
-    """(u_x, u_z) of the strip point (rx, ry, 0) of wing w in the wind (wx, wy, wz) (strip_air_velocity)."""
-    r0, r1, r2 = pose[w, 0] * rx + pose[w, 1] * ry, pose[w, 3] * rx + pose[w, 4] * ry, pose[w, 6] * rx + pose[w, 7] * ry
-    w0, w1, w2 = pose[w, 12], pose[w, 13], pose[w, 14]
-    a0 = wx - (pose[w, 15] + w1 * r2 - w2 * r1)
-    a1 = wy - (pose[w, 16] + w2 * r0 - w0 * r2)
-    a2 = wz - (pose[w, 17] + w0 * r1 - w1 * r0)
+def _strip_air(R: tuple, omega: tuple, v_origin: tuple, rx: float, ry: float, wx: float, wy: float,
+               wz: float) -> tuple[float, float]:
+    """(u_x, u_z) of the strip point (rx, ry, 0) of a wing (rotation R, 9
+    row-major, angular velocity omega and origin velocity, world) in the
+    wind (wx, wy, wz) (strip_air_velocity)."""
+    r0, r1, r2 = R[0] * rx + R[1] * ry, R[3] * rx + R[4] * ry, R[6] * rx + R[7] * ry
+    w0, w1, w2 = omega
+    a0 = wx - (v_origin[0] + w1 * r2 - w2 * r1)
+    a1 = wy - (v_origin[1] + w2 * r0 - w0 * r2)
+    a2 = wz - (v_origin[2] + w0 * r1 - w1 * r0)
     # R^T (world -> wing frame); keep chordwise (x) and normal (z).
-    return pose[w, 0] * a0 + pose[w, 3] * a1 + pose[w, 6] * a2, pose[w, 2] * a0 + pose[w, 5] * a1 + pose[w, 8] * a2
+    return R[0] * a0 + R[3] * a1 + R[6] * a2, R[2] * a0 + R[5] * a1 + R[8] * a2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def strip_air_velocity(pose: np.ndarray, stat: np.ndarray, prm: np.ndarray, field: np.ndarray, u_x: np.ndarray,
                        u_z: np.ndarray) -> None:
     """Air velocity at every strip in its wing frame (chordwise u_x, normal u_z).
 
     Strip quarter-chord points sit at (r_x, r_y, 0) in their wing frame; a
     point p of a wing moves with v_origin + omega x (p - origin). The wind is
-    the one at the strip's own position (fwuav_mj.sim.wind_kernel). Without a
-    wind field the loop has no branch (the wing is a select), so it vectorises.
+    the one at the strip's own position (fwuav_mj.sim.wind_kernel). Stations
+    0..N-1 are the left wing, N..2N-1 the right (aero.lifting_line), so each
+    wing's pose is read once; without a wind field the loop has no branch
+    and vectorises.
     """
     n = stat.shape[1]
-    if field.shape[0] == 0:
-        wx, wy, wz = wind_at(prm, field, 0.0)          # the steady wind
-        for k in range(n):
-            w = 0 if stat[L.T_WING, k] == 0.0 else 1
-            u_x[k], u_z[k] = _strip_air(pose, w, stat[L.T_RX, k], stat[L.T_RY, k], wx, wy, wz)
-        return
-    for k in range(n):
-        w = 0 if stat[L.T_WING, k] == 0.0 else 1
-        rx, ry = stat[L.T_RX, k], stat[L.T_RY, k]
-        wx, wy, wz = wind_at(prm, field, pose[w, 9] + (pose[w, 0] * rx + pose[w, 1] * ry))   # at the strip's world x
-        u_x[k], u_z[k] = _strip_air(pose, w, rx, ry, wx, wy, wz)
+    half = n // 2
+    for w in range(2):
+        p = pose[w]
+        R = (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8])
+        omega, v_origin = (p[12], p[13], p[14]), (p[15], p[16], p[17])
+        if field.shape[0] == 0:
+            wx, wy, wz = wind_at(prm, field, 0.0)          # the steady wind
+            for k in range(w * half, (w + 1) * half):
+                u_x[k], u_z[k] = _strip_air(R, omega, v_origin, stat[L.T_RX, k], stat[L.T_RY, k], wx, wy, wz)
+            continue
+        for k in range(w * half, (w + 1) * half):
+            rx, ry = stat[L.T_RX, k], stat[L.T_RY, k]
+            wx, wy, wz = wind_at(prm, field, p[9] + (R[0] * rx + R[1] * ry))   # at the strip's world x
+            u_x[k], u_z[k] = _strip_air(R, omega, v_origin, rx, ry, wx, wy, wz)
+
+
+@njit(cache=True, inline="always")
+def _strip_terms(aero: float, mid_chord: float, stat: np.ndarray, st: np.ndarray, k: int) -> tuple:
+    """Strip k's force (x, z) and lever r_y in its wing frame and its moment
+    about y (the non-circulatory force at mid_chord of the chord behind the
+    strip point), the loads scaled by aero (0 or 1)."""
+    gx = aero * st[L.S_FX, k]
+    gz = aero * (st[L.S_FZ, k] + st[L.S_AMZ, k])
+    my = mid_chord * stat[L.T_CHORD, k] * aero * st[L.S_AMZ, k] - stat[L.T_RX, k] * gz
+    return gx, gz, stat[L.T_RY, k], my
 
 
 @njit(cache=True, inline="always")
@@ -160,17 +180,15 @@ def wing_wrenches(xmat: np.ndarray, xpos: np.ndarray, ids: np.ndarray, prm: np.n
     n = stat.shape[1]
     # the unsteady model's non-circulatory force acts at mid-chord, c/4 behind the strip point
     mid_chord = 0.25 if prm[L.P_MODEL] == L.MODEL_UNSTEADY else 0.0
-    # both wings in one pass, each summed over its strips in ascending order
+    # both wings in one pass (stations 0..N-1 left, N..2N-1 right), each summed
+    # over its strips in ascending order: ten independent sums
+    half = n // 2
     fxl = fzl = txl = tyl = tzl = fxr = fzr = txr = tyr = tzr = 0.0
-    for k in range(n):
-        gx = aero * st[L.S_FX, k]
-        gz = aero * (st[L.S_FZ, k] + st[L.S_AMZ, k])
-        ry = stat[L.T_RY, k]
-        my = mid_chord * stat[L.T_CHORD, k] * aero * st[L.S_AMZ, k] - stat[L.T_RX, k] * gz
-        if stat[L.T_WING, k] == 0.0:
-            fxl, fzl, txl, tyl, tzl = fxl + gx, fzl + gz, txl + ry * gz, tyl + my, tzl - ry * gx
-        else:
-            fxr, fzr, txr, tyr, tzr = fxr + gx, fzr + gz, txr + ry * gz, tyr + my, tzr - ry * gx
+    for i in range(half):
+        gx, gz, ry, my = _strip_terms(aero, mid_chord, stat, st, i)
+        fxl, fzl, txl, tyl, tzl = fxl + gx, fzl + gz, txl + ry * gz, tyl + my, tzl - ry * gx
+        gx, gz, ry, my = _strip_terms(aero, mid_chord, stat, st, half + i)
+        fxr, fzr, txr, tyr, tzr = fxr + gx, fzr + gz, txr + ry * gz, tyr + my, tzr - ry * gx
     for wing in range(2):
         fx, fz, tx, ty, tz = (fxl, fzl, txl, tyl, tzl) if wing == 0 else (fxr, fzr, txr, tyr, tzr)
         # tx is about the wing frame's x; the right wing's flap axis is -x.
@@ -277,7 +295,6 @@ def strip_state(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, 
     stat = c_view(static, ints[L.H_STAT], (L.N_STAT, n))
     half = n // 2
     g_halves = c_view(static, ints[L.H_G], (2, half, half))
-    w_halves = c_view(static, ints[L.H_W], (2, half, half))
     n_phi = ints[L.H_N_PHI_MAX]
     tw_grid = c_view(static, ints[L.H_GRID], (2, n_phi))
     tw_tab = c_view(static, ints[L.H_TABLE], (2, n_phi, n))
@@ -299,16 +316,16 @@ def strip_state(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, 
     for k in range(n):
         hddot[k] = span_y[k] * phi_ddot
     if prm[L.P_MODEL] != L.MODEL_UNSTEADY:
-        strip_loads(st[L.S_UX], st[L.S_UZ], st[L.S_TWIST], g_halves, w_halves, stat[L.T_CHORD], stat[L.T_WIDTH],
+        strip_loads(st[L.S_UX], st[L.S_UZ], st[L.S_TWIST], g_halves, stat[L.T_W_PER_GAMMA], stat[L.T_CHORD], stat[L.T_WIDTH],
                     prm[L.P_RHO], prm[L.P_CD0], hddot, st[L.S_FX], st[L.S_FZ], st[L.S_AMZ], st[L.S_GAMMA],
                     st[L.S_AI], st[L.S_AE], st[L.S_V])
         return stat
     unsteady_strip_state(t, act, userdata, ints, static, out, st, sc, stat, pose, tw_grid, tw_tab, n_dn, n_up, g_halves,
-                         w_halves, hddot)
+                         hddot)
     return stat
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def vehicle_loads(t: float, xpos: np.ndarray, xmat: np.ndarray, cvel: np.ndarray, subtree_com: np.ndarray, cdof: np.ndarray,
                   qfrc: np.ndarray, act: np.ndarray, userdata: np.ndarray, ints: np.ndarray, static: np.ndarray,
                   out: np.ndarray) -> None:

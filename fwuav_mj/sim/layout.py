@@ -54,7 +54,8 @@ N_PRM = P_FOURIER + 1 + 2 * MAX_HARMONICS
 
 # -- static station rows ``stat`` (N_STAT, 2N) -------------------------------
 T_RY, T_WING, T_SPAN_Y, T_CHORD, T_WIDTH, T_RX = range(6)   # T_RX: the strip point's x in its wing frame
-N_STAT = 6
+T_W_PER_GAMMA = 6        # the lifting line's downwash per circulation 2 / (a0 c), 1/m
+N_STAT = 7
 
 # -- per-station outputs ``st`` (N_ST, 2N) -----------------------------------
 S_UX, S_UZ, S_TWIST, S_FX, S_FZ, S_AMZ, S_GAMMA, S_AI, S_AE, S_V, S_HDDOT = range(11)
@@ -99,15 +100,15 @@ N_SCRATCH = K_ROTATION + 9
 
 # -- the ``ints`` header, then body ids, then dof chains ---------------------
 (H_N_STATIONS, H_N_PHI_MAX, H_N_PHI_DOWN, H_N_PHI_UP, H_N_HARM, H_NV,
- H_STAT, H_G, H_W, H_GRID, H_TABLE, H_UNST, H_STATIC_END, H_ST, H_SC, H_RATES, H_WARM, H_OUT_END,
- H_ACT, H_WIND, H_WIND_END, H_SCRATCH) = range(22)
-N_HEADER = 22              # H_ACT: first activation of the unsteady states in d.act (-1: none)
+ H_STAT, H_G, H_GRID, H_TABLE, H_UNST, H_STATIC_END, H_ST, H_SC, H_RATES, H_WARM, H_OUT_END,
+ H_ACT, H_WIND, H_WIND_END, H_SCRATCH) = range(21)
+N_HEADER = 21              # H_ACT: first activation of the unsteady states in d.act (-1: none)
 # H_WARM: where the unsteady lifting line keeps its warm start (angle corrections, 2N) in
 # d.userdata, so that it is MuJoCo state too (mj_getState with mjSTATE_INTEGRATION, mj_resetData)
 I_ROOT, I_WING_L, I_WING_R, I_TAIL, I_FUS, I_FIN = range(6)   # I_TAIL, I_FIN < 0: no tail, no fin
 N_IDS = 6
 
-STATIC_BLOCKS = ("prm", "stat", "g_halves", "w_halves", "twist_grid", "twist_table", "unsteady", "wind_field")
+STATIC_BLOCKS = ("prm", "stat", "g_halves", "twist_grid", "twist_table", "unsteady", "wind_field")
 OUT_BLOCKS = ("wrench", "stations", "scalars", "rates", "scratch")
 # the "unsteady" block: aero.polar's vector, the lag's, the solver's
 U_POLAR, U_LAG, U_SOLVER = 0, N_POLAR, N_POLAR + N_LAG
@@ -149,7 +150,7 @@ class KernelLayout:
 
     def static_shapes(self) -> dict:
         n, half = self.n_stations, self.n_stations // 2
-        return dict(prm=(N_PRM,), stat=(N_STAT, n), g_halves=(2, half, half), w_halves=(2, half, half),
+        return dict(prm=(N_PRM,), stat=(N_STAT, n), g_halves=(2, half, half),
                     twist_grid=(2, self.n_phi), twist_table=(2, self.n_phi, n), unsteady=(N_UNSTEADY_BLOCK,),
                     wind_field=(self.n_wind, 3))
 
@@ -180,7 +181,7 @@ class KernelLayout:
         header[H_N_STATIONS], header[H_N_PHI_MAX] = self.n_stations, self.n_phi
         header[H_N_PHI_DOWN], header[H_N_PHI_UP] = self.n_phi_down, self.n_phi_up
         header[H_N_HARM], header[H_NV] = self.n_harmonics, self.nv
-        header[H_STAT], header[H_G], header[H_W] = st["stat"][0], st["g_halves"][0], st["w_halves"][0]
+        header[H_STAT], header[H_G] = st["stat"][0], st["g_halves"][0]
         header[H_GRID], header[H_TABLE], header[H_UNST] = (st["twist_grid"][0], st["twist_table"][0],
                                                             st["unsteady"][0])
         header[H_STATIC_END] = st["unsteady"][1]

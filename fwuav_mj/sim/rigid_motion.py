@@ -14,7 +14,7 @@ from numba import njit
 from fwuav_mj.sim import layout as L
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def point_velocity(cvel: np.ndarray, b: int, com: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
     """World velocity (3,) of the point p (3,) of body b into out, m/s."""
     w0, w1, w2 = cvel[b, 0], cvel[b, 1], cvel[b, 2]

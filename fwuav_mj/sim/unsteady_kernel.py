@@ -23,7 +23,7 @@ from fwuav_mj.sim.views import c_view
 def unsteady_strip_state(t: float, act: np.ndarray, userdata: np.ndarray, ints: np.ndarray, static: np.ndarray, out: np.ndarray,
                          st: np.ndarray, sc: np.ndarray, stat: np.ndarray, pose: np.ndarray, tw_grid: np.ndarray,
                          tw_tab: np.ndarray, n_dn: int, n_up: int, g_halves: np.ndarray,
-                         w_halves: np.ndarray, hddot: np.ndarray) -> None:
+                         hddot: np.ndarray) -> None:
     """Strip loads and state rates of the unsteady model into st, sc and the
     rates block, from the air velocities and twist already in st."""
     n = ints[L.H_N_STATIONS]
@@ -33,7 +33,7 @@ def unsteady_strip_state(t: float, act: np.ndarray, userdata: np.ndarray, ints: 
     states = c_view(act, ints[L.H_ACT], (N_STATES, n))
     rates = c_view(out, ints[L.H_RATES], (N_STATES, n))
     sc[L.C_LL_ITER] = unsteady_strip_loads(
-        st[L.S_UX], st[L.S_UZ], st[L.S_TWIST], st[L.S_PITCH_RATE], hddot, states, g_halves, w_halves,
+        st[L.S_UX], st[L.S_UZ], st[L.S_TWIST], st[L.S_PITCH_RATE], hddot, states, g_halves, stat[L.T_W_PER_GAMMA],
         stat[L.T_CHORD], stat[L.T_WIDTH], prm[L.P_RHO], unst[L.U_POLAR:L.U_LAG], unst[L.U_LAG:L.U_SOLVER],
         unst[L.U_SOLVER:], userdata[ints[L.H_WARM]:ints[L.H_WARM] + n], st[L.S_FX], st[L.S_FZ], st[L.S_AMZ],
         st[L.S_GAMMA], st[L.S_AI], st[L.S_AE], st[L.S_V], st[L.S_AQS], st[L.S_CL], rates,

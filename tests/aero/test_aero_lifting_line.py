@@ -148,3 +148,17 @@ def test_station_layout(n):
     # root-to-tip index lists run from the centre line outwards on each side
     np.testing.assert_allclose(np.abs(ll.y_m[ll.left_root_to_tip]), np.sort(np.abs(ll.y_m[:n])))
     np.testing.assert_allclose(np.abs(ll.y_m[ll.right_root_to_tip]), np.sort(np.abs(ll.y_m[n:])))
+
+
+@pytest.mark.parametrize("n", [4, 13, 50])
+def test_downwash_follows_from_the_section_law(n):
+    """W = I - diag(2 / (a0 c)) G: each station's section law
+    Gamma = 0.5 a0 c (alpha_g V - w), so the kernels take w from G alone
+    (LiftingLine.downwash_per_circulation). Equal to round-off for a tapered
+    wing and any right-hand side."""
+    ll = LiftingLine.from_chord(SEMI, lambda y: 0.25 - 0.15 * y / SEMI, n, 5.9)
+    rhs = np.random.default_rng(n).standard_normal(2 * n)
+    w = ll.W @ rhs
+    w_from_gamma = rhs - ll.downwash_per_circulation * (ll.G @ rhs)
+    np.testing.assert_allclose(w_from_gamma, w, rtol=0, atol=1e-12 * np.abs(rhs).max())
+    np.testing.assert_allclose(ll.downwash_per_circulation, 2.0 / (5.9 * ll.chord_m), rtol=1e-15)

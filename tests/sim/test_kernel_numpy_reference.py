@@ -1,7 +1,7 @@
 """The per-step kernel's wing wrenches against the same equations in plain numpy.
 
 The kernel (fwuav_mj.sim.kernel) is optimised: lifting-line products through
-the mirror blocks of G and W in register blocks (aero.loads.mirror_matvec2,
+the mirror blocks of G in register blocks, w from the section law (aero.loads.mirror_matvec,
 aero.simd), buffer views, fused passes. This test evaluates docs/model.md's
 steps independently, from MuJoCo's own Jacobians and the full (2N, 2N)
 matrices G and W, and compares the wing wrenches.
