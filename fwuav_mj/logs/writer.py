@@ -48,6 +48,7 @@ from fwuav_mj.logs.sink import McapSink, ProcessSink
 from fwuav_mj.outputs import create_exclusive
 from fwuav_mj.sim import layout as L
 from fwuav_mj.sim import recorder as recording
+from fwuav_mj.sim.flight_loop import CHUNK_STEPS
 from fwuav_mj.sim.memory import run_bytes
 from fwuav_mj.sim.recorder import WIDTH
 
@@ -224,8 +225,10 @@ class FlightLogger:
     # -- per step -------------------------------------------------------------
     @property
     def stride(self) -> int:
-        """A strip sample every this many steps."""
-        return self.strip_every
+        """Steps between on_step calls: the flight records rows and strip
+        samples natively, so the logger only hands its batch on (as often as
+        a flight without an observer returns to Python)."""
+        return CHUNK_STEPS
 
     @staticmethod
     def strip_samples(n_rows: int, strip_every: int) -> int:
@@ -269,17 +272,16 @@ class FlightLogger:
 
     def strip_buffers(self) -> tuple[np.ndarray, np.ndarray]:
         """The /wings/strips samples' shared memory, which the flight's native
-        callback fills every ``stride`` rows (StepObserver)."""
+        callback fills every ``strip_every`` rows (StepObserver)."""
         if self.buffers is None:
             raise RuntimeError("FlightLogger.strip_buffers before recorder_rows (Simulation.run calls them)")
         return self.buffers.strips, self.buffers.strip_t_s
 
     def on_step(self, sim: Simulation) -> None:
-        """Called on every strip sample (stride), which the native callback
-        took: count it, and send the batch every send_s of wall time."""
+        """Called every ``stride`` steps: send the rows and strip samples the
+        native callback took since the last batch, every send_s of wall time."""
         if self.buffers is None:
             raise RuntimeError("FlightLogger.on_step outside Simulation.run(observer=logger)")
-        self._n_strips = sim.flight.strip_samples
         if time.perf_counter() - self._last_send >= self.send_s:
             t0 = time.perf_counter()
             self._write_pending()
@@ -300,6 +302,7 @@ class FlightLogger:
         if self.buffers is None:
             return
         rec = self.sim.recorder
+        self._n_strips = self.sim.flight.strip_samples      # taken by the native callback so far
         end, start = rec.count, self._next_row
         if end <= start:
             return

@@ -5,9 +5,10 @@ fwuav_mj.sim.native) records each step's row, checks it and sets the servo
 targets, so the loop steps ``mj_step(m, d, n)`` for up to CHUNK_STEPS steps
 at a time. Between chunks ("boundary" rows) it does the work that is Python:
 a long run's recorder segment handed on, an observer's call every
-``observer.stride`` steps, which is then the chunk (a logger's strip
-samples are taken natively; the call hands its batch to the writer), the
-progress bar, a stop request (Ctrl-C, a signal) and the status.
+``observer.stride`` steps, which is then the chunk (a logger's rows and
+strip samples are taken natively, so it asks for a call only every
+CHUNK_STEPS to hand its batch to the writer), the progress bar, a stop
+request (Ctrl-C, a signal) and the status.
 
 A boundary row is stepped in two halves (mj_step1, then mj_step2) so that
 the loop sees the state the callback recorded. A flight with the autopilot
@@ -103,7 +104,7 @@ def _start(sim: object, observer: StepObserver | None, n_steps: int, capacity: i
     if not rk4:
         flight.arm()
     if strips is not None:
-        flight.sample_strips(observer.stride)
+        flight.sample_strips(observer.strip_every)
     native.set_flight(d, flight.ints, flight.floats, rec.data, *(strips if strips is not None else flight.no_strips))
     return rec
 

@@ -78,19 +78,18 @@ def rotations_from_quats(quats_wxyz: np.ndarray) -> np.ndarray:
 
     The same matrix as mju_quat2Mat, vectorised (a test checks them equal).
     """
-    q = np.asarray(quats_wxyz, dtype=float)
-    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    R = np.empty((q.shape[0], 3, 3))
-    R[:, 0, 0] = w * w + x * x - y * y - z * z
-    R[:, 0, 1] = 2 * (x * y - w * z)
-    R[:, 0, 2] = 2 * (x * z + w * y)
-    R[:, 1, 0] = 2 * (x * y + w * z)
-    R[:, 1, 1] = w * w - x * x + y * y - z * z
-    R[:, 1, 2] = 2 * (y * z - w * x)
-    R[:, 2, 0] = 2 * (x * z - w * y)
-    R[:, 2, 1] = 2 * (y * z + w * x)
-    R[:, 2, 2] = w * w - x * x - y * y + z * z
-    return R
+    w, x, y, z = np.array(np.asarray(quats_wxyz, dtype=float).T)    # contiguous components (a recorder column is strided)
+    R = np.empty((9, w.shape[0]))
+    R[0] = w * w + x * x - y * y - z * z
+    R[1] = 2 * (x * y - w * z)
+    R[2] = 2 * (x * z + w * y)
+    R[3] = 2 * (x * y + w * z)
+    R[4] = w * w - x * x + y * y - z * z
+    R[5] = 2 * (y * z - w * x)
+    R[6] = 2 * (x * z - w * y)
+    R[7] = 2 * (y * z + w * x)
+    R[8] = w * w - x * x - y * y + z * z
+    return np.ascontiguousarray(R.T).reshape(-1, 3, 3)
 
 
 def eulers_from_rotations(R: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -17,7 +17,7 @@ class StepObserver(Protocol):
     """What Simulation.run calls while it flies (a logger, for example).
 
     stride: on_step is called every this many steps, after the step's forward
-    pass and its row in ``sim.recorder``. recorder_rows(n_rows): float64
+    pass and its row in ``sim.recorder``; the flight steps natively in between. recorder_rows(n_rows): float64
     memory (n_rows, recorder.WIDTH) to record into, or None for the run's own.
     memory_bytes(n_rows): what it will allocate for a run of n_rows, bytes.
     recorder_rows may give fewer rows than asked: a long run then records in
@@ -26,12 +26,13 @@ class StepObserver(Protocol):
 
     strip_buffers(): after recorder_rows, memory (samples, N_STRIP_LOG, 2N)
     and (samples,) for a /wings/strips sample (fwuav_mj.sim.section_kernel)
-    and its time every ``stride`` rows, which the flight's native callback
-    takes (from index 0 again in each segment); None for none. on_step
-    reads the samples taken so far in the segment from
+    and its time every ``strip_every`` rows, which the flight's native
+    callback takes (from index 0 again in each segment); None for none.
+    on_step reads the samples taken so far in the segment from
     ``sim.flight.strip_samples``.
     """
     stride: int
+    strip_every: int
 
     def recorder_rows(self, n_rows: int) -> np.ndarray | None: ...
 
@@ -49,6 +50,7 @@ class EveryStep:
     """A StepObserver that calls ``fn(sim)`` every ``stride`` steps."""
     fn: Callable[[Simulation], None]
     stride: int = 1
+    strip_every: int = 1        # unused: no strip samples
 
     def recorder_rows(self, n_rows: int) -> None:
         return None

@@ -147,9 +147,8 @@ class FlightResult:
         elif not rec.owns_data:      # a logger's shared memory, which its next run reuses
             raw = raw.copy()
         # Keep only the finite prefix: a diverged run's last rows may be NaN.
-        finite = np.all(np.isfinite(raw), axis=1)
-        if not finite.all():
-            raw = raw[: int(np.argmin(finite))]
+        if not np.isfinite(raw).all():
+            raw = raw[: int(np.argmin(np.all(np.isfinite(raw), axis=1)))]
         col = lambda name: raw[:, SLICES[name]]
         dv = attitude_and_air_data(raw)
         tail = None

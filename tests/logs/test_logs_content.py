@@ -210,6 +210,9 @@ def test_scene_is_one_frame_locked_update_drawing_each_body(flown):
         n_prims = (len(ent.triangles) + len(ent.cubes) + len(ent.spheres) + len(ent.cylinders)
                    + len(ent.lines) + len(ent.models) + len(ent.arrows))
         assert n_prims > 0, ent.id
+        for tri in ent.triangles:   # indexed: three indices a triangle, each to a point
+            assert len(tri.indices) % 3 == 0 and len(tri.indices) > 0
+            assert max(tri.indices) < len(tri.points)
     assert {"fuselage", "wing_left", "wing_right"} <= {e.frame_id for e in scene.entities}
 
 

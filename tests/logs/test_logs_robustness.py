@@ -331,6 +331,8 @@ def test_error_inside_run_ends_log_with_status_error(vehicle, tmp_path):
     from fwuav_mj.sim.simulation import Simulation
 
     class FailingLogger(FlightLogger):
+        stride = 10      # called every 10 steps (a logger asks for every CHUNK_STEPS), so that it fails at 0.5 s
+
         def on_step(self, sim):
             super().on_step(sim)
             if sim.data.time >= 0.5:

@@ -154,9 +154,10 @@ def test_run_without_on_step_is_an_error_in_the_log(vehicle, tmp_path):
 
 class _KillsWriterAt(FlightLogger):
     kill_at = 20
+    stride = 10      # called every 10 steps (a logger asks for every CHUNK_STEPS), so that it acts mid-run
 
     def on_step(self, sim):
-        if self._n_strips == self.kill_at:
+        if sim.flight.strip_samples == self.kill_at:
             proc = log_sink.shared()._proc
             proc.kill()
             proc.wait()
@@ -206,6 +207,8 @@ _DIES_EARLY = textwrap.dedent("""
     from fwuav_mj.sim.simulation import Simulation
 
     class DiesAt30(FlightLogger):
+        stride = 10      # called every 10 steps (a logger asks for every CHUNK_STEPS)
+
         def on_step(self, sim):
             if self._n_strips == 30:
                 os.kill(os.getpid(), signal.SIGKILL)
