@@ -9,19 +9,19 @@ HELP = "benchmark: MuJoCo step time with and without aero, and the real-time fac
 DESCRIPTION = """\
 Times, in one run on the same model at the same dt: one MuJoCo step with
 ctrl held and no callback (bare_step_us) and with the native aero callbacks
-(aero_step_us), their ratio (aero_step_ratio, target <= 1.8); the same step
-with the flap servos driven from Python every step, without and with aero
-(aero_off_step_us, aero_on_step_us) and their ratio (driven_aero_step_ratio,
-target <= 3, unsteady <= 3.5); and the real-time factor of a whole trim-3hz
-run (simulated s per wall s, target >= 10), its wall time per step
-(flight_step_us) over the bare step (flight_overhead_ratio, target <= 2.5),
-and batch_speedup: 16 whole trim-3hz flights on as many threads as there
-are cores against one thread (target >= 1.8 on 2 cores; the results must
-be identical). Times in microseconds: the best
-of 10 blocks each, the kinds alternating. --log adds the logging overhead: over 9
-alternating runs without and with the MCAP log (whole trim-3hz runs, the
-logger's start and the wait for the file's end included), the median of
-(logged / plain - 1)."""
+(aero_step_us), their ratio (aero_step_ratio); the same step with the flap
+servos driven from Python every step, without and with aero
+(aero_off_step_us, aero_on_step_us) and their ratio
+(driven_aero_step_ratio); the real-time factor of a whole trim-3hz run
+(simulated s per wall s), its wall time per step (flight_step_us) over the
+bare step (flight_overhead_ratio); and batch_speedup: 16 whole trim-3hz
+flights on as many threads as there are cores against one thread (the
+results must be identical). Each line shows its target for the
+aerodynamic model timed (docs/performance.md lists them). Times
+in microseconds: the best of 10 blocks each, the kinds alternating. --log
+adds the logging overhead: over 9 alternating runs without and with the
+MCAP log (whole trim-3hz runs, the logger's start and the wait for the
+file's end included), the median of (logged / plain - 1)."""
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -34,10 +34,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     config_option(p, "inertia", default="multibody",
                    help="model to time")
     p.add_argument("--log", action="store_true",
-                   help="also time the trim-3hz run with its MCAP log: logging_overhead_fraction (target <= 0.15)")
+                   help="also time the trim-3hz run with its MCAP log: logging_overhead_fraction")
     p.add_argument("--memory", action="store_true",
                    help="also measure the peak memory of a 600 s flight against a 20 s one, each in its own "
-                        "process (memory_growth_ratio, target <= 1.5; about 20 s)")
+                        "process (memory_growth_ratio; about 20 s)")
     p.add_argument("--json", metavar="PATH", help="write the results as JSON")
 
 
@@ -46,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
     import tempfile
 
     from fwuav_mj.outputs import check_output_file
-    from fwuav_mj.studies.bench import BenchError, run_bench
+    from fwuav_mj.studies.bench import BenchError, run_bench, target_text
     from fwuav_mj.vehicle import load_vehicle
 
     if args.json:
@@ -63,24 +63,25 @@ def run(args: argparse.Namespace) -> int:
           f"{res['strips_per_wing']} strips per wing")
     print(f"bare step            {res['bare_step_us']:8.2f} us   (mj_step, ctrl held, no callback)")
     print(f"step with aero       {res['aero_step_us']:8.2f} us   (native callbacks)")
-    print(f"aero_step_ratio      {res['aero_step_ratio']:8.2f}   (target <= 1.8)")
+    model = res["aero"]
+    print(f"aero_step_ratio      {res['aero_step_ratio']:8.2f}   ({target_text('aero_step_ratio', model)})")
     print(f"step, servos driven  {res['aero_off_step_us']:8.2f} us aero off, {res['aero_on_step_us']:.2f} us aero on")
-    target = 3.5 if res["aero"] == "unsteady" else 3.0
-    print(f"driven_aero_step_ratio {res['driven_aero_step_ratio']:6.2f}   (target <= {target:g})")
+    print(f"driven_aero_step_ratio {res['driven_aero_step_ratio']:6.2f}   "
+          f"({target_text('driven_aero_step_ratio', model)})")
     print(f"aero kernel call     {res['aero_kernel_call_us']:8.2f} us")
     if "lifting_line_iterations_mean" in res:
         print(f"lifting-line iter.   {res['lifting_line_iterations_mean']:8.2f}   per evaluation (max "
               f"{res['lifting_line_iterations_max']}, tolerance |dc_l| <= {res['lifting_line_tolerance']:g})")
-    print(f"realtime_factor      {res['realtime_factor']:8.1f}   (trim-3hz, target >= 10)")
+    print(f"realtime_factor      {res['realtime_factor']:8.1f}   (trim-3hz, {target_text('realtime_factor', model)})")
     print(f"flight step          {res['flight_step_us']:8.2f} us   (a whole flight's wall time per step, recording "
           f"included)")
-    print(f"flight_overhead_ratio {res['flight_overhead_ratio']:7.2f}   (target <= 2.5)")
+    print(f"flight_overhead_ratio {res['flight_overhead_ratio']:7.2f}   ({target_text('flight_overhead_ratio', model)})")
     print(f"batch_speedup        {res['batch_speedup']:8.2f}   ({res['batch_flights']} flights: "
           f"{res['batch_serial_s']:.2f} s on 1 thread, {res['batch_threaded_s']:.2f} s on {res['batch_threads']}; "
-          f"results {'identical' if res['batch_identical'] else 'DIFFERENT'}; target >= 1.8)")
+          f"results {'identical' if res['batch_identical'] else 'DIFFERENT'}; {target_text('batch_speedup', model)})")
     if "logging_overhead_fraction" in res:
         print(f"logging_overhead     {res['logging_overhead_fraction']:8.3f}   (run {res['run_wall_s']:.3f} s, "
-              f"logged {res['logged_run_wall_s']:.3f} s; target <= 0.15)")
+              f"logged {res['logged_run_wall_s']:.3f} s; {target_text('logging_overhead_fraction', model)})")
         pairs = [b / a - 1.0 for a, b in zip(res["plain_runs_wall_s"], res["logged_runs_wall_s"])]
         print(f"  {len(pairs)} run pairs: logged / plain - 1 from {min(pairs):.3f} to {max(pairs):.3f}")
     if args.memory:
@@ -88,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
         res.update(memory_growth())
         print(f"memory_growth_ratio  {res['memory_growth_ratio']:8.2f}   (peak RSS {res['long_peak_rss_mib']:.0f} MiB "
               f"for {res['long_flight_s']:g} s against {res['short_peak_rss_mib']:.0f} MiB for "
-              f"{res['short_flight_s']:g} s; target <= 1.5)")
+              f"{res['short_flight_s']:g} s; {target_text('memory_growth_ratio', model)})")
     if args.json:
         write_json(args.json, res)
     return 0

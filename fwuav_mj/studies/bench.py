@@ -16,6 +16,7 @@ flight_overhead_ratio that over bare_step_us.
 batch_speedup: the wall time of BATCH_FLIGHTS whole flights of the case
 flown by fwuav_mj.fly_many on one thread against on as many threads as the
 machine has cores (batch_identical: their results equal bit for bit).
+TARGETS: each measure's target, per aerodynamic model (docs/performance.md).
 """
 from __future__ import annotations
 
@@ -33,6 +34,26 @@ from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.result import STATUS_OK
 from fwuav_mj.sim.simulation import Simulation
 from fwuav_mj.vehicle import Vehicle
+
+# The speed targets: measure -> (comparison, {aerodynamic model: value}); a
+# model without a value has no target for that measure (the unsteady model's
+# flight is bounded by its own aero step).
+TARGETS = {
+    "aero_step_ratio": ("<=", {"thesis": 1.8, "unsteady": 3.5}),
+    "driven_aero_step_ratio": ("<=", {"thesis": 3.0, "unsteady": 3.5}),
+    "realtime_factor": (">=", {"thesis": 10.0, "unsteady": 10.0}),
+    "flight_overhead_ratio": ("<=", {"thesis": 2.5}),
+    "batch_speedup": (">=", {"thesis": 1.8, "unsteady": 1.8}),
+    "logging_overhead_fraction": ("<=", {"thesis": 0.15, "unsteady": 0.15}),
+    "memory_growth_ratio": ("<=", {"thesis": 1.5, "unsteady": 1.5}),
+}
+
+
+def target_text(measure: str, aero_model: str) -> str:
+    """'target <= 1.8' for a measure and model, or 'no target' (TARGETS)."""
+    op, values = TARGETS[measure]
+    value = values.get(aero_model)
+    return "no target" if value is None else f"target {op} {value:g}"
 
 
 def _block_us(sim: Simulation, steps: int, with_aero: bool, driven: bool = True) -> float:
