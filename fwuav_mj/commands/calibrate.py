@@ -2,8 +2,10 @@
 from __future__ import annotations
 
 import argparse
+import os
 
 from fwuav_mj.commands.common import bounded, config_option, vehicle_input, write_json
+from fwuav_mj.studies.parallel import MAX_THREADS
 
 HELP = "calibrate the estimated parameters on the thesis' 3 Hz trim (writes the vehicle file with --write)"
 DESCRIPTION = """\
@@ -25,6 +27,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--write", action="store_true", help="write the calibrated values into the vehicle file")
     config_option(p, "aero_model", help="model to calibrate: thesis (on the thesis' 3 Hz trim) or unsteady (on "
                   "Cleo 1.1's real flight, 7 m/s level at 4.7 Hz, inside the physical bounds of docs/calibration.md)")
+    p.add_argument("--threads", type=bounded("threads", 1, MAX_THREADS, integer=True), default=os.cpu_count() or 1,
+                   metavar="N", help=f"flights of the search's first simplex at once, [1, {MAX_THREADS}] (default the "
+                   "core count; the search itself is sequential)")
     p.add_argument("--json", metavar="PATH", help="write values, checks and history as JSON")
     p.add_argument("--quiet", action="store_true", help="print only the result")
 
@@ -42,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     vehicle = load_vehicle(path)
     if (args.aero_model or "thesis") == "unsteady":
         return _run_unsteady(args, path, vehicle)
-    res = calibrate(vehicle, args.max_flights, log=(lambda *a: None) if args.quiet else print)
+    res = calibrate(vehicle, args.max_flights, log=(lambda *a: None) if args.quiet else print, threads=args.threads)
     print(f"\n{'parameter':<28} {'estimate':>10} {'calibrated':>11}  bounds")
     for name, value in res.values.items():
         p = vehicle.params[name]
@@ -80,7 +85,8 @@ def _run_unsteady(args: argparse.Namespace, path: str, vehicle: object) -> int:
     from fwuav_mj.vehicle import load_vehicle
     from fwuav_mj.vehicle.writer import write_model_calibrated
 
-    res = calibrate_unsteady(vehicle, min(args.max_flights, 400), log=(lambda *a: None) if args.quiet else print)
+    res = calibrate_unsteady(vehicle, min(args.max_flights, 400), log=(lambda *a: None) if args.quiet else print,
+                             threads=args.threads)
     print(f"\n{'parameter':<28} {'calibrated':>11}  bounds")
     for name, value in res.values.items():
         lo, hi = res.bounds[name]

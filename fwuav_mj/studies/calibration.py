@@ -136,16 +136,20 @@ class _Met(Exception):
     pass
 
 
-def calibrate(vehicle: Vehicle, max_flights: int = 160, log: Callable[[str], object] = print) -> CalibrationResult:
+def calibrate(vehicle: Vehicle, max_flights: int = 160, log: Callable[[str], object] = print,
+              threads: int = 1) -> CalibrationResult:
     """Both stages of the module docstring; returns the chosen values and checks.
 
     Stage 1 balances the vehicle held at the thesis trim state. Stage 2 tunes
     the parameters stage 1 left inside their bounds (those at a bound are
     where the physics pushes them: more thrust than the bounds allow) with a
     bounded Nelder-Mead search on the free flight's window means, stopping
-    once every tolerance is met with half of it to spare.
+    once every tolerance is met with half of it to spare. threads: the
+    initial simplex's flights at once (the search itself is sequential).
     """
     from scipy.optimize import minimize
+
+    from fwuav_mj.studies.parallel import ahead_of_time
 
     targets = thesis_targets(vehicle)
     freq = vehicle.cases[CASE].freq_hz
@@ -161,10 +165,17 @@ def calibrate(vehicle: Vehicle, max_flights: int = 160, log: Callable[[str], obj
     history = []
     best = {}
 
+    def values_at(z: np.ndarray) -> dict:
+        return dict(values, **dict(zip(tuned, lo + np.clip(z, 0.0, 1.0) * (hi - lo))))
+
+    log(f"stage 2: free flight of {CASE}, tuning {', '.join(tuned)}")
+    z0 = (np.array([values[n] for n in tuned]) - lo) / (hi - lo)
+    simplex = _simplex(z0)
+    summary_at = ahead_of_time(lambda z: free_flight(vehicle.replace(**values_at(z))), simplex, threads)
+
     def flight(z: np.ndarray) -> float:
-        x = lo + np.clip(z, 0.0, 1.0) * (hi - lo)
-        vals = dict(values, **dict(zip(tuned, x)))
-        summary = free_flight(vehicle.replace(**vals))
+        vals = values_at(z)
+        summary = summary_at(z)
         errors, met = errors_and_met(summary, targets)
         score = _score(errors)
         history.append(dict(flight=len(history), values=vals, score=score,
@@ -180,11 +191,9 @@ def calibrate(vehicle: Vehicle, max_flights: int = 160, log: Callable[[str], obj
             raise _Met
         return score
 
-    z0 = (np.array([values[n] for n in tuned]) - lo) / (hi - lo)
-    log(f"stage 2: free flight of {CASE}, tuning {', '.join(tuned)}")
     try:
         minimize(flight, z0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * len(tuned),
-                 options=dict(maxfev=max_flights, xatol=1e-4, fatol=1e-4, initial_simplex=_simplex(z0)))
+                 options=dict(maxfev=max_flights, xatol=1e-4, fatol=1e-4, initial_simplex=simplex))
     except _Met:
         pass
     binding = at_bound + [n for n in tuned if _at_bound(vehicle, n, best["values"][n])]

@@ -86,10 +86,22 @@ def _meets(s: dict) -> bool:
             and abs(s["mean_climb_rate_mps"]) < CLIMB_TOLERANCE_MPS)
 
 
-def calibrate_unsteady(vehicle: Vehicle, max_flights: int = 80,
-                       log: Callable[[str], object] = print) -> UnsteadyCalibration:
-    """Tune the parameters of parameter_bounds on the 4.7 Hz flight."""
+def _default_simplex(z0: np.ndarray) -> np.ndarray:
+    """scipy's default Nelder-Mead simplex: z0 and each coordinate 5 % larger
+    (0.00025 where it is 0)."""
+    sim = np.repeat(z0[None, :], z0.size + 1, axis=0)
+    for k in range(z0.size):
+        sim[k + 1, k] = (1 + 0.05) * z0[k] if z0[k] != 0 else 0.00025
+    return sim
+
+
+def calibrate_unsteady(vehicle: Vehicle, max_flights: int = 80, log: Callable[[str], object] = print,
+                       threads: int = 1) -> UnsteadyCalibration:
+    """Tune the parameters of parameter_bounds on the 4.7 Hz flight; threads:
+    the initial simplex's flights at once (the search itself is sequential)."""
     from scipy.optimize import minimize
+
+    from fwuav_mj.studies.parallel import ahead_of_time
     bounds = parameter_bounds(vehicle)
     names = list(bounds)
     lo = np.array([bounds[k][0] for k in names])
@@ -101,9 +113,14 @@ def calibrate_unsteady(vehicle: Vehicle, max_flights: int = 80,
     to_x = lambda z: lo + (hi - lo) / (1.0 + np.exp(-z))
     best = dict(cost=np.inf)
 
+    values_at = lambda z: dict(zip(names, map(float, to_x(z))))
+    z0 = -np.log((hi - lo) / (start - lo) - 1.0)
+    simplex = _default_simplex(z0)
+    summary_at = ahead_of_time(lambda z: _fly(vehicle, values_at(z)), simplex, threads)
+
     def cost(z: np.ndarray) -> float:
-        values = dict(zip(names, map(float, to_x(z))))
-        s = _fly(vehicle, values)
+        values = values_at(z)
+        s = summary_at(z)
         c = 1e3 if s.get("status") != "ok" else (
             ((s["mean_airspeed_mps"] - TARGET_SPEED_MPS) / (SPEED_TOLERANCE * TARGET_SPEED_MPS)) ** 2
             + (s["mean_climb_rate_mps"] / CLIMB_TOLERANCE_MPS) ** 2)
@@ -113,8 +130,8 @@ def calibrate_unsteady(vehicle: Vehicle, max_flights: int = 80,
             f"{s.get('mean_climb_rate_mps', float('nan')):+.3f} m/s, cost {c:.3f}")
         return c
 
-    z0 = -np.log((hi - lo) / (start - lo) - 1.0)
-    res = minimize(cost, z0, method="Nelder-Mead", options=dict(maxfev=max_flights, xatol=1e-3, fatol=1e-3))
+    res = minimize(cost, z0, method="Nelder-Mead",
+                   options=dict(maxfev=max_flights, xatol=1e-3, fatol=1e-3, initial_simplex=simplex))
     values, summary = best["values"], best["summary"]
     binding = [k for k in names if min(values[k] - bounds[k][0], bounds[k][1] - values[k]) < 0.01 * (bounds[k][1] - bounds[k][0])]
     return UnsteadyCalibration(values, bounds, summary, _meets(summary), binding, int(res.nfev))

@@ -59,6 +59,23 @@ def thread_map(fn: Callable, jobs: Sequence[tuple], threads: int,
         return _on_pool(pool, fn, jobs, progress)
 
 
+def ahead_of_time(fn: Callable, points: Sequence, threads: int) -> Callable:
+    """fn of one point (a numpy array), with ``points`` evaluated ahead on
+    ``threads`` threads (thread_map): a call at exactly one of them (bit
+    for bit) returns its value, once; any other point is evaluated then.
+    For a search whose first points are known, as Nelder-Mead's initial
+    simplex: the values and their order are what calling fn one at a time
+    gives."""
+    import numpy as np
+    keys = [np.asarray(p, dtype=float).tobytes() for p in points]
+    ahead = dict(zip(keys, thread_map(fn, [(np.asarray(p, dtype=float),) for p in points], threads)))
+
+    def at(z: object) -> object:
+        key = np.asarray(z, dtype=float).tobytes()
+        return ahead.pop(key) if key in ahead else fn(z)
+    return at
+
+
 def _chunks(jobs: Sequence[tuple], parts: int) -> list[list[tuple]]:
     """The jobs in order, in chunks for about ``parts`` parts (a few per
     process, for the balance)."""
