@@ -8,7 +8,8 @@ four strips at a time.
 
 Method: Cephes' atan (S. L. Moshier, Cephes Math Library 2.8, atan.c) on the
 octant-reduced ratio a = min(|x|, |y|) / max(|x|, |y|) in [0, 1], with its
-reduction (a - 1) / (a + 1) above 0.66 and its rational P(z)/Q(z), z = t^2,
+reduction (a - 1) / (a + 1) above 0.66 (formed as (min - max) / (min + max),
+one division) and its rational P(z)/Q(z), z = t^2,
 then the octant restored with pi/2 and pi carried to extra precision
 (MOREBITS). tests/aero/test_trig.py measures at most 2 ulp from math.atan2
 over pairs spanning 10 decades and over a flight's inflows (where fewer than
@@ -41,10 +42,11 @@ def atan2(y: float, x: float) -> float:
     swap = ay > ax
     hi = ay if swap else ax
     lo = ax if swap else ay
-    a = lo / (1.0 if hi == 0.0 else hi)      # in [0, 1]: 0 at the origin, NaN if x or y is
-    reduced = (a - 1.0) / (a + 1.0)          # computed always: a select, not a branch
-    big = a > _REDUCE_ABOVE
-    t = reduced if big else a
+    # t = a = lo / hi in [0, 1], or above 0.66 Cephes' (a - 1) / (a + 1), taken as
+    # (lo - hi) / (lo + hi): one division (the numerator is exact there, Sterbenz)
+    big = lo > _REDUCE_ABOVE * hi
+    hi = 1.0 if hi == 0.0 else hi            # 0 at the origin; NaN stays NaN
+    t = (lo - hi if big else lo) / (lo + hi if big else hi)
     z = t * t
     p = (((_P[0] * z + _P[1]) * z + _P[2]) * z + _P[3]) * z + _P[4]
     q = ((((z + _Q[0]) * z + _Q[1]) * z + _Q[2]) * z + _Q[3]) * z + _Q[4]

@@ -187,7 +187,7 @@ def logging_overhead(sim: Simulation, log_dir: str | Path, pairs: int = 9) -> di
 
 
 BATCH_FLIGHTS = 16
-FLIGHT_REPEATS = 3
+FLIGHT_REPEATS = 5
 
 
 def batch_speedup(vehicle: Vehicle, config: FlightConfig, threads: int | None = None,
