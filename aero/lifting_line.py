@@ -26,6 +26,7 @@ N..2N-1 the right wing (root to tip); ``left_root_to_tip`` and
 """
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -59,6 +60,29 @@ def mirror_halves(M: np.ndarray) -> np.ndarray:
     A = Ms[:n, :n]
     C = Ms[:n, mirror[:n]]
     return np.ascontiguousarray(np.stack([0.5 * (A + C).T, 0.5 * (A - C).T]))
+
+
+@functools.lru_cache(maxsize=32)
+def _influence(span: float, a0: float, theta: tuple[float, ...],
+               chord: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """G, W and G's mirror blocks of one geometry (LiftingLine), read-only:
+    every lifting line on the same stations, chords and slope shares them (a
+    sweep, an ensemble or a batch builds the same wing many times)."""
+    theta_k, chord_k = np.array(theta), np.array(chord)
+    n = np.arange(1, theta_k.size + 1)
+    S = np.sin(np.outer(theta_k, n))                      # (2N, 2N) sin(n theta_k)
+    M = S * (4.0 * span / (a0 * chord_k)[:, None] + n[None, :] / np.sin(theta_k)[:, None])
+    # One BLAS thread: a threaded inverse and product round differently,
+    # and every process (serial, pool, Dask) must build the same matrices.
+    with threadpool_limits(limits=1):
+        Minv = np.linalg.inv(M)
+        G = 2.0 * span * S @ Minv
+        W = (S * n[None, :] / np.sin(theta_k)[:, None]) @ Minv
+    out = (np.ascontiguousarray(G), np.ascontiguousarray(W))
+    out = (*out, mirror_halves(out[0]))
+    for a in out:
+        a.flags.writeable = False
+    return out
 
 
 class LiftingLine:
@@ -100,19 +124,7 @@ class LiftingLine:
         self.width_m = np.concatenate([width[::-1], width])
         self.left_root_to_tip = np.arange(n_half)[::-1].copy()
         self.right_root_to_tip = np.arange(n_half, 2 * n_half)
-        span = 2.0 * semi
-        n = np.arange(1, 2 * n_half + 1)
-        S = np.sin(np.outer(theta, n))                      # (2N, 2N) sin(n theta_k)
-        M = S * (4.0 * span / (a0 * self.chord_m)[:, None] + n[None, :] / np.sin(theta)[:, None])
-        # One BLAS thread: a threaded inverse and product round differently,
-        # and every process (serial, pool, Dask) must build the same matrices.
-        with threadpool_limits(limits=1):
-            Minv = np.linalg.inv(M)
-            G = 2.0 * span * S @ Minv
-            W = (S * n[None, :] / np.sin(theta)[:, None]) @ Minv
-        self.G = np.ascontiguousarray(G)
-        self.W = np.ascontiguousarray(W)
-        self.G_halves = mirror_halves(self.G)
+        self.G, self.W, self.G_halves = _influence(2.0 * semi, a0, tuple(theta.tolist()), tuple(self.chord_m.tolist()))
         self.downwash_per_circulation = 2.0 / (a0 * self.chord_m)
 
     @classmethod

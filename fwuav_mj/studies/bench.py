@@ -191,24 +191,28 @@ FLIGHT_REPEATS = 5
 
 
 def batch_speedup(vehicle: Vehicle, config: FlightConfig, threads: int | None = None,
-                  flights: int = BATCH_FLIGHTS) -> dict:
+                  flights: int = BATCH_FLIGHTS, repeats: int = 5) -> dict:
     """fly_many of ``flights`` flights of config (initial airspeeds 1 cm/s
     apart, so that no two are alike) on 1 thread and on ``threads`` (default:
-    the cores), best of two each, alternating; and whether both gave the same results."""
-    import numpy as np
+    the cores), best of ``repeats`` each, alternating; and whether both gave
+    the same results. Only a digest of each result's rows is kept between
+    runs: the memory a batch used is free for the next, since first touches
+    of fresh memory are slow and uneven on a virtual machine."""
+    import hashlib
 
     from fwuav_mj.flight import fly_many
     threads = threads or os.cpu_count() or 1
     configs = [dataclasses.replace(config, speed_mps=config.speed_mps + 0.01 * k) for k in range(flights)]
-    best, results = {1: float("inf"), threads: float("inf")}, {}
-    for _ in range(2):
+    best, digests = {1: float("inf"), threads: float("inf")}, {}
+    for _ in range(repeats):
         for n in (1, threads):
             t0 = time.perf_counter()
-            results[n] = fly_many(configs, vehicle, threads=n)
+            results = fly_many(configs, vehicle, threads=n)
             best[n] = min(best[n], time.perf_counter() - t0)
-    identical = all(np.array_equal(a.raw, b.raw) for a, b in zip(results[1], results[threads]))
+            digests[n] = [hashlib.sha256(r.raw.tobytes()).hexdigest() for r in results]
+            del results
     return dict(batch_flights=flights, batch_threads=threads, batch_serial_s=best[1], batch_threaded_s=best[threads],
-                batch_speedup=best[1] / best[threads], batch_identical=identical)
+                batch_speedup=best[1] / best[threads], batch_identical=digests[1] == digests[threads])
 
 
 def run_bench(vehicle: Vehicle, case: str = "trim-3hz", dt_s: float = 1e-3, steps: int = 2000, repeats: int = 10,
