@@ -26,8 +26,14 @@ import math
 import numpy as np
 from numba import njit
 
+import aero.simd
+import aero.trig
+from aero.numba_cache import drop_stale_cache
 from aero.simd import LANES, Vec4Type, vlane, vload, vmuladd, vzero
 from aero.trig import atan2
+
+# the modules whose kernels or constants these kernels compile in (aero.numba_cache)
+drop_stale_cache(__file__, (aero.simd, aero.trig))
 
 QUARTER_PI = 0.25 * math.pi
 

@@ -40,10 +40,19 @@ import math
 import numpy as np
 from numba import njit
 
+import aero.lag
+import aero.loads
+import aero.polar
+import aero.simd
+import aero.trig
 from aero.lag import LAG_A1, LAG_A2, LAG_B1, LAG_B2
 from aero.loads import mirror_matvec
+from aero.numba_cache import drop_stale_cache
 from aero.polar import PL_A0, PL_ALPHA0, PL_CD0, forces_from_trig, lift_and_slope, static_fraction
 from aero.trig import atan2
+
+# the modules whose kernels or constants these kernels compile in (aero.numba_cache)
+drop_stale_cache(__file__, (aero.lag, aero.loads, aero.polar, aero.simd, aero.trig))
 
 X_LAG1, X_LAG2, X_ATTACHED = range(3)
 N_STATES = 3

@@ -25,7 +25,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+import aero.lag
 from aero.lag import JONES_A, JONES_B
+from aero.numba_cache import drop_stale_cache
+
+# the modules whose kernels or constants these kernels compile in (aero.numba_cache)
+drop_stale_cache(__file__, (aero.lag,))
 
 N_STATES = 2
 

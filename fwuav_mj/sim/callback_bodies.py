@@ -16,7 +16,7 @@ trampolines (tens of ms), not the aero kernel they call.
   (fwuav_mj.sim.flight_kernel); nothing for a data that is not flying.
 
 A data with no registry row gets nothing. The cache is dropped when a
-source of the kernels they call changes (fwuav_mj.sim.numba_cache).
+source of the kernels they call changes (aero.numba_cache).
 """
 from __future__ import annotations
 
@@ -26,10 +26,10 @@ from numba import carray, cfunc, njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from aero.numba_cache import drop_stale_cache
 from fwuav_mj.sim import flight_kernel as F
 from fwuav_mj.sim import kernel as K
 from fwuav_mj.sim.layout import N_STRIP_LOG
-from fwuav_mj.sim.numba_cache import drop_stale_cache
 
 drop_stale_cache(__file__, (K, F, *K.CACHE_DEPENDENCIES, *F.CACHE_DEPENDENCIES))
 

@@ -26,7 +26,7 @@ Simulation. The subtree velocities are current in the callback because the
 model carries a ``subtreelinvel`` sensor (fwuav_mj.sim.model), which makes
 MuJoCo's sensor stage compute them. numba caches the functions; the cache
 is dropped when a module they call or read constants from changes
-(fwuav_mj.sim.numba_cache).
+(aero.numba_cache).
 """
 from __future__ import annotations
 
@@ -38,6 +38,7 @@ from numba import njit
 import aero.kinematics
 import aero.unsteady
 from aero.kinematics import flap_state
+from aero.numba_cache import drop_stale_cache
 from aero.unsteady import N_STATES
 from fwuav_mj.sim import autopilot, commands, index, recorder, section_kernel
 from fwuav_mj.sim import layout as L
@@ -45,11 +46,10 @@ from fwuav_mj.sim.autopilot import TAIL_TERM
 from fwuav_mj.sim.autopilot import TERMS as CONTROL_TERMS
 from fwuav_mj.sim.commands import COMMAND_RAMP_S
 from fwuav_mj.sim.index import ACTUATOR_ORDER
-from fwuav_mj.sim.numba_cache import drop_stale_cache
 from fwuav_mj.sim.recorder import WIDTH, write_row
 from fwuav_mj.sim.section_kernel import capture_strips
 
-# the modules whose kernels this one calls or whose constants it reads (fwuav_mj.sim.numba_cache)
+# the modules whose kernels this one calls or whose constants it reads (aero.numba_cache)
 CACHE_DEPENDENCIES = (aero.kinematics, aero.unsteady, autopilot, commands, index, L, recorder, section_kernel)
 drop_stale_cache(__file__, CACHE_DEPENDENCIES)
 

@@ -37,18 +37,18 @@ import aero.twist
 import aero.unsteady
 from aero.kinematics import cycle_phase, flap_state
 from aero.loads import fuselage_drag, strip_loads, tail_lift, twist_at_stations
+from aero.numba_cache import drop_stale_cache
 from aero.twist import downstroke_weight
 from fwuav_mj.sim import lateral_kernel, rigid_motion, section_kernel, unsteady_kernel, views, wind_kernel
 from fwuav_mj.sim import layout as L
 from fwuav_mj.sim.lateral_kernel import fin_wrench, fuselage_side_force
-from fwuav_mj.sim.numba_cache import drop_stale_cache
 from fwuav_mj.sim.rigid_motion import axis_rotation, point_velocity, rigid_wing_terms
 from fwuav_mj.sim.section_kernel import section_extremes
 from fwuav_mj.sim.unsteady_kernel import unsteady_strip_state
 from fwuav_mj.sim.views import c_view
 from fwuav_mj.sim.wind_kernel import wind_at
 
-# the modules whose kernels this one calls or whose constants it reads (fwuav_mj.sim.numba_cache)
+# the modules whose kernels this one calls or whose constants it reads (aero.numba_cache)
 CACHE_DEPENDENCIES = (aero.loads, aero.kinematics, aero.twist, aero.polar, aero.simd, aero.trig, aero.unsteady,
                       lateral_kernel, rigid_motion, section_kernel, unsteady_kernel, views, wind_kernel, L)
 drop_stale_cache(__file__, CACHE_DEPENDENCIES)

@@ -7,6 +7,8 @@ buffer layout), would load stale code, in it or in a dependency calling
 another. A module that caches its kernels calls :func:`drop_stale_cache`
 before defining them: it keeps a hash of its own and its dependencies'
 sources beside its cache and drops all their cache files when it changes.
+It lives in aero so that aero's own kernels (aero.loads, aero.unsteady,
+aero.wagner) are guarded too; fwuav_mj's kernels import it from here.
 """
 from __future__ import annotations
 
