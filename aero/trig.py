@@ -15,11 +15,14 @@ then the octant restored with pi/2 and pi carried to extra precision
 over pairs spanning 10 decades and over a flight's inflows (where fewer than
 1 in 10^4 differ by 2 ulp, a quarter by 1).
 
-A NaN in x or y gives NaN. Differences from math.atan2 only where a strip
-loop never is: atan2(+-0, -0) is +-0 (not +-pi), and two infinities give
-NaN (not an odd multiple of pi/4). Angles in rad.
+A NaN in x or y gives NaN, and signed zeros give math.atan2's angles.
+Differences from math.atan2 only where a strip loop never is: two
+infinities give NaN (not an odd multiple of pi/4), and |x| + |y| must not
+overflow (beyond about 9e307). Angles in rad.
 """
 from __future__ import annotations
+
+import math
 
 from numba import njit
 
@@ -53,5 +56,5 @@ def atan2(y: float, x: float) -> float:
     r = t * (z * p / q) + t
     r = _PI_4 + (r + 0.5 * _MOREBITS) if big else r
     r = (_PI_2 - r) + _MOREBITS if swap else r
-    r = (_PI - r) + 2.0 * _MOREBITS if x < 0.0 else r
-    return -r if y < 0.0 else r
+    r = (_PI - r) + 2.0 * _MOREBITS if math.copysign(1.0, x) < 0.0 else r   # -0 counts as negative
+    return math.copysign(r, y)

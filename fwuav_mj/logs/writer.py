@@ -48,8 +48,8 @@ from fwuav_mj.logs.sink import McapSink, ProcessSink
 from fwuav_mj.outputs import create_exclusive
 from fwuav_mj.sim import layout as L
 from fwuav_mj.sim import recorder as recording
-from fwuav_mj.sim.flight_loop import CHUNK_STEPS
 from fwuav_mj.sim.memory import run_bytes
+from fwuav_mj.sim.observer import CHUNK_STEPS
 from fwuav_mj.sim.recorder import WIDTH
 
 if TYPE_CHECKING:

@@ -195,6 +195,9 @@ def _fill_stations(stat: np.ndarray, wing: WingPair) -> None:
     the lifting line's downwash per circulation."""
     stat[L.T_RY] = wing.side * wing.span_y_m
     stat[L.T_WING] = np.where(wing.side > 0, 0.0, 1.0)
+    half = wing.n_stations // 2   # the kernel's per-wing loops take stations 0..N-1 as the left wing
+    if not (np.all(stat[L.T_WING, :half] == 0.0) and np.all(stat[L.T_WING, half:] == 1.0)):
+        raise ValueError("stations: the left wing's must come first (aero.lifting_line's order)")
     stat[L.T_SPAN_Y] = wing.span_y_m
     stat[L.T_CHORD] = wing.chord_m
     stat[L.T_WIDTH] = wing.width_m

@@ -33,7 +33,7 @@ from fwuav_mj.sim import flight_kernel as F
 from fwuav_mj.sim import native
 from fwuav_mj.sim import recorder as recording
 from fwuav_mj.sim.config import Integrator
-from fwuav_mj.sim.observer import StepObserver
+from fwuav_mj.sim.observer import CHUNK_STEPS, StepObserver
 from fwuav_mj.sim.progress import FlightProgress
 from fwuav_mj.sim.recorder import History, Recorder
 from fwuav_mj.sim.result import STATUS_DIVERGED, STATUS_GROUND, STATUS_INTERRUPTED, STATUS_OFF_TARGET, STATUS_OK, FlightResult
@@ -41,7 +41,6 @@ from fwuav_mj.sim.result import STATUS_DIVERGED, STATUS_GROUND, STATUS_INTERRUPT
 # A run is declared diverged beyond these (Cleo 1.1 cannot get there in flight).
 DIVERGED_RATE_RADPS = 60.0
 DIVERGED_SPEED_MPS = 60.0
-CHUNK_STEPS = 1000       # steps in one MuJoCo call between boundaries (1 s of flight at 1 ms)
 _PROGRESS_EVERY = 200    # steps between progress-bar updates
 
 
@@ -125,6 +124,7 @@ def fly(sim: object, progress: bool | None, observer: StepObserver | None, durat
     stride = observer.stride if observer is not None else 1
     chunk = 1 if rk4 else (stride if observer is not None else CHUNK_STEPS)
     rec = _start(sim, observer, n_steps, capacity, rows)
+    next_call = 0
     sim.status, sim.message = STATUS_OK, "completed"
     wall0 = time.perf_counter()
     i = 0
@@ -137,8 +137,9 @@ def fly(sim: object, progress: bool | None, observer: StepObserver | None, durat
                 rec.next_segment()
                 flight.restart_strips()
             _evaluate_row(m, d, flight, rk4)      # row i recorded, its servo targets set
-            if observer is not None and i % stride == 0:
+            if observer is not None and i >= next_call:   # the first boundary at or after each multiple of stride
                 observer.on_step(sim)
+                next_call = (i // stride + 1) * stride
             if i == 0:   # the clock starts after the first step, which compiles what numba has not cached
                 wall0 = time.perf_counter()
             if _stopped(sim, flight, rec) or i == n_steps:

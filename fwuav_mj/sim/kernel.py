@@ -29,6 +29,7 @@ import numpy as np
 from numba import njit
 
 import aero.kinematics
+import aero.lag
 import aero.loads
 import aero.polar
 import aero.simd
@@ -49,7 +50,7 @@ from fwuav_mj.sim.views import c_view
 from fwuav_mj.sim.wind_kernel import wind_at
 
 # the modules whose kernels this one calls or whose constants it reads (aero.numba_cache)
-CACHE_DEPENDENCIES = (aero.loads, aero.kinematics, aero.twist, aero.polar, aero.simd, aero.trig, aero.unsteady,
+CACHE_DEPENDENCIES = (aero.lag, aero.loads, aero.kinematics, aero.twist, aero.polar, aero.simd, aero.trig, aero.unsteady,
                       lateral_kernel, rigid_motion, section_kernel, unsteady_kernel, views, wind_kernel, L)
 drop_stale_cache(__file__, CACHE_DEPENDENCIES)
 

@@ -8,6 +8,11 @@ from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
+# the most steps the flight loop lets MuJoCo take between two returns to Python
+# (1 s of flight at 1 ms; fwuav_mj.sim.flight_loop); an observer is called at
+# the first such boundary at or after every multiple of its stride
+CHUNK_STEPS = 1000
+
 if TYPE_CHECKING:
     from fwuav_mj.sim.simulation import Simulation
 

@@ -187,11 +187,12 @@ def logging_overhead(sim: Simulation, log_dir: str | Path, pairs: int = 9) -> di
 
 
 BATCH_FLIGHTS = 16
+BATCH_REPEATS = 5         # best of this many runs of each leg
 FLIGHT_REPEATS = 5
 
 
 def batch_speedup(vehicle: Vehicle, config: FlightConfig, threads: int | None = None,
-                  flights: int = BATCH_FLIGHTS, repeats: int = 5) -> dict:
+                  flights: int = BATCH_FLIGHTS, repeats: int = BATCH_REPEATS) -> dict:
     """fly_many of ``flights`` flights of config (initial airspeeds 1 cm/s
     apart, so that no two are alike) on 1 thread and on ``threads`` (default:
     the cores), best of ``repeats`` each, alternating; and whether both gave

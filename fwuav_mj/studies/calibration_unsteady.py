@@ -86,12 +86,16 @@ def _meets(s: dict) -> bool:
             and abs(s["mean_climb_rate_mps"]) < CLIMB_TOLERANCE_MPS)
 
 
+# scipy.optimize's Nelder-Mead default simplex steps (nonzdelt, zdelt in _minimize_neldermead)
+SIMPLEX_RELATIVE_STEP, SIMPLEX_ZERO_STEP = 0.05, 0.00025
+
+
 def _default_simplex(z0: np.ndarray) -> np.ndarray:
     """scipy's default Nelder-Mead simplex: z0 and each coordinate 5 % larger
     (0.00025 where it is 0)."""
     sim = np.repeat(z0[None, :], z0.size + 1, axis=0)
     for k in range(z0.size):
-        sim[k + 1, k] = (1 + 0.05) * z0[k] if z0[k] != 0 else 0.00025
+        sim[k + 1, k] = (1 + SIMPLEX_RELATIVE_STEP) * z0[k] if z0[k] != 0 else SIMPLEX_ZERO_STEP
     return sim
 
 

@@ -65,8 +65,11 @@ def ahead_of_time(fn: Callable, points: Sequence, threads: int) -> Callable:
     for bit) returns its value, once; any other point is evaluated then.
     For a search whose first points are known, as Nelder-Mead's initial
     simplex: the values and their order are what calling fn one at a time
-    gives."""
+    gives. On one thread nothing is evaluated ahead. An exception in a point
+    evaluated ahead is raised here, once the others have finished."""
     import numpy as np
+    if threads <= 1:
+        return fn
     keys = [np.asarray(p, dtype=float).tobytes() for p in points]
     ahead = dict(zip(keys, thread_map(fn, [(np.asarray(p, dtype=float),) for p in points], threads)))
 

@@ -40,11 +40,13 @@ def test_within_two_ulp_over_flight_inflows():
 
 @pytest.mark.parametrize("y, x", [(0.0, 1.0), (0.0, -1.0), (1.0, 0.0), (-1.0, 0.0), (1.0, 1.0), (-1.0, -1.0),
                                   (1.0, -1.0), (1e-300, 1.0), (math.inf, 1.0), (1.0, -math.inf), (0.0, 0.0),
-                                  (0.66, 1.0), (1.0, 0.66), (-3.0, -1e-12)])
+                                  (0.66, 1.0), (1.0, 0.66), (-3.0, -1e-12), (-0.0, -1.0), (-0.0, 1.0),
+                                  (0.0, -0.0), (-0.0, -0.0), (-0.0, 0.0)])
 def test_octants_axes_and_limits(y, x):
     out = np.empty(1)
     _many(np.array([y]), np.array([x]), out)
     assert out[0] == pytest.approx(math.atan2(y, x), rel=3e-16, abs=0.0)
+    assert math.copysign(1.0, out[0]) == math.copysign(1.0, math.atan2(y, x))    # signed zeros and pi
 
 
 @pytest.mark.parametrize("y, x", [(math.nan, 1.0), (1.0, math.nan), (math.nan, math.nan), (math.inf, math.nan)])
