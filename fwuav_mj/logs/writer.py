@@ -164,8 +164,7 @@ class FlightLogger:
             self.path.unlink(missing_ok=True)
             raise
         self.buffers: RunBuffers | None = None   # made when the run starts (recorder_rows)
-        self._n_strips = 0      # samples taken
-        self._sent_strips = 0   # samples handed to the sink
+        self._sent_strips = 0   # samples handed to the sink (the native callback counts those taken)
         self._next_row = 0
         # Batches go to the sink every send_s of wall time (the sink closes a
         # chunk at least every flush_s); small batches let a background sink
@@ -268,7 +267,7 @@ class FlightLogger:
         encoded them, and start the next segment at row 0."""
         self._write_pending()
         self.sink.sync()
-        self._next_row = self._n_strips = self._sent_strips = 0
+        self._next_row = self._sent_strips = 0
 
     def strip_buffers(self) -> tuple[np.ndarray, np.ndarray]:
         """The /wings/strips samples' shared memory, which the flight's native
@@ -302,16 +301,16 @@ class FlightLogger:
         if self.buffers is None:
             return
         rec = self.sim.recorder
-        self._n_strips = self.sim.flight.strip_samples      # taken by the native callback so far
+        taken = self.sim.flight.strip_samples      # by the native callback, in this segment
         end, start = rec.count, self._next_row
         if end <= start:
             return
         # The first row at or after start whose run index (first_row + row) is a sample.
         first_num = _next_multiple(rec.first_row + start, self.every) - rec.first_row
         first_tf = _next_multiple(rec.first_row + start, self.every_3d) - rec.first_row
-        strips = (self._sent_strips, self._n_strips)
+        strips = (self._sent_strips, taken)
         # Marked sent first: an interrupt in the send must not send them twice.
-        self._next_row, self._sent_strips = end, self._n_strips
+        self._next_row, self._sent_strips = end, taken
         self.sink.batch((first_num, end, self.every), (first_tf, end, self.every_3d), strips)
 
     # -- end ------------------------------------------------------------------

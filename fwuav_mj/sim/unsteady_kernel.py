@@ -54,7 +54,8 @@ def section_pitch_rate(t: float, prm: np.ndarray, stat: np.ndarray, pose: np.nda
     rate = st[L.S_PITCH_RATE]
     twist_rate_at_stations(sc[L.C_PHI], sc[L.C_PHI_DOT], sc[L.C_W_DOWN], w_rate, tw_grid[0, :n_dn], tw_tab[0, :n_dn],
                            tw_grid[1, :n_up], tw_tab[1, :n_up], rate)
-    for k in range(stat.shape[1]):
-        wing = 0 if stat[L.T_WING, k] == 0.0 else 1
+    half = stat.shape[1] // 2
+    for wing in range(2):   # stations 0..N-1 are the left wing (aero.lifting_line), as in the kernel's loops
         omega_y = pose[wing, 1] * pose[wing, 12] + pose[wing, 4] * pose[wing, 13] + pose[wing, 7] * pose[wing, 14]
-        rate[k] -= omega_y
+        for k in range(wing * half, (wing + 1) * half):
+            rate[k] -= omega_y

@@ -210,7 +210,7 @@ _DIES_EARLY = textwrap.dedent("""
         stride = 10      # called every 10 steps (a logger asks for every CHUNK_STEPS)
 
         def on_step(self, sim):
-            if self._n_strips == 30:
+            if sim.flight.strip_samples == 31:   # at step 300, after the batch of rows 0..290
                 os.kill(os.getpid(), signal.SIGKILL)
             super().on_step(sim)
 
