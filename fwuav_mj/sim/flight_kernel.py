@@ -40,7 +40,7 @@ import aero.unsteady
 from aero.kinematics import flap_state
 from aero.numba_cache import drop_stale_cache
 from aero.unsteady import N_STATES
-from fwuav_mj.sim import autopilot, commands, index, recorder, section_kernel
+from fwuav_mj.sim import autopilot, commands, index, recorder, section_kernel, views
 from fwuav_mj.sim import layout as L
 from fwuav_mj.sim.autopilot import TAIL_TERM
 from fwuav_mj.sim.autopilot import TERMS as CONTROL_TERMS
@@ -48,9 +48,10 @@ from fwuav_mj.sim.commands import COMMAND_RAMP_S
 from fwuav_mj.sim.index import ACTUATOR_ORDER
 from fwuav_mj.sim.recorder import WIDTH, write_row
 from fwuav_mj.sim.section_kernel import capture_strips
+from fwuav_mj.sim.views import c_view
 
 # the modules whose kernels this one calls or whose constants it reads (aero.numba_cache)
-CACHE_DEPENDENCIES = (aero.kinematics, aero.unsteady, autopilot, commands, index, L, recorder, section_kernel)
+CACHE_DEPENDENCIES = (aero.kinematics, aero.unsteady, autopilot, commands, index, L, recorder, section_kernel, views)
 drop_stale_cache(__file__, CACHE_DEPENDENCIES)
 
 N_ACT = len(ACTUATOR_ORDER)
@@ -151,10 +152,10 @@ def _strip_sample(t: float, act: np.ndarray, kernel_ints: np.ndarray, static: np
                   sample: np.ndarray) -> None:
     """One /wings/strips sample (N_STRIP_LOG, 2N) from the aero kernel's station outputs (section_kernel)."""
     n = kernel_ints[L.H_N_STATIONS]
-    stations = out[kernel_ints[L.H_ST]:kernel_ints[L.H_SC]].reshape((L.N_ST, n))
-    chord = static[kernel_ints[L.H_STAT]:kernel_ints[L.H_G]].reshape((L.N_STAT, n))[L.T_CHORD]
+    stations = c_view(out, kernel_ints[L.H_ST], (L.N_ST, n))
+    chord = c_view(static, kernel_ints[L.H_STAT], (L.N_STAT, n))[L.T_CHORD]
     a = kernel_ints[L.H_ACT]
-    states = act[a:a + N_STATES * n].reshape((N_STATES, n)) if a >= 0 else act[0:0].reshape((N_STATES, 0))
+    states = c_view(act, a, (N_STATES, n)) if a >= 0 else c_view(act, 0, (N_STATES, 0))
     capture_strips(sample, stations, chord, states, static[L.P_RHO])
 
 
@@ -180,7 +181,7 @@ def _record_and_check(t: float, qpos: np.ndarray, qvel: np.ndarray, xpos: np.nda
     if ints[F_TERMS_ON] != 0:
         terms[TAIL_TERM] = _ramp(floats, t)
     sc = out[kernel_ints[L.H_SC]:kernel_ints[L.H_SC] + L.N_SC]
-    wrench = out[:L.WRENCH_SIZE].reshape((L.N_WRENCH, L.WRENCH_WIDTH))
+    wrench = c_view(out, 0, (L.N_WRENCH, L.WRENCH_WIDTH))   # views without reshape (fwuav_mj.sim.views)
     write_row(rows[count], t, subtree_com[fid], subtree_linvel[fid], xpos[fid], xquat[fid], qvel[a:a + 3],
               flap[0:2], flap[2:4], tail_q, sc, wrench, actuator_force, ints[F_ACT_IDS:F_ACT_IDS + N_ACT], terms)
     ints[F_COUNT] = count + 1

@@ -65,11 +65,6 @@ class CycleSampler:
         self.step_s = step_s
         self._before: tuple[float, np.ndarray] | None = None   # (phase, state) of the step before a crossing
 
-    @property
-    def waiting(self) -> bool:
-        """True between the step before a whole cycle and the step after it (update must see the next step)."""
-        return self._before is not None
-
     def quiet_steps(self, phase_rad: float, omega_radps: float, margin: int = 2) -> int:
         """How many of the coming steps after the one at phase_rad (this
         step's update done) surely need no update: none measures nor
