@@ -2,10 +2,8 @@
 from __future__ import annotations
 
 import argparse
-import os
 
-from fwuav_mj.commands.common import bounded, config_option, vehicle_input, write_json
-from fwuav_mj.studies.parallel import MAX_THREADS
+from fwuav_mj.commands.common import bounded, config_option, threads_option, vehicle_input, write_json
 
 HELP = "calibrate the estimated parameters on the thesis' 3 Hz trim (writes the vehicle file with --write)"
 DESCRIPTION = """\
@@ -27,9 +25,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--write", action="store_true", help="write the calibrated values into the vehicle file")
     config_option(p, "aero_model", help="model to calibrate: thesis (on the thesis' 3 Hz trim) or unsteady (on "
                   "Cleo 1.1's real flight, 7 m/s level at 4.7 Hz, inside the physical bounds of docs/calibration.md)")
-    p.add_argument("--threads", type=bounded("threads", 1, MAX_THREADS, integer=True), default=os.cpu_count() or 1,
-                   metavar="N", help=f"flights of the search's first simplex at once, [1, {MAX_THREADS}] (default the "
-                   "core count; the search itself is sequential)")
+    threads_option(p, "flights of the search's first simplex at once", note="the search itself is sequential")
     p.add_argument("--json", metavar="PATH", help="write values, checks and history as JSON")
     p.add_argument("--quiet", action="store_true", help="print only the result")
 

@@ -4,11 +4,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from aero.errors import range_text
 from fwuav_mj.errors import InputError, ParameterError, check_range
+from fwuav_mj.studies.parallel import MAX_THREADS
 
 
 def bounded(name: str, low: float, high: float, unit: str = "", low_open: bool = False,
@@ -24,6 +26,15 @@ def bounded(name: str, low: float, high: float, unit: str = "", low_open: bool =
         return int(value) if integer else value
     parse.__name__ = name  # argparse names the type in its messages
     return parse
+
+
+def threads_option(p: argparse.ArgumentParser, what: str, default: int | None = None, note: str = "") -> None:
+    """--threads N in [1, MAX_THREADS]: ``what`` (the help's start), the
+    default the core count unless ``default``; ``note`` ends the help."""
+    shown = "the core count" if default is None else f"{default}"
+    p.add_argument("--threads", type=bounded("threads", 1, MAX_THREADS, integer=True),
+                   default=(os.cpu_count() or 1) if default is None else default, metavar="N",
+                   help=f"{what}, [1, {MAX_THREADS}] (default {shown}{'; ' + note if note else ''})")
 
 
 def vehicle_input(args: argparse.Namespace) -> Path:

@@ -2,10 +2,8 @@
 from __future__ import annotations
 
 import argparse
-import os
 
-from fwuav_mj.commands.common import bounded, config_option, vehicle_input, write_json
-from fwuav_mj.studies.parallel import MAX_THREADS
+from fwuav_mj.commands.common import bounded, config_option, threads_option, vehicle_input, write_json
 
 HELP = "ensemble: fly a case n times with estimated parameters drawn inside their bounds; percentile bands"
 DESCRIPTION = """\
@@ -34,8 +32,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     config_option(p, "seed", help="seed of the parameter draws (the same seed, the same members)")
     config_option(p, "aero_model")
     config_option(p, "duration_s", help_default="default the case's")
-    p.add_argument("--threads", type=bounded("threads", 1, MAX_THREADS, integer=True), default=os.cpu_count() or 1,
-                   metavar="N", help=f"flights at once on threads of a process, [1, {MAX_THREADS}] (default the core count)")
+    threads_option(p, "flights at once on threads of a process")
     p.add_argument("--workers", type=bounded("workers", 1, 256, integer=True), default=1,
                    metavar="N", help="processes, each with --threads threads, [1, 256] (default 1)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address, e.g. tcp://host:8786")

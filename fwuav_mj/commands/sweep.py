@@ -4,8 +4,7 @@ from __future__ import annotations
 import argparse
 import os
 
-from fwuav_mj.commands.common import bounded, config_option, vehicle_input
-from fwuav_mj.studies.parallel import MAX_THREADS
+from fwuav_mj.commands.common import bounded, config_option, threads_option, vehicle_input
 
 HELP = "trim sweep over flap frequency (tail setting, initial speed): CSV table and trim-map PNG"
 DESCRIPTION = """\
@@ -29,8 +28,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     config_option(p, "aero_model")
     p.add_argument("--workers", type=bounded("workers", 1, 256, integer=True), default=os.cpu_count() or 1,
                    metavar="N", help="parallel processes (default the core count)")
-    p.add_argument("--threads", type=bounded("threads", 1, MAX_THREADS, integer=True), default=1, metavar="N",
-                   help=f"threads of each trim's Jacobian, [1, {MAX_THREADS}] (default 1)")
+    threads_option(p, "threads of each trim's Jacobian", default=1)
     p.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address, e.g. tcp://host:8786")
     p.add_argument("--dask", action="store_true", help="run on a local Dask cluster of --workers processes")
     p.add_argument("--csv", metavar="PATH", default="out/sweep/sweep.csv", help="CSV table (default out/sweep/sweep.csv)")

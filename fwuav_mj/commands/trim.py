@@ -2,10 +2,8 @@
 from __future__ import annotations
 
 import argparse
-import os
 
-from fwuav_mj.commands.common import bounded, config_option, vehicle_input, write_json
-from fwuav_mj.studies.parallel import MAX_THREADS
+from fwuav_mj.commands.common import config_option, threads_option, vehicle_input, write_json
 
 SHOWN_LAG_MODES = 4   # the slowest aerodynamic lag modes printed (the unsteady model has 3 x 2N)
 HELP = "periodic trim (shooting over one flap cycle) and Floquet multipliers"
@@ -35,9 +33,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     config_option(p, "with_fin")
     p.add_argument("--longitudinal", action="store_true",
                    help="the longitudinal states only (V, alpha, q, theta), as the thesis; default: all states")
-    p.add_argument("--threads", type=bounded("threads", 1, MAX_THREADS, integer=True), default=os.cpu_count() or 1,
-                   metavar="N", help=f"the finite-difference Jacobian's cycles on N threads, [1, {MAX_THREADS}] "
-                                     "(default the core count; the same trim for any N)")
+    threads_option(p, "the finite-difference Jacobian's cycles on N threads", note="the same trim for any N")
     p.add_argument("--json", metavar="PATH", help="write the result as JSON")
 
 
