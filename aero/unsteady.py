@@ -8,13 +8,20 @@ u_z) at the quarter chord, V its magnitude):
        alpha_qs = inflow + theta_gt + (c/2) alpha_dot_p / V,
    alpha_dot_p the section's nose-up pitch rate (twist rate plus the wing
    frame's rotation); the plunge is in the inflow.
-2. Wake lag (Wagner's function as exponentials, LAG_* coefficients): states
-   x_i with dx_i/dt = b_i (2V/c) (A_i alpha_qs - x_i) and
-       alpha_circ = (1 - A_1 - A_2) alpha_qs + x_1 + x_2.
-   Jones' 2-D coefficients, or Jones' finite-span form C'(k) (one state,
-   DeLaurier 1993) whose steady part AR/(2+AR) the lifting line supplies.
+2. Wake lag, one of two kinds (aero.lag):
+   - the vortex wake (aero.wake): the 3-D shed and trailing wake's upwash
+     u = sum_m C_m (z_m - Gamma) on top of the lifting line, with states
+     z_m, dz_m/dt = (U / l_m) (Gamma - z_m), U the chordwise flow at the
+     strip (-u_x, the speed its wake leaves at); alpha_circ = alpha_qs and
+     the lifting line's product is G' (alpha V + sum_m C_m z_m);
+   - a per-strip lag of the angle (Wagner's function as exponentials):
+     states x_i with dx_i/dt = b_i (2V/c) (A_i alpha_qs - x_i) and
+         alpha_circ = (1 - A_1 - A_2) alpha_qs + x_1 + x_2,
+     Jones' 2-D coefficients, or Jones' finite-span form C'(k) (one state,
+     DeLaurier 1993) whose steady part AR/(2+AR) the lifting line supplies.
 3. Nonlinear lifting line: Gamma = 0.5 V c c_l(alpha_circ - alpha0 - w/V, f)
-   with the trailing vortices' downwash w of aero.lifting_line, solved by
+   with the trailing vortices' downwash w of aero.lifting_line (less the
+   vortex wake's upwash), solved by
    alpha corrections (decambering): the linear solution for the corrected
    angles, a correction r/a0 per strip from the section's residual r, until
    max |r| <= tolerance; warm-started from the last call's corrections.
@@ -31,7 +38,7 @@ u_z) at the quarter chord, V its magnitude):
    term is left out: the twist tables are piecewise linear in phi_w).
 
 States per strip (rows of the (N_STATES, 2N) state array): two lag angles
-(rad) and f (-). Pure numba; SI units, angles in rad.
+(rad) or the vortex wake's two filtered circulations (m^2/s), and f (-). Pure numba; SI units, angles in rad.
 """
 from __future__ import annotations
 
@@ -45,7 +52,7 @@ import aero.loads
 import aero.polar
 import aero.simd
 import aero.trig
-from aero.lag import LAG_A1, LAG_A2, LAG_B1, LAG_B2
+from aero.lag import LAG_A1, LAG_A2, LAG_B1, LAG_B2, LAG_WAKE
 from aero.loads import mirror_matvec
 from aero.numba_cache import drop_stale_cache
 from aero.polar import PL_A0, PL_ALPHA0, PL_CD0, forces_from_trig, lift_and_slope, static_fraction
@@ -59,6 +66,7 @@ N_STATES = 3
 # the solver and stall-lag vector
 U_TAU1, U_TAU2, U_TOL, U_MAX_ITER = range(4)
 N_UNSTEADY = 4
+N_SCRATCH_ROWS = 8      # rows of the kernel's (N_SCRATCH_ROWS, 2N) scratch
 # The update of the angle corrections is a Newton step for a strip whose own
 # downwash angle is KAPPA c_l (a finite wing's low spanwise modes have about
 # 1/(pi AR) = 0.06, its high ones more): a damped, stable choice measured to
@@ -67,19 +75,25 @@ KAPPA = 0.2
 
 
 def rest_states(alpha_qs_rad: np.ndarray, alpha_e_rad: np.ndarray, lag: np.ndarray, polar: np.ndarray,
-                states: np.ndarray) -> None:
+                states: np.ndarray, gamma_m2ps: np.ndarray) -> None:
     """The states at rest for held inputs (every rate zero) into states
-    (N_STATES, 2N): lag states A_i alpha_qs and f = f_static(alpha_e - alpha0)
-    for alpha_qs, alpha_e (2N,), rad. alpha_e depends on the states, so
-    callers alternate this with an evaluation to a fixed point."""
-    states[X_LAG1] = lag[LAG_A1] * alpha_qs_rad
-    states[X_LAG2] = lag[LAG_A2] * alpha_qs_rad
+    (N_STATES, 2N): lag states A_i alpha_qs (the vortex wake's: the
+    circulation gamma_m2ps) and f = f_static(alpha_e - alpha0), for
+    alpha_qs, alpha_e (2N,), rad. alpha_e and gamma depend on the states,
+    so callers alternate this with an evaluation to a fixed point."""
+    if lag[LAG_WAKE] != 0.0:
+        states[X_LAG1] = gamma_m2ps
+        states[X_LAG2] = gamma_m2ps
+    else:
+        states[X_LAG1] = lag[LAG_A1] * alpha_qs_rad
+        states[X_LAG2] = lag[LAG_A2] * alpha_qs_rad
     states[X_ATTACHED] = [static_fraction(a - polar[PL_ALPHA0], polar) for a in alpha_e_rad]
 
 
 @njit(cache=True, error_model="numpy")
 def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray, pitch_rate_radps: np.ndarray,
-                         hddot_mps2: np.ndarray, states: np.ndarray, G_halves: np.ndarray, w_per_gamma: np.ndarray,
+                         hddot_mps2: np.ndarray, states: np.ndarray, G_halves: np.ndarray, wake_halves: np.ndarray,
+                         w_per_gamma: np.ndarray,
                          chord_m: np.ndarray, width_m: np.ndarray, rho: float, polar: np.ndarray, lag: np.ndarray,
                          solver: np.ndarray, correction: np.ndarray, f_x: np.ndarray, f_z: np.ndarray,
                          am_z: np.ndarray, gamma: np.ndarray, alpha_i: np.ndarray, alpha_e: np.ndarray,
@@ -91,20 +105,23 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
     pitch_rate_radps: the section's nose-up pitch rate [rad/s]; hddot_mps2
     heave acceleration along the normal [m/s^2]; chord_m, width_m [m].
     states (N_STATES, 2N): lag angles [rad] and attached fraction f.
-    G_halves: the lifting line's mirror blocks of G, and w_per_gamma its
-    2 / (a0 c) [1/m] (both built with the polar's a0: w = rhs - w_per_gamma
-    Gamma). polar (N_POLAR,), lag (N_LAG,), solver (N_UNSTEADY,).
+    G_halves: the lifting line's mirror blocks of G (of G' for the vortex
+    wake), and w_per_gamma its 2 / (a0 c) [1/m] (both built with the polar's
+    a0: w = rhs - w_per_gamma Gamma); wake_halves (2, 2, N, N): the vortex
+    wake's C_1, C_2 as mirror blocks [1/m] (read only with the vortex wake).
+    polar (N_POLAR,), lag (N_LAG,), solver (N_UNSTEADY,).
     correction (2N,): the angle corrections [rad], read as the warm start and
     left converged. Outputs (2N,), written: f_x, f_z aerodynamic strip force
     [N] (non-circulatory x part included); am_z non-circulatory force along
     the wing normal [N]; gamma [m^2/s]; alpha_i, alpha_e (alpha_circ - w/V,
     from the chord) [rad]; speed [m/s]; alpha_qs [rad]; section_cl [-];
-    rates (N_STATES, 2N) the states' time derivatives. scratch (6, 2N).
+    rates (N_STATES, 2N) the states' time derivatives. scratch
+    (N_SCRATCH_ROWS, 2N).
     Returns the lifting-line iterations used.
     """
     n = u_x.shape[0]
-    if scratch.shape[0] < 6 or scratch.shape[1] < n:
-        raise ValueError("unsteady_strip_loads: scratch must be at least (6, 2N)")
+    if scratch.shape[0] < N_SCRATCH_ROWS or scratch.shape[1] < n:
+        raise ValueError("unsteady_strip_loads: scratch must be at least (N_SCRATCH_ROWS, 2N)")
     a0_line = polar[PL_A0]
     alpha0 = polar[PL_ALPHA0]
     a_qs = 1.0 - lag[LAG_A1] - lag[LAG_A2]
@@ -112,6 +129,16 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
     target = scratch[1]          # alpha_circ - alpha0
     sin_e, cos_e = scratch[2], scratch[3]   # of alpha_E' at the last iteration, reused by the loads
     inv_v, two_over_vc = scratch[4], scratch[5]   # 1/V and 2/(V c), 0 where V = 0
+    wake_up, wake_tmp = scratch[6], scratch[7]    # the vortex wake's sum_m C_m z_m, m/s
+    wake = lag[LAG_WAKE] != 0.0
+    keep = 0.0 if wake else 1.0                   # the angle lag's states enter alpha_circ
+    if wake:
+        mirror_matvec(wake_halves[0], states[X_LAG1], wake_up)
+        mirror_matvec(wake_halves[1], states[X_LAG2], wake_tmp)
+        for k in range(n):
+            wake_up[k] += wake_tmp[k]
+    else:
+        wake_up[:n] = 0.0
     for k in range(n):
         v = math.sqrt(u_x[k] * u_x[k] + u_z[k] * u_z[k])
         speed[k] = v
@@ -120,8 +147,8 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
         two_over_vc[k] = 2.0 * iv / chord_m[k]
         aq = atan2(u_z[k], -u_x[k]) + twist_rad[k] + 0.5 * chord_m[k] * pitch_rate_radps[k] * iv
         alpha_qs[k] = aq
-        target[k] = a_qs * aq + states[X_LAG1, k] + states[X_LAG2, k] - alpha0
-        rhs[k] = (target[k] + correction[k]) * v
+        target[k] = a_qs * aq + keep * states[X_LAG1, k] + keep * states[X_LAG2, k] - alpha0
+        rhs[k] = (target[k] + correction[k]) * v + wake_up[k]
     tol = solver[U_TOL]
     max_iter = int(solver[U_MAX_ITER])
     step_gain = (1.0 + a0_line * KAPPA) / a0_line      # the Newton step r / (a0 (1 + s k) / (1 + a0 k))
@@ -131,7 +158,7 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
         mirror_matvec(G_halves, rhs, gamma)
         worst = 0.0
         for k in range(n):
-            alpha_i[k] = rhs[k] - w_per_gamma[k] * gamma[k]        # the downwash w for now
+            alpha_i[k] = rhs[k] - wake_up[k] - w_per_gamma[k] * gamma[k]   # the downwash w for now
             if speed[k] <= 1e-9:
                 continue
             ae = target[k] - alpha_i[k] * inv_v[k]
@@ -143,7 +170,7 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
                 worst = abs(r)
             slope = min(max(slope, 0.25 * a0_line), a0_line)
             correction[k] += r * step_gain / (1.0 + slope * KAPPA)
-            rhs[k] = (target[k] + correction[k]) * speed[k]
+            rhs[k] = (target[k] + correction[k]) * speed[k] + wake_up[k]
         if worst <= tol or iterations >= max_iter:
             break
     inv_tau1, half_tau2 = 1.0 / solver[U_TAU1], 0.5 * solver[U_TAU2]
@@ -189,8 +216,13 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
         f_z[k] = q * (cc * sp + cn * cp + cd0 * dz)
         am_z[k] = nc * ct
         rate = v * v * two_over_vc[k]                  # 2V/c
-        rates[X_LAG1, k] = lag[LAG_B1] * rate * (lag[LAG_A1] * alpha_qs[k] - states[X_LAG1, k])
-        rates[X_LAG2, k] = lag[LAG_B2] * rate * (lag[LAG_A2] * alpha_qs[k] - states[X_LAG2, k])
+        if wake:     # the filters of the circulation, at the speed the strip's wake leaves
+            u_wake = max(-u_x[k], 0.0)
+            rates[X_LAG1, k] = lag[LAG_B1] * u_wake * (gamma[k] - states[X_LAG1, k])
+            rates[X_LAG2, k] = lag[LAG_B2] * u_wake * (gamma[k] - states[X_LAG2, k])
+        else:
+            rates[X_LAG1, k] = lag[LAG_B1] * rate * (lag[LAG_A1] * alpha_qs[k] - states[X_LAG1, k])
+            rates[X_LAG2, k] = lag[LAG_B2] * rate * (lag[LAG_A2] * alpha_qs[k] - states[X_LAG2, k])
         # alpha_dot of the section: pitch rate plus the plunge acceleration's turn of the inflow
         alpha_dot = pitch_rate_radps[k] + u_x[k] * hddot_mps2[k] * iv * iv
         f_target = static_fraction(ae_p - half_tau2 * c * iv * alpha_dot, polar)   # tau2 in units of c/(2V)

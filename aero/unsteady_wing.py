@@ -18,7 +18,8 @@ from aero.lag import lag_coefficients
 from aero.loads import twist_rate_at_stations
 from aero.polar import MembranePolar
 from aero.twist import TwistTable, downstroke_weight_rate
-from aero.unsteady import N_STATES, U_MAX_ITER, U_TAU1, U_TAU2, U_TOL, rest_states, unsteady_strip_loads
+from aero.unsteady import N_SCRATCH_ROWS, N_STATES, U_MAX_ITER, U_TAU1, U_TAU2, U_TOL, rest_states, unsteady_strip_loads
+from aero.wake import vortex_wake
 from aero.wing import WingPair
 
 
@@ -42,7 +43,12 @@ class UnsteadyWingPair(WingPair):
         self.polar_vec = polar.as_array()
         area = float(np.sum(self.chord_m * self.width_m))          # both wings
         self.aspect_ratio = (2.0 * self.line.semi_span_m) ** 2 / area
-        self.lag = lag_coefficients(lag_kind, self.aspect_ratio)
+        self.wake_halves = np.zeros((2, 2, 0, 0))
+        self.wake_fit_residual = None
+        lengths = None
+        if lag_kind == "vortex-wake":
+            lengths, self.wake_halves, self.G_halves, self.wake_fit_residual = self._vortex_wake()
+        self.lag = lag_coefficients(lag_kind, self.aspect_ratio, lengths)
         self.solver = np.zeros(4)
         self.solver[U_TAU1], self.solver[U_TAU2] = stall_lag_tau1, stall_lag_tau2
         self.solver[U_TOL], self.solver[U_MAX_ITER] = tolerance, max_iterations
@@ -50,8 +56,15 @@ class UnsteadyWingPair(WingPair):
         self.states = np.zeros((N_STATES, n))
         self.correction = np.zeros(n)
         self._t = None
-        self._scratch = np.zeros((6, n))
+        self._scratch = np.zeros((N_SCRATCH_ROWS, n))
         self.iterations = 0
+
+    def _vortex_wake(self) -> tuple:
+        """aero.wake.vortex_wake of this wing: filter lengths, C_m and G' blocks, fit residual."""
+        law, edges = self.chord_law, self.strips.edges_m
+        qc = law.quarter_chord_x_of_y(np.abs(self.line.y_m))
+        return vortex_wake(edges, law.chord_of_y(edges), law.quarter_chord_x_of_y(edges), self.line.y_m,
+                           self.chord_m, qc, self.line.G)
 
     def twist_rate_radps(self, t_s: float) -> np.ndarray:
         """d theta_gt / dt at the stations (2N,), rad/s: the exact time
@@ -78,10 +91,10 @@ class UnsteadyWingPair(WingPair):
         c = np.ascontiguousarray
         self.iterations = unsteady_strip_loads(
             c(u_x, dtype=float), c(u_z, dtype=float), c(twist_rad, dtype=float), c(pitch_rate_radps, dtype=float),
-            c(hddot_mps2, dtype=float), c(states), self.G_halves, self.w_per_gamma, self.chord_m, self.width_m, self.rho,
-            self.polar_vec, self.lag, self.solver, self.correction, out["f_x"], out["f_z"], out["am_z"], out["gamma"],
-            out["alpha_i"], out["alpha_e"], out["speed"], out["alpha_qs"], out["section_cl"], out["rates"],
-            self._scratch)
+            c(hddot_mps2, dtype=float), c(states), self.G_halves, self.wake_halves, self.w_per_gamma, self.chord_m,
+            self.width_m, self.rho, self.polar_vec, self.lag, self.solver, self.correction, out["f_x"], out["f_z"],
+            out["am_z"], out["gamma"], out["alpha_i"], out["alpha_e"], out["speed"], out["alpha_qs"], out["section_cl"],
+            out["rates"], self._scratch)
         out["f_aero"] = np.column_stack([out["f_x"], out["f_z"]])
         out["f_am"] = np.column_stack([np.zeros(n), out["am_z"]])
         return out
@@ -103,7 +116,7 @@ class UnsteadyWingPair(WingPair):
         values and f at f_static (fixed-point passes)."""
         for _ in range(passes):
             out = self._held(t_s, speed_mps, aoa_rad, self.states)
-            rest_states(out["alpha_qs"], out["alpha_e"], self.lag, self.polar_vec, self.states)
+            rest_states(out["alpha_qs"], out["alpha_e"], self.lag, self.polar_vec, self.states, out["gamma"])
 
     def held_loads(self, t_s: float, speed_mps: float, aoa_rad: float, substeps: int = 4) -> dict[str, np.ndarray]:
         """Loads at t_s with the body held; integrates the states from the

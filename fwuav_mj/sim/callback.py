@@ -60,7 +60,8 @@ class AeroCallback:
         kin = wing.kinematics
         samples = wind.samples_w_mps
         self.layout = L.KernelLayout(wing.n_stations, wing.phi_down.size, wing.phi_up.size,
-                                     len(kin.fourier_b_rad), model.nv, 0 if samples is None else samples.shape[0])
+                                     len(kin.fourier_b_rad), model.nv, 0 if samples is None else samples.shape[0],
+                                     wake=isinstance(wing, UnsteadyWingPair) and wing.wake_halves.size > 0)
         self.unsteady = isinstance(wing, UnsteadyWingPair)
         self._act_slice = slice(0, 0)
         if self.unsteady:
@@ -74,7 +75,9 @@ class AeroCallback:
         self.ints = self.layout.new_ints(body_ids, chains, self._act_slice.start if self.unsteady else -1)
         self.static, sv = self.layout.new_static()
         _fill_stations(sv["stat"], wing)
-        sv["g_halves"][:] = wing.G_halves
+        sv["g_halves"][:2] = wing.G_halves
+        if self.layout.wake:
+            sv["g_halves"][2:] = wing.wake_halves.reshape(-1, *wing.G_halves.shape[1:])
         for s, (grid, tab) in enumerate(((wing.phi_down, wing.table_down), (wing.phi_up, wing.table_up))):
             sv["twist_grid"][s, :grid.size] = grid
             sv["twist_table"][s, :grid.size] = tab
@@ -152,7 +155,8 @@ class AeroCallback:
         states = self.data.act[self._act_slice].reshape(N_STATES, n)
         for _ in range(passes):
             self.compute()
-            rest_states(self.stations[L.S_AQS], self.stations[L.S_AE], self.wing.lag, self.wing.polar_vec, states)
+            rest_states(self.stations[L.S_AQS], self.stations[L.S_AE], self.wing.lag, self.wing.polar_vec, states,
+                        self.stations[L.S_GAMMA])
         self.data.act[self._act_slice] = states.reshape(-1)
         mujoco.mj_forward(self.model, self.data)
 

@@ -36,6 +36,7 @@ import aero.simd
 import aero.trig
 import aero.twist
 import aero.unsteady
+import aero.wake
 from aero.kinematics import cycle_phase, flap_state
 from aero.loads import fuselage_drag, strip_loads, tail_lift, twist_at_stations
 from aero.numba_cache import drop_stale_cache
@@ -51,7 +52,7 @@ from fwuav_mj.sim.wind_kernel import wind_at
 
 # the modules whose kernels this one calls or whose constants it reads (aero.numba_cache)
 CACHE_DEPENDENCIES = (aero.lag, aero.loads, aero.kinematics, aero.twist, aero.polar, aero.simd, aero.trig, aero.unsteady,
-                      lateral_kernel, rigid_motion, section_kernel, unsteady_kernel, views, wind_kernel, L)
+                      aero.wake, lateral_kernel, rigid_motion, section_kernel, unsteady_kernel, views, wind_kernel, L)
 drop_stale_cache(__file__, CACHE_DEPENDENCIES)
 
 

@@ -24,7 +24,8 @@ import numpy as np
 
 from aero.lag import N_LAG
 from aero.polar import N_POLAR
-from aero.unsteady import N_STATES, N_UNSTEADY
+from aero.unsteady import N_SCRATCH_ROWS, N_STATES, N_UNSTEADY
+from aero.wake import N_FILTERS
 from fwuav_mj.vehicle.limits import MAX_FLAP_HARMONICS
 
 # -- the float parameter vector ``prm`` (static block "prm") -------------------
@@ -61,8 +62,8 @@ N_STAT = 7
 S_UX, S_UZ, S_TWIST, S_FX, S_FZ, S_AMZ, S_GAMMA, S_AI, S_AE, S_V, S_HDDOT = range(11)
 # the unsteady model's rows: quasi-steady angle, section c_l, section pitch
 # rate (nose up, rad/s), and scratch for its twist rate and lifting line
-S_AQS, S_CL, S_PITCH_RATE, S_TWIST_B, S_SCRATCH = 11, 12, 13, 14, 15   # S_SCRATCH: 6 rows
-N_ST = 21
+S_AQS, S_CL, S_PITCH_RATE, S_TWIST_B, S_SCRATCH = 11, 12, 13, 14, 15   # S_SCRATCH: N_SCRATCH_ROWS rows
+N_ST = S_SCRATCH + N_SCRATCH_ROWS
 
 # -- scalar outputs ``sc`` (N_SC,) --------------------------------------------
 C_PHI, C_PHI_DOT, C_PHI_DDOT, C_W_DOWN, C_TAIL_ANGLE, C_TAIL_LIFT, C_TAIL_SPEED = range(7)
@@ -131,7 +132,9 @@ class KernelLayout:
 
     n_stations: the lifting line's 2N stations; n_phi: the longer twist
     grid (per stroke); n_phi_down, n_phi_up: each stroke's grid; n_harmonics:
-    of the flap law; nv: the model's dofs.
+    of the flap law; nv: the model's dofs; wake: the unsteady model's
+    vortex wake, whose C_1, C_2 mirror blocks (aero.wake) follow G's in the
+    g_halves block.
     """
     n_stations: int
     n_phi_down: int
@@ -139,6 +142,7 @@ class KernelLayout:
     n_harmonics: int
     nv: int
     n_wind: int = 0          # samples of the frozen wind field (0: a steady wind only)
+    wake: bool = False
 
     def __post_init__(self) -> None:
         if self.n_harmonics > MAX_HARMONICS:
@@ -150,7 +154,7 @@ class KernelLayout:
 
     def static_shapes(self) -> dict:
         n, half = self.n_stations, self.n_stations // 2
-        return dict(prm=(N_PRM,), stat=(N_STAT, n), g_halves=(2, half, half),
+        return dict(prm=(N_PRM,), stat=(N_STAT, n), g_halves=(2 + 2 * N_FILTERS * self.wake, half, half),
                     twist_grid=(2, self.n_phi), twist_table=(2, self.n_phi, n), unsteady=(N_UNSTEADY_BLOCK,),
                     wind_field=(self.n_wind, 3))
 

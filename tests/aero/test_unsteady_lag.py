@@ -23,13 +23,14 @@ import pytest
 from aero.lag import lag_coefficients, lag_transfer
 from aero.lifting_line import LiftingLine
 from aero.polar import PL_ALPHA0, static_fraction
-from aero.unsteady import N_STATES, U_MAX_ITER, U_TAU1, U_TOL, X_ATTACHED, X_LAG1, X_LAG2, unsteady_strip_loads
+from aero.unsteady import N_SCRATCH_ROWS, N_STATES, U_MAX_ITER, U_TAU1, U_TOL, X_ATTACHED, X_LAG1, X_LAG2, unsteady_strip_loads
 from aero.wagner import theodorsen
 from fwuav_mj.vehicle.aero_model import wing_pair
 
 JONES_2D = (0.165, 0.335, 0.0455, 0.3)      # A1, A2, b1, b2 (Jones 1938)
+ANGLE_LAG = 0.0                              # the lag vector's last entry: not the vortex wake
 V = 7.0                                      # m/s, Cleo's airspeed
-SCRATCH_ROWS = 8     # rows of the kernel's scratch: more than it uses (3 at commit 67cd8a2, 4 since)
+SCRATCH_ROWS = N_SCRATCH_ROWS + 2     # rows of the kernel's scratch: more than it uses
 RHO = 1.225
 
 
@@ -65,9 +66,9 @@ def _loads(wing, flow, states, polar, lag, solver, correction=None):
     o = {k: np.empty(n) for k in ("f_x", "f_z", "am_z", "gamma", "alpha_i", "alpha_e", "speed", "alpha_qs", "cl")}
     rates = np.empty((N_STATES, n))
     it = unsteady_strip_loads(u_x, u_z, twist, pitch_rate, hddot, np.ascontiguousarray(states), wing.G_halves,
-                              wing.w_per_gamma, wing.chord_m, wing.width_m, RHO, polar, lag, solver, corr, o["f_x"],
-                              o["f_z"], o["am_z"], o["gamma"], o["alpha_i"], o["alpha_e"], o["speed"], o["alpha_qs"],
-                              o["cl"], rates, np.zeros((SCRATCH_ROWS, n)))
+                              wing.wake_halves, wing.w_per_gamma, wing.chord_m, wing.width_m, RHO, polar, lag, solver, corr,
+                              o["f_x"], o["f_z"], o["am_z"], o["gamma"], o["alpha_i"], o["alpha_e"], o["speed"],
+                              o["alpha_qs"], o["cl"], rates, np.zeros((SCRATCH_ROWS, n)))
     return it, o, rates, corr
 
 
@@ -80,7 +81,7 @@ def test_jones_2d_lag_is_theodorsen(k):
     fit is good to about 1 % there), and its coefficients are Jones' (1938)
     A = (0.165, 0.335), b = (0.0455, 0.3) exactly."""
     lag = lag_coefficients("jones-2d", 5.0)
-    np.testing.assert_array_equal(lag, JONES_2D)
+    np.testing.assert_array_equal(lag, (*JONES_2D, ANGLE_LAG))
     H, C = lag_transfer(lag, k), theodorsen(k)
     assert abs(H) == pytest.approx(abs(C), rel=0.02)
     assert math.degrees(np.angle(H)) == pytest.approx(math.degrees(np.angle(C)), abs=2.0)

@@ -1,0 +1,204 @@
+"""The wing's shed and trailing wake in 3-D, reduced to two filter states per strip.
+
+The ``vortex-wake`` lag of the unsteady model (docs/model.md). The wake is a
+planar ring-vortex lattice with one chordwise panel per strip (Katz & Plotkin,
+Low-Speed Aerodynamics, 2nd ed., sections 12.3 and 13.9): each strip's bound
+ring runs from its quarter-chord line to a quarter chord behind its trailing
+edge, the wake rings behind it carry the strip's circulation of the moment they
+were shed and move aft with the flow. With the boundary condition at the 3/4
+chord this lattice is Wagner's problem in 2-D and the lifting line for a
+steady load in 3-D; in between its shed vortices are only a strip wide and
+have trailing ends, which is what a finite wing's wake lag is.
+
+Its effect on the wing is the upwash at each strip's 3/4-chord point,
+relative to a wake frozen at today's circulation (that frozen wake is the
+quasi-steady lifting line of aero.lifting_line):
+
+    u_i(t) = sum_k integral_0^inf K_ik(xi) (Gamma_k(t - xi / U) - Gamma_k(t)) dxi,
+
+xi the distance behind the wing, U the speed the wake moves at, K (1/m^2)
+the lattice's influence per unit length of wake. Two exponential filters of
+each strip's circulation represent it:
+
+    dz_mk/dt = (U / l_m) (Gamma_k - z_mk),
+    u = sum_m C_m (z_m - Gamma),
+
+with filter lengths l_m (m) and matrices C_m (1/m) fitted to the lattice's
+frequency response, u(kappa) / Gamma(kappa) for kappa = omega / U. Given the
+states, Gamma = G (alpha V + u) (aero.lifting_line) solves to
+Gamma = G' (alpha V + sum_m C_m z_m) with G' = (I + G sum_m C_m)^-1 G; at
+rest (z_m = Gamma) that is G alpha V, the lifting line exactly.
+
+Frames: the wing's plane at zero flap (x forward, y left, z up), both wings;
+stations in the lifting line's order. Pure numpy/numba; SI units.
+"""
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+from numba import njit
+from scipy.optimize import minimize
+from threadpoolctl import threadpool_limits
+
+from aero.lifting_line import mirror_halves
+
+N_FILTERS = 2
+# The fit's frequencies, kappa = omega / U in 1/m: from a slow body mode to well
+# past a flap law's third harmonic (3 x 5 Hz at 6 m/s: 16 1/m), log-spaced, each
+# weighted 1 / (1 + kappa l_ref) with l_ref the semi-span.
+FIT_KAPPA_SPAN = (0.01, 10.0)       # in units of 1 / chord_min at the high end, 1 / semi-span at the low
+FIT_FREQUENCIES = 60
+WAKE_LENGTH_SPANS = 10.0            # wake kept for 10 semi-spans, then a steady horseshoe to infinity
+ROWS_PER_MIN_CHORD = 15
+FAR_M = 1.0e3
+
+
+@njit(cache=True)
+def _segment_w(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
+    """z-velocity at (px, py, 0) of a unit vortex segment a -> b in the plane z = 0
+    (Biot-Savart; zero on the segment's line)."""
+    r1x, r1y, r2x, r2y = px - ax, py - ay, px - bx, py - by
+    cz = r1x * r2y - r1y * r2x
+    if abs(cz) < 1e-14:
+        return 0.0
+    n1 = math.sqrt(r1x * r1x + r1y * r1y)
+    n2 = math.sqrt(r2x * r2x + r2y * r2y)
+    dot = (bx - ax) * (r1x / n1 - r2x / n2) + (by - ay) * (r1y / n1 - r2y / n2)
+    return dot / (4.0 * math.pi * cz)
+
+
+@njit(cache=True)
+def ring_rows(px: np.ndarray, py: np.ndarray, x_left: np.ndarray, x_right: np.ndarray, y_left: np.ndarray,
+              y_right: np.ndarray, dx: float, rows: int, far: float) -> np.ndarray:
+    """(rows, P, K) z-velocity at points (px, py) of unit ring vortices: row r of
+    strip k spans x_left/right - r dx to x_left/right - (r + 1) dx (the last row
+    to ``far`` behind), between its left and right edges (y_left > y_right);
+    circulation positive for lift (the front segment runs left to right)."""
+    n_p, n_k = px.shape[0], x_left.shape[0]
+    out = np.empty((rows, n_p, n_k))
+    for r in range(rows):
+        for k in range(n_k):
+            fl, fr = x_left[k] - r * dx, x_right[k] - r * dx
+            back = far if r == rows - 1 else dx
+            bl, br = fl - back, fr - back
+            yl, yr = y_left[k], y_right[k]
+            for p in range(n_p):
+                x, y = px[p], py[p]
+                out[r, p, k] = (_segment_w(x, y, fl, yl, fr, yr) + _segment_w(x, y, fr, yr, br, yr)
+                                + _segment_w(x, y, br, yr, bl, yl) + _segment_w(x, y, bl, yl, fl, yl))
+    return out
+
+
+def _full_span(edges_m: np.ndarray, edge_values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per strip of the full span (the lifting line's order: left tip -> root,
+    right root -> tip), the value at its left (+y) and right edges."""
+    left = np.concatenate([edge_values[::-1][:-1], edge_values[:-1]])
+    right = np.concatenate([edge_values[::-1][1:], edge_values[1:]])
+    return left, right
+
+
+def wake_influence(edges_m: np.ndarray, edge_chord_m: np.ndarray, edge_qc_x_m: np.ndarray, station_y_m: np.ndarray,
+                   station_chord_m: np.ndarray, station_qc_x_m: np.ndarray) -> tuple[np.ndarray, float]:
+    """The wake lattice's rows: (rows, 2N, 2N) upwash (z-velocity, 1/m) at the
+    stations' 3/4-chord points per unit circulation of each strip's ring in
+    row r (r = 0 right behind the bound ring), and the row length dx (m).
+
+    edges_m (N+1,): one wing's strip edges from the root; edge_chord_m,
+    edge_qc_x_m: chord and quarter-chord x there; station_* (2N,): the
+    lifting line's stations (y left positive), chords and quarter-chord x.
+    """
+    semi = float(edges_m[-1])
+    dx = float(np.min(edge_chord_m)) / ROWS_PER_MIN_CHORD
+    rows = int(math.ceil(WAKE_LENGTH_SPANS * semi / dx))
+    n = edges_m.size - 1
+    side = np.concatenate([np.ones(n), -np.ones(n)])       # body y of the left wing is +, of the right -
+    y_l, y_r = (side * e for e in _full_span(edges_m, edges_m))
+    c_l, c_r = _full_span(edges_m, edge_chord_m)
+    q_l, q_r = _full_span(edges_m, edge_qc_x_m)
+    # the wake starts where the bound ring ends, a quarter chord behind the trailing edge
+    x_l, x_r = q_l - c_l, q_r - c_r
+    px = station_qc_x_m - 0.5 * station_chord_m
+    return ring_rows(px, station_y_m, x_l, x_r, y_l, y_r, dx, rows, FAR_M), dx
+
+
+def wake_response(rows_k: np.ndarray, dx_m: float, kappa_per_m: np.ndarray) -> np.ndarray:
+    """(n_kappa, 2N, 2N) complex: the upwash per circulation, relative to the
+    frozen wake, of a circulation oscillating at kappa = omega / U (1/m): row r
+    carries the circulation shed (r + 1) dx / U ago."""
+    xi = (np.arange(rows_k.shape[0]) + 1.0) * dx_m
+    phase = np.outer(kappa_per_m, xi)
+    flat = rows_k.reshape(rows_k.shape[0], -1)
+    with threadpool_limits(limits=1):
+        re = (np.cos(phase) - 1.0) @ flat
+        im = -np.sin(phase) @ flat
+    return (re + 1j * im).reshape((kappa_per_m.size,) + rows_k.shape[1:])
+
+
+def filter_response(kappa_per_m: np.ndarray, lengths_m: np.ndarray) -> np.ndarray:
+    """(n_kappa, M): z_m / Gamma - 1 of the filters at kappa, -i kappa l / (1 + i kappa l)."""
+    ikl = 1j * np.outer(kappa_per_m, lengths_m)
+    return -ikl / (1.0 + ikl)
+
+
+def _fit_matrices(response: np.ndarray, kappa: np.ndarray, weight: np.ndarray,
+                  lengths_m: np.ndarray) -> tuple[np.ndarray, float]:
+    """C_m (M, 2N, 2N) by weighted least squares for fixed lengths, and the
+    relative residual."""
+    basis = filter_response(kappa, lengths_m) * weight[:, None]
+    a = np.vstack([basis.real, basis.imag])
+    target = response * weight[:, None, None]
+    b = np.concatenate([target.real, target.imag]).reshape(a.shape[0], -1)
+    with threadpool_limits(limits=1):
+        c, *_ = np.linalg.lstsq(a, b, rcond=None)
+        residual = float(np.linalg.norm(a @ c - b) / np.linalg.norm(b))
+    return c.reshape((lengths_m.size,) + response.shape[1:]), residual
+
+
+def fit_filters(response: np.ndarray, kappa: np.ndarray, weight: np.ndarray,
+                start_lengths_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """Filter lengths (M,), ascending, and matrices that fit the response best
+    (Nelder-Mead on log l, least squares for C inside), and the residual."""
+    def cost(log_l: np.ndarray) -> float:
+        return _fit_matrices(response, kappa, weight, np.exp(log_l))[1]
+    best = minimize(cost, np.log(start_lengths_m), method="Nelder-Mead",
+                    options=dict(maxiter=300, xatol=1e-4, fatol=1e-7))
+    lengths = np.sort(np.exp(best.x))
+    c, residual = _fit_matrices(response, kappa, weight, lengths)
+    return lengths, c, residual
+
+
+@functools.lru_cache(maxsize=8)
+def _vortex_wake(edges: tuple, edge_chord: tuple, edge_qc_x: tuple, station_y: tuple, station_chord: tuple,
+                 station_qc_x: tuple, G_bytes: bytes) -> tuple:
+    arr = np.array
+    rows_k, dx = wake_influence(arr(edges), arr(edge_chord), arr(edge_qc_x), arr(station_y), arr(station_chord),
+                                arr(station_qc_x))
+    semi, c_min = edges[-1], min(edge_chord)
+    kappa = np.geomspace(FIT_KAPPA_SPAN[0] / semi, FIT_KAPPA_SPAN[1] / c_min, FIT_FREQUENCIES)
+    weight = 1.0 / (1.0 + kappa * semi)
+    response = wake_response(rows_k, dx, kappa)
+    mean_chord = float(np.mean(station_chord))
+    lengths, c, residual = fit_filters(response, kappa, weight, np.array([0.4 * mean_chord, 2.0 * mean_chord]))
+    n = len(station_y)
+    G = np.frombuffer(G_bytes).reshape(n, n)
+    with threadpool_limits(limits=1):
+        G_wake = np.linalg.solve(np.eye(n) + G @ c.sum(axis=0), G)
+    out = (lengths, np.ascontiguousarray(np.stack([mirror_halves(m) for m in c])), mirror_halves(G_wake), residual)
+    for a in out[:3]:
+        a.flags.writeable = False
+    return out
+
+
+def vortex_wake(edges_m: np.ndarray, edge_chord_m: np.ndarray, edge_qc_x_m: np.ndarray, station_y_m: np.ndarray,
+                station_chord_m: np.ndarray, station_qc_x_m: np.ndarray,
+                G: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """The reduced wake of one geometry (module docstring), built once per
+    geometry and process (read-only arrays): filter lengths l (N_FILTERS,) m,
+    the filters' matrices as mirror blocks (N_FILTERS, 2, N, N) 1/m, the
+    lifting line's G' as mirror blocks (2, N, N) m, and the fit's relative
+    residual. G: the lifting line's (2N, 2N) matrix (aero.lifting_line)."""
+    t = lambda a: tuple(np.asarray(a, dtype=float).tolist())  # noqa: E731
+    return _vortex_wake(t(edges_m), t(edge_chord_m), t(edge_qc_x_m), t(station_y_m), t(station_chord_m),
+                        t(station_qc_x_m), np.ascontiguousarray(G, dtype=float).tobytes())
