@@ -62,6 +62,17 @@ def mirror_halves(M: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.stack([0.5 * (A + C).T, 0.5 * (A - C).T]))
 
 
+def mirror_full(S: np.ndarray, D: np.ndarray) -> np.ndarray:
+    """The (2N, 2N) mirror-symmetric matrix of blocks S and D (N, N), not
+    transposed: the inverse of mirror_halves (A = S + D, C = S - D)."""
+    n = S.shape[0]
+    left, mirror = np.arange(n), np.arange(2 * n)[::-1][:n]
+    M = np.empty((2 * n, 2 * n))
+    M[np.ix_(left, left)] = M[np.ix_(mirror, mirror)] = S + D
+    M[np.ix_(left, mirror)] = M[np.ix_(mirror, left)] = S - D
+    return M
+
+
 @functools.lru_cache(maxsize=32)
 def _influence(span: float, a0: float, theta: tuple[float, ...],
                chord: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

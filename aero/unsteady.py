@@ -52,14 +52,16 @@ import aero.loads
 import aero.polar
 import aero.simd
 import aero.trig
+import aero.wake
 from aero.lag import LAG_A1, LAG_A2, LAG_B1, LAG_B2, LAG_WAKE
 from aero.loads import mirror_matvec
 from aero.numba_cache import drop_stale_cache
 from aero.polar import PL_A0, PL_ALPHA0, PL_CD0, forces_from_trig, lift_and_slope, static_fraction
 from aero.trig import atan2
+from aero.wake import wake_upwash
 
 # the modules whose kernels or constants these kernels compile in (aero.numba_cache)
-drop_stale_cache(__file__, (aero.lag, aero.loads, aero.polar, aero.simd, aero.trig))
+drop_stale_cache(__file__, (aero.lag, aero.loads, aero.polar, aero.simd, aero.trig, aero.wake))
 
 X_LAG1, X_LAG2, X_ATTACHED = range(3)
 N_STATES = 3
@@ -92,7 +94,8 @@ def rest_states(alpha_qs_rad: np.ndarray, alpha_e_rad: np.ndarray, lag: np.ndarr
 
 @njit(cache=True, error_model="numpy")
 def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray, pitch_rate_radps: np.ndarray,
-                         hddot_mps2: np.ndarray, states: np.ndarray, G_halves: np.ndarray, wake_halves: np.ndarray,
+                         hddot_mps2: np.ndarray, states: np.ndarray, G_halves: np.ndarray, wake_v: np.ndarray,
+                         wake_ut: np.ndarray,
                          w_per_gamma: np.ndarray,
                          chord_m: np.ndarray, width_m: np.ndarray, rho: float, polar: np.ndarray, lag: np.ndarray,
                          solver: np.ndarray, correction: np.ndarray, f_x: np.ndarray, f_z: np.ndarray,
@@ -107,8 +110,9 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
     states (N_STATES, 2N): lag angles [rad] and attached fraction f.
     G_halves: the lifting line's mirror blocks of G (of G' for the vortex
     wake), and w_per_gamma its 2 / (a0 c) [1/m] (both built with the polar's
-    a0: w = rhs - w_per_gamma Gamma); wake_halves (2, 2, N, N): the vortex
-    wake's C_1, C_2 as mirror blocks [1/m] (read only with the vortex wake).
+    a0: w = rhs - w_per_gamma Gamma); wake_v, wake_ut: the vortex wake's
+    C_1, C_2 as low-rank mirror factors [1/m] (aero.wake.vortex_wake; read
+    only with the vortex wake).
     polar (N_POLAR,), lag (N_LAG,), solver (N_UNSTEADY,).
     correction (2N,): the angle corrections [rad], read as the warm start and
     left converged. Outputs (2N,), written: f_x, f_z aerodynamic strip force
@@ -129,14 +133,11 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
     target = scratch[1]          # alpha_circ - alpha0
     sin_e, cos_e = scratch[2], scratch[3]   # of alpha_E' at the last iteration, reused by the loads
     inv_v, two_over_vc = scratch[4], scratch[5]   # 1/V and 2/(V c), 0 where V = 0
-    wake_up, wake_tmp = scratch[6], scratch[7]    # the vortex wake's sum_m C_m z_m, m/s
+    wake_up, wake_tmp = scratch[6], scratch[7]    # the vortex wake's sum_m C_m z_m, m/s, and its scratch
     wake = lag[LAG_WAKE] != 0.0
     keep = 0.0 if wake else 1.0                   # the angle lag's states enter alpha_circ
     if wake:
-        mirror_matvec(wake_halves[0], states[X_LAG1], wake_up)
-        mirror_matvec(wake_halves[1], states[X_LAG2], wake_tmp)
-        for k in range(n):
-            wake_up[k] += wake_tmp[k]
+        wake_upwash(wake_v, wake_ut, states, wake_up, wake_tmp)
     else:
         wake_up[:n] = 0.0
     for k in range(n):

@@ -19,7 +19,7 @@ from aero.loads import twist_rate_at_stations
 from aero.polar import MembranePolar
 from aero.twist import TwistTable, downstroke_weight_rate
 from aero.unsteady import N_SCRATCH_ROWS, N_STATES, U_MAX_ITER, U_TAU1, U_TAU2, U_TOL, rest_states, unsteady_strip_loads
-from aero.wake import vortex_wake
+from aero.wake import N_FILTERS, WAKE_RANK, vortex_wake
 from aero.wing import WingPair
 
 
@@ -43,11 +43,12 @@ class UnsteadyWingPair(WingPair):
         self.polar_vec = polar.as_array()
         area = float(np.sum(self.chord_m * self.width_m))          # both wings
         self.aspect_ratio = (2.0 * self.line.semi_span_m) ** 2 / area
-        self.wake_halves = np.zeros((2, 2, 0, 0))
+        self.wake_v = np.zeros((N_FILTERS, 2, 0, WAKE_RANK))
+        self.wake_ut = np.zeros((N_FILTERS, 2, WAKE_RANK, 0))
         self.wake_fit_residual = None
         lengths = None
         if lag_kind == "vortex-wake":
-            lengths, self.wake_halves, self.G_halves, self.wake_fit_residual = self._vortex_wake()
+            lengths, self.wake_v, self.wake_ut, self.G_halves, self.wake_fit_residual = self._vortex_wake()
         self.lag = lag_coefficients(lag_kind, self.aspect_ratio, lengths)
         self.solver = np.zeros(4)
         self.solver[U_TAU1], self.solver[U_TAU2] = stall_lag_tau1, stall_lag_tau2
@@ -60,7 +61,7 @@ class UnsteadyWingPair(WingPair):
         self.iterations = 0
 
     def _vortex_wake(self) -> tuple:
-        """aero.wake.vortex_wake of this wing: filter lengths, C_m and G' blocks, fit residual."""
+        """aero.wake.vortex_wake of this wing: filter lengths, C_m factors and G' blocks, fit residual."""
         law, edges = self.chord_law, self.strips.edges_m
         qc = law.quarter_chord_x_of_y(np.abs(self.line.y_m))
         return vortex_wake(edges, law.chord_of_y(edges), law.quarter_chord_x_of_y(edges), self.line.y_m,
@@ -91,10 +92,10 @@ class UnsteadyWingPair(WingPair):
         c = np.ascontiguousarray
         self.iterations = unsteady_strip_loads(
             c(u_x, dtype=float), c(u_z, dtype=float), c(twist_rad, dtype=float), c(pitch_rate_radps, dtype=float),
-            c(hddot_mps2, dtype=float), c(states), self.G_halves, self.wake_halves, self.w_per_gamma, self.chord_m,
-            self.width_m, self.rho, self.polar_vec, self.lag, self.solver, self.correction, out["f_x"], out["f_z"],
-            out["am_z"], out["gamma"], out["alpha_i"], out["alpha_e"], out["speed"], out["alpha_qs"], out["section_cl"],
-            out["rates"], self._scratch)
+            c(hddot_mps2, dtype=float), c(states), self.G_halves, self.wake_v, self.wake_ut, self.w_per_gamma,
+            self.chord_m, self.width_m, self.rho, self.polar_vec, self.lag, self.solver, self.correction, out["f_x"],
+            out["f_z"], out["am_z"], out["gamma"], out["alpha_i"], out["alpha_e"], out["speed"], out["alpha_qs"],
+            out["section_cl"], out["rates"], self._scratch)
         out["f_aero"] = np.column_stack([out["f_x"], out["f_z"]])
         out["f_am"] = np.column_stack([np.zeros(n), out["am_z"]])
         return out

@@ -29,6 +29,12 @@ states, Gamma = G (alpha V + u) (aero.lifting_line) solves to
 Gamma = G' (alpha V + sum_m C_m z_m) with G' = (I + G sum_m C_m)^-1 G; at
 rest (z_m = Gamma) that is G alpha V, the lifting line exactly.
 
+The C_m are smooth across the span: their mirror blocks' singular values fall
+by about half from one to the next, so each block is kept to WAKE_RANK terms
+(relative size below 1e-2; the validation's numbers do not change in their
+fourth digit from rank 6 on), which makes the per-step product a fifth of a
+dense one.
+
 Frames: the wing's plane at zero flap (x forward, y left, z up), both wings;
 stations in the lifting line's order. Pure numpy/numba; SI units.
 """
@@ -42,9 +48,15 @@ from numba import njit
 from scipy.optimize import minimize
 from threadpoolctl import threadpool_limits
 
-from aero.lifting_line import mirror_halves
+import aero.simd  # noqa: E402  (the module whose intrinsics these kernels compile in)
+from aero.lifting_line import mirror_full, mirror_halves
+from aero.numba_cache import drop_stale_cache
+from aero.simd import LANES, vlane, vload, vmuladd, vzero
 
-N_FILTERS = 2
+drop_stale_cache(__file__, (aero.simd,))
+
+N_FILTERS = 2          # wake_upwash is written for two
+WAKE_RANK = 2 * LANES  # two four-lane registers per factor (aero.simd)
 # The fit's frequencies, kappa = omega / U in 1/m: from a slow body mode to well
 # past a flap law's third harmonic (3 x 5 Hz at 6 m/s: 16 1/m), log-spaced, each
 # weighted 1 / (1 + kappa l_ref) with l_ref the semi-span.
@@ -184,21 +196,100 @@ def _vortex_wake(edges: tuple, edge_chord: tuple, edge_qc_x: tuple, station_y: t
     n = len(station_y)
     G = np.frombuffer(G_bytes).reshape(n, n)
     with threadpool_limits(limits=1):
-        G_wake = np.linalg.solve(np.eye(n) + G @ c.sum(axis=0), G)
-    out = (lengths, np.ascontiguousarray(np.stack([mirror_halves(m) for m in c])), mirror_halves(G_wake), residual)
-    for a in out[:3]:
+        factors = [low_rank_factors(m) for m in c]
+        c_kept = sum(mirror_full(ut[0].T @ v[0].T, ut[1].T @ v[1].T) for v, ut in factors)
+        G_wake = np.linalg.solve(np.eye(n) + G @ c_kept, G)
+    wake_v = np.ascontiguousarray(np.stack([v for v, _ in factors]))
+    wake_ut = np.ascontiguousarray(np.stack([ut for _, ut in factors]))
+    out = (lengths, wake_v, wake_ut, mirror_halves(G_wake), residual)
+    for a in out[:4]:
         a.flags.writeable = False
     return out
 
 
+def low_rank_factors(C: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For the mirror blocks S and D of a mirror-symmetric C (2N, 2N)
+    (aero.lifting_line.mirror_halves), their singular value decompositions
+    kept to WAKE_RANK terms, block = (U Sigma) V^T: V (2, N, WAKE_RANK) and
+    (U Sigma)^T (2, WAKE_RANK, N) (zero-padded if N < WAKE_RANK)."""
+    halves = mirror_halves(C)
+    n = C.shape[0] // 2
+    r = min(WAKE_RANK, n)
+    v, ut = np.zeros((2, n, WAKE_RANK)), np.zeros((2, WAKE_RANK, n))
+    for b in range(2):
+        u, sigma, vt = np.linalg.svd(halves[b].T)
+        v[b, :, :r], ut[b, :r] = vt[:r].T, (u[:, :r] * sigma[:r]).T
+    return v, ut
+
+
+@njit(cache=True, inline="always")
+def _project(v: np.ndarray, x: np.ndarray, n: int) -> tuple:
+    """V^T x of one factor V (N, WAKE_RANK) as two four-lane registers."""
+    lo, hi = vzero(), vzero()
+    for j in range(n):
+        lo = vmuladd(lo, vload(v, j, 0), x[j])
+        hi = vmuladd(hi, vload(v, j, LANES), x[j])
+    return lo, hi
+
+
+@njit(cache=True, inline="always")
+def _expand(acc: object, ut: np.ndarray, i0: int, lo: object, hi: object) -> object:
+    """acc + ((U Sigma) p)[i0:i0 + 4] for p = (lo, hi), ut = (U Sigma)^T."""
+    for q in range(LANES):
+        acc = vmuladd(acc, vload(ut, q, i0), vlane(lo, q))
+    for q in range(LANES):
+        acc = vmuladd(acc, vload(ut, LANES + q, i0), vlane(hi, q))
+    return acc
+
+
+@njit(cache=True, inline="always")
+def wake_upwash(wake_v: np.ndarray, wake_ut: np.ndarray, states: np.ndarray, out: np.ndarray,
+                scratch: np.ndarray) -> None:
+    """out (2N,) = sum_m C_m states[m] from the low-rank mirror factors of
+    vortex_wake, wake_v (N_FILTERS, 2, N, WAKE_RANK) and wake_ut (N_FILTERS,
+    2, WAKE_RANK, N); states (>= N_FILTERS, 2N) in the lifting line's
+    station order; scratch (>= 2N,). Every sum in a fixed order, four rows at
+    a time in registers (aero.simd; bit-reproducible); the last block of four
+    may overlap the one before it, which writes the same values again."""
+    n2 = out.shape[0]
+    n = n2 // 2
+    sym, anti = scratch[:n], scratch[n:n2]
+    z = states[0]
+    for j in range(n):
+        sym[j], anti[j] = z[j] + z[n2 - 1 - j], z[j] - z[n2 - 1 - j]
+    s0lo, s0hi = _project(wake_v[0, 0], sym, n)
+    d0lo, d0hi = _project(wake_v[0, 1], anti, n)
+    z = states[1]
+    for j in range(n):
+        sym[j], anti[j] = z[j] + z[n2 - 1 - j], z[j] - z[n2 - 1 - j]
+    s1lo, s1hi = _project(wake_v[1, 0], sym, n)
+    d1lo, d1hi = _project(wake_v[1, 1], anti, n)
+    k = 0
+    while k < n:
+        i0 = min(k, n - LANES)
+        ys = _expand(_expand(vzero(), wake_ut[0, 0], i0, s0lo, s0hi), wake_ut[1, 0], i0, s1lo, s1hi)
+        yd = _expand(_expand(vzero(), wake_ut[0, 1], i0, d0lo, d0hi), wake_ut[1, 1], i0, d1lo, d1hi)
+        for lane in range(LANES):
+            a, b = vlane(ys, lane), vlane(yd, lane)
+            out[i0 + lane] = a + b
+            out[n2 - 1 - i0 - lane] = a - b
+        k += LANES
+
+
 def vortex_wake(edges_m: np.ndarray, edge_chord_m: np.ndarray, edge_qc_x_m: np.ndarray, station_y_m: np.ndarray,
                 station_chord_m: np.ndarray, station_qc_x_m: np.ndarray,
-                G: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+                G: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
     """The reduced wake of one geometry (module docstring), built once per
-    geometry and process (read-only arrays): filter lengths l (N_FILTERS,) m,
-    the filters' matrices as mirror blocks (N_FILTERS, 2, N, N) 1/m, the
-    lifting line's G' as mirror blocks (2, N, N) m, and the fit's relative
-    residual. G: the lifting line's (2N, 2N) matrix (aero.lifting_line)."""
+    geometry and process (read-only arrays): filter lengths l (N_FILTERS,) m;
+    the filters' matrices as low-rank mirror factors V (N_FILTERS, 2, N,
+    WAKE_RANK) and (U Sigma)^T (N_FILTERS, 2, WAKE_RANK, N), 1/m
+    (low_rank_factors; wake_upwash multiplies by them); the lifting line's
+    G' as mirror blocks (2, N, N), m; and the fit's relative residual.
+
+    edges_m (N+1,): one wing's strip edges from the root; edge_chord_m,
+    edge_qc_x_m: chord and quarter-chord x there; station_* (2N,): the
+    lifting line's stations (y left positive), chords and quarter-chord x;
+    G: the lifting line's (2N, 2N) matrix (aero.lifting_line)."""
     t = lambda a: tuple(np.asarray(a, dtype=float).tolist())  # noqa: E731
     return _vortex_wake(t(edges_m), t(edge_chord_m), t(edge_qc_x_m), t(station_y_m), t(station_chord_m),
                         t(station_qc_x_m), np.ascontiguousarray(G, dtype=float).tobytes())

@@ -22,6 +22,7 @@ from aero.kinematics import FlapClock
 from aero.turbulence import WindField
 from aero.unsteady import N_STATES, rest_states
 from aero.unsteady_wing import UnsteadyWingPair
+from aero.wake import N_FILTERS
 from aero.wing import WingPair
 from fwuav_mj.sim import kernel as K
 from fwuav_mj.sim import layout as L
@@ -61,7 +62,7 @@ class AeroCallback:
         samples = wind.samples_w_mps
         self.layout = L.KernelLayout(wing.n_stations, wing.phi_down.size, wing.phi_up.size,
                                      len(kin.fourier_b_rad), model.nv, 0 if samples is None else samples.shape[0],
-                                     wake=isinstance(wing, UnsteadyWingPair) and wing.wake_halves.size > 0)
+                                     wake=isinstance(wing, UnsteadyWingPair) and wing.wake_v.size > 0)
         self.unsteady = isinstance(wing, UnsteadyWingPair)
         self._act_slice = slice(0, 0)
         if self.unsteady:
@@ -75,9 +76,9 @@ class AeroCallback:
         self.ints = self.layout.new_ints(body_ids, chains, self._act_slice.start if self.unsteady else -1)
         self.static, sv = self.layout.new_static()
         _fill_stations(sv["stat"], wing)
-        sv["g_halves"][:2] = wing.G_halves
+        sv["g_halves"][:] = wing.G_halves
         if self.layout.wake:
-            sv["g_halves"][2:] = wing.wake_halves.reshape(-1, *wing.G_halves.shape[1:])
+            sv["wake"][0], sv["wake"][1] = wing.wake_v.reshape(N_FILTERS, 2, -1), wing.wake_ut.reshape(N_FILTERS, 2, -1)
         for s, (grid, tab) in enumerate(((wing.phi_down, wing.table_down), (wing.phi_up, wing.table_up))):
             sv["twist_grid"][s, :grid.size] = grid
             sv["twist_table"][s, :grid.size] = tab

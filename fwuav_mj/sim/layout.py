@@ -25,7 +25,7 @@ import numpy as np
 from aero.lag import N_LAG
 from aero.polar import N_POLAR
 from aero.unsteady import N_SCRATCH_ROWS, N_STATES, N_UNSTEADY
-from aero.wake import N_FILTERS
+from aero.wake import N_FILTERS, WAKE_RANK
 from fwuav_mj.vehicle.limits import MAX_FLAP_HARMONICS
 
 # -- the float parameter vector ``prm`` (static block "prm") -------------------
@@ -102,14 +102,14 @@ N_SCRATCH = K_ROTATION + 9
 # -- the ``ints`` header, then body ids, then dof chains ---------------------
 (H_N_STATIONS, H_N_PHI_MAX, H_N_PHI_DOWN, H_N_PHI_UP, H_N_HARM, H_NV,
  H_STAT, H_G, H_GRID, H_TABLE, H_UNST, H_STATIC_END, H_ST, H_SC, H_RATES, H_WARM, H_OUT_END,
- H_ACT, H_WIND, H_WIND_END, H_SCRATCH) = range(21)
-N_HEADER = 21              # H_ACT: first activation of the unsteady states in d.act (-1: none)
+ H_ACT, H_WIND, H_WIND_END, H_SCRATCH, H_WAKE) = range(22)
+N_HEADER = 22              # H_ACT: first activation of the unsteady states in d.act (-1: none)
 # H_WARM: where the unsteady lifting line keeps its warm start (angle corrections, 2N) in
 # d.userdata, so that it is MuJoCo state too (mj_getState with mjSTATE_INTEGRATION, mj_resetData)
 I_ROOT, I_WING_L, I_WING_R, I_TAIL, I_FUS, I_FIN = range(6)   # I_TAIL, I_FIN < 0: no tail, no fin
 N_IDS = 6
 
-STATIC_BLOCKS = ("prm", "stat", "g_halves", "twist_grid", "twist_table", "unsteady", "wind_field")
+STATIC_BLOCKS = ("prm", "stat", "g_halves", "wake", "twist_grid", "twist_table", "unsteady", "wind_field")
 OUT_BLOCKS = ("wrench", "stations", "scalars", "rates", "scratch")
 # the "unsteady" block: aero.polar's vector, the lag's, the solver's
 U_POLAR, U_LAG, U_SOLVER = 0, N_POLAR, N_POLAR + N_LAG
@@ -133,8 +133,8 @@ class KernelLayout:
     n_stations: the lifting line's 2N stations; n_phi: the longer twist
     grid (per stroke); n_phi_down, n_phi_up: each stroke's grid; n_harmonics:
     of the flap law; nv: the model's dofs; wake: the unsteady model's
-    vortex wake, whose C_1, C_2 mirror blocks (aero.wake) follow G's in the
-    g_halves block.
+    vortex wake, whose factors V and (U Sigma)^T (aero.wake.vortex_wake) the
+    "wake" block holds, one after the other.
     """
     n_stations: int
     n_phi_down: int
@@ -154,7 +154,8 @@ class KernelLayout:
 
     def static_shapes(self) -> dict:
         n, half = self.n_stations, self.n_stations // 2
-        return dict(prm=(N_PRM,), stat=(N_STAT, n), g_halves=(2 + 2 * N_FILTERS * self.wake, half, half),
+        wake = (2, N_FILTERS, 2, half * WAKE_RANK) if self.wake else (0,)
+        return dict(prm=(N_PRM,), stat=(N_STAT, n), g_halves=(2, half, half), wake=wake,
                     twist_grid=(2, self.n_phi), twist_table=(2, self.n_phi, n), unsteady=(N_UNSTEADY_BLOCK,),
                     wind_field=(self.n_wind, 3))
 
@@ -185,7 +186,7 @@ class KernelLayout:
         header[H_N_STATIONS], header[H_N_PHI_MAX] = self.n_stations, self.n_phi
         header[H_N_PHI_DOWN], header[H_N_PHI_UP] = self.n_phi_down, self.n_phi_up
         header[H_N_HARM], header[H_NV] = self.n_harmonics, self.nv
-        header[H_STAT], header[H_G] = st["stat"][0], st["g_halves"][0]
+        header[H_STAT], header[H_G], header[H_WAKE] = st["stat"][0], st["g_halves"][0], st["wake"][0]
         header[H_GRID], header[H_TABLE], header[H_UNST] = (st["twist_grid"][0], st["twist_table"][0],
                                                             st["unsteady"][0])
         header[H_STATIC_END] = st["unsteady"][1]

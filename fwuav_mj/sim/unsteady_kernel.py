@@ -16,7 +16,7 @@ from aero.lag import LAG_WAKE
 from aero.loads import twist_rate_at_stations
 from aero.twist import downstroke_weight_rate
 from aero.unsteady import N_SCRATCH_ROWS, N_STATES, unsteady_strip_loads
-from aero.wake import N_FILTERS
+from aero.wake import N_FILTERS, WAKE_RANK
 from fwuav_mj.sim import layout as L
 from fwuav_mj.sim.views import c_view
 
@@ -33,14 +33,14 @@ def unsteady_strip_state(t: float, act: np.ndarray, userdata: np.ndarray, ints: 
     section_pitch_rate(t, prm, stat, pose, tw_grid, tw_tab, n_dn, n_up, sc, st)
     unst = static[ints[L.H_UNST]:ints[L.H_STATIC_END]]
     lag = unst[L.U_LAG:L.U_SOLVER]
-    half = n // 2
-    # the vortex wake's C_m blocks follow G's (fwuav_mj.sim.layout.KernelLayout.wake)
-    wake_n = half if lag[LAG_WAKE] != 0.0 else 0
-    wake_halves = c_view(static, ints[L.H_G] + 2 * half * half, (N_FILTERS, 2, wake_n, wake_n))
+    nw = n // 2 if lag[LAG_WAKE] != 0.0 else 0         # the vortex wake's factors (KernelLayout.wake)
+    size = N_FILTERS * 2 * nw * WAKE_RANK
+    wake_v = c_view(static, ints[L.H_WAKE], (N_FILTERS, 2, nw, WAKE_RANK))
+    wake_ut = c_view(static, ints[L.H_WAKE] + size, (N_FILTERS, 2, WAKE_RANK, nw))
     states = c_view(act, ints[L.H_ACT], (N_STATES, n))
     rates = c_view(out, ints[L.H_RATES], (N_STATES, n))
     sc[L.C_LL_ITER] = unsteady_strip_loads(
-        st[L.S_UX], st[L.S_UZ], st[L.S_TWIST], st[L.S_PITCH_RATE], hddot, states, g_halves, wake_halves,
+        st[L.S_UX], st[L.S_UZ], st[L.S_TWIST], st[L.S_PITCH_RATE], hddot, states, g_halves, wake_v, wake_ut,
         stat[L.T_W_PER_GAMMA], stat[L.T_CHORD], stat[L.T_WIDTH], prm[L.P_RHO], unst[L.U_POLAR:L.U_LAG], lag,
         unst[L.U_SOLVER:], userdata[ints[L.H_WARM]:ints[L.H_WARM] + n], st[L.S_FX], st[L.S_FZ], st[L.S_AMZ],
         st[L.S_GAMMA], st[L.S_AI], st[L.S_AE], st[L.S_V], st[L.S_AQS], st[L.S_CL], rates,
