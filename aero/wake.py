@@ -57,10 +57,11 @@ drop_stale_cache(__file__, (aero.simd,))
 
 N_FILTERS = 2          # wake_upwash is written for two
 WAKE_RANK = 2 * LANES  # two four-lane registers per factor (aero.simd)
-# The fit's frequencies, kappa = omega / U in 1/m: from a slow body mode to well
-# past a flap law's third harmonic (3 x 5 Hz at 6 m/s: 16 1/m), log-spaced, each
-# weighted 1 / (1 + kappa l_ref) with l_ref the semi-span.
-FIT_KAPPA_SPAN = (0.01, 10.0)       # in units of 1 / chord_min at the high end, 1 / semi-span at the low
+# The fit's frequencies, kappa = omega / U in 1/m, log-spaced, each weighted by
+# the inverse of the lattice's response there (a relative fit): from a slow
+# body mode (0.01 / semi-span) to past a flap law's third harmonic (3 x 5 Hz
+# at 6 m/s is 16 1/m, 2.9 / mean chord on Cleo 1.1).
+FIT_KAPPA_SPAN = (0.01, 4.0)        # x 1 / semi-span at the low end, x 1 / mean chord at the high
 FIT_FREQUENCIES = 60
 WAKE_LENGTH_SPANS = 10.0            # wake kept for 10 semi-spans, then a steady horseshoe to infinity
 ROWS_PER_MIN_CHORD = 15
@@ -187,11 +188,10 @@ def _vortex_wake(edges: tuple, edge_chord: tuple, edge_qc_x: tuple, station_y: t
     arr = np.array
     rows_k, dx = wake_influence(arr(edges), arr(edge_chord), arr(edge_qc_x), arr(station_y), arr(station_chord),
                                 arr(station_qc_x))
-    semi, c_min = edges[-1], min(edge_chord)
-    kappa = np.geomspace(FIT_KAPPA_SPAN[0] / semi, FIT_KAPPA_SPAN[1] / c_min, FIT_FREQUENCIES)
-    weight = 1.0 / (1.0 + kappa * semi)
+    semi, mean_chord = edges[-1], float(np.mean(station_chord))
+    kappa = np.geomspace(FIT_KAPPA_SPAN[0] / semi, FIT_KAPPA_SPAN[1] / mean_chord, FIT_FREQUENCIES)
     response = wake_response(rows_k, dx, kappa)
-    mean_chord = float(np.mean(station_chord))
+    weight = 1.0 / np.linalg.norm(response.reshape(FIT_FREQUENCIES, -1), axis=1)
     lengths, c, residual = fit_filters(response, kappa, weight, np.array([0.4 * mean_chord, 2.0 * mean_chord]))
     n = len(station_y)
     G = np.frombuffer(G_bytes).reshape(n, n)

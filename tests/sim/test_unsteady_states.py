@@ -20,6 +20,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from aero.lag import LAG_A2, LAG_B1, LAG_WAKE
 from aero.polar import PL_SEP, PL_WIDTH
 from aero.unsteady import N_STATES, U_TOL, X_ATTACHED, X_LAG1, X_LAG2
 from fwuav_mj.sim import layout as L
@@ -94,18 +95,32 @@ def test_states_are_activations_of_a_zero_gain_actuator(vehicle, strips):
 
 def test_start_is_settled_lag_states_at_rest(vehicle):
     """After reset the states are at rest for the starting flow
-    (AeroCallback.settle_states): each lag state at its held value
-    x_i = A_i alpha_qs, so that dx_i/dt = b_i (2V/c) (A_i alpha_qs - x_i) = 0
-    exactly (alpha_qs depends on the motion only, not on the states), and f in
-    [0, 1]."""
+    (AeroCallback.settle_states), and f in [0, 1]. The vortex wake's filters
+    (the shipped lag) hold the circulation, z_m = Gamma, so dz_m/dt =
+    (U / l_m) (Gamma - z_m) = 0; Gamma depends on the states, and the
+    settling's 20 fixed-point passes leave Gamma - z_m below 1e-8 of the
+    largest circulation (measured 2e-9), evaluated at the settled states. A
+    per-strip angle lag (finite-span) holds x_i = A_i alpha_qs, so that
+    dx_i/dt = b_i (2V/c) (A_i alpha_qs - x_i) = 0 exactly (alpha_qs depends
+    on the motion only)."""
     sim = _sim(vehicle)
+    assert sim.wing.lag[LAG_WAKE] == 1.0
+    sim.callback.compute()                       # stations and rates at the settled states
+    x = _states(sim)
+    gamma = sim.callback.stations[L.S_GAMMA]
+    scale = np.abs(gamma).max()
+    rate_scale = scale * 7.0 * sim.wing.lag[LAG_B1]           # U / l_1 Gamma at about 7 m/s
+    for row in (X_LAG1, X_LAG2):
+        np.testing.assert_allclose(x[row], gamma, rtol=0, atol=1e-8 * scale)
+        np.testing.assert_allclose(sim.callback.rates[row], 0.0, rtol=0, atol=1e-8 * rate_scale)
+    assert np.all((x[X_ATTACHED] >= 0.0) & (x[X_ATTACHED] <= 1.0))
+    sim = _sim(vehicle.replace(**{"unsteady.wake_lag": "finite-span"}))
     x = _states(sim)
     lag = sim.wing.lag
     aqs = sim.callback.stations[L.S_AQS]
     np.testing.assert_array_equal(x[X_LAG1], lag[0] * aqs)
     np.testing.assert_array_equal(x[X_LAG2], lag[1] * aqs)
     assert np.all(sim.callback.rates[X_LAG1] == 0.0) and np.all(sim.callback.rates[X_LAG2] == 0.0)
-    assert np.all((x[X_ATTACHED] >= 0.0) & (x[X_ATTACHED] <= 1.0))
 
 
 # ------------------------------------------------------ (b) get / set state
@@ -294,10 +309,10 @@ def _check_evolved(sim, hist):
     n = sim.wing.n_stations
     x = hist.reshape(hist.shape[0], N_STATES, n)
     assert np.all(np.isfinite(hist))
-    assert np.all(np.ptp(x[:, X_LAG1], axis=0) > 1e-4)          # rad: the lag follows the flapping
+    assert np.all(np.ptp(x[:, X_LAG1], axis=0) > 1e-4)          # m^2/s (rad): the lag follows the flapping
     assert np.all(np.ptp(x[:, X_ATTACHED], axis=0) > 1e-4)
     assert np.all((x[:, X_ATTACHED] >= 0.0) & (x[:, X_ATTACHED] <= 1.0))
-    if sim.wing.lag[1] == 0.0:
+    if sim.wing.lag[LAG_A2] == 0.0 and sim.wing.lag[LAG_WAKE] == 0.0:     # a one-state angle lag
         assert np.all(x[:, X_LAG2] == 0.0)
 
 

@@ -36,14 +36,26 @@ def test_unsteady_lift_matches_uvlm_everywhere(unsteady):
         assert c.errors["lift_history"] <= TOLERANCES["lift_history"], (k, c.errors)
 
 
-def test_unsteady_thrust_matches_uvlm_at_k_01_and_02(unsteady):
+def test_unsteady_thrust_matches_uvlm_from_k_01_up(unsteady):
     """Cycle-mean thrust within 10 % and the thrust history within 15 % at
-    k = 0.1 and 0.2 (at k = 0.04 the thrust is -0.01 N, 0.7 % of the lift,
-    and at 0.4 ours is 10.3 % low: docs/validation.md)."""
-    for k in (0.1, 0.2):
+    k = 0.1, 0.2 and 0.4 (at k = 0.04 the thrust is a net drag of 0.01 N,
+    0.7 % of the lift, where the UVLM's own induced drag is below the
+    elliptic minimum: docs/validation.md)."""
+    for k in (0.1, 0.2, 0.4):
         c = unsteady[k]
         assert abs(c.errors["mean_thrust"]) <= TOLERANCES["mean_thrust"], (k, c.errors)
         assert c.errors["thrust_history"] <= TOLERANCES["thrust_history"], (k, c.errors)
+
+
+def test_unsteady_passes_on_the_cleo_wing_from_k_02_up():
+    """On Cleo 1.1's tapered wing every tolerance holds at k = 0.23 and 0.39
+    (models/cleo11/uvlm_reference.json; below, the thrust is under 5 % of the
+    lift: docs/validation.md)."""
+    cleo = load_vehicle(model_dir("cleo11") / "cleo11.toml")
+    for p in load_reference(cleo)["points"]:
+        if p["reduced_frequency"] > 0.2:
+            c = compare_point(cleo, "unsteady", p)
+            assert c.passed, (p["reduced_frequency"], c.errors)
 
 
 def test_wake_lag_removes_the_quasi_steady_thrust_excess(unsteady):

@@ -1,0 +1,119 @@
+"""The unsteady model's vortex wake (aero.wake): the one-panel ring lattice
+and its two-filter reduction."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from aero.geometry import TableChordLaw
+from aero.lifting_line import LiftingLine, mirror_full
+from aero.wake import N_FILTERS, filter_response, vortex_wake, wake_influence, wake_response, wake_upwash
+from fwuav_mj.vehicle.aero_model import wing_pair
+
+
+def _rectangle(semi_span_m: float, chord_m: float, strips: int):
+    """A flat rectangular wing pair: its chord law, strips and lifting line."""
+    law = TableChordLaw([0.0, semi_span_m], [chord_m, chord_m])
+    strips = law.strips(strips)
+    return law, strips, LiftingLine.from_strips(strips)
+
+
+def _rows(law, strips, line):
+    e, y = strips.edges_m, line.y_m
+    return wake_influence(e, law.chord_of_y(e), law.quarter_chord_x_of_y(e), y, line.chord_m,
+                          law.quarter_chord_x_of_y(np.abs(y)))
+
+
+def _full(v, ut):
+    """C_m (2N, 2N) of the kept low-rank mirror factors of one filter."""
+    return mirror_full(ut[0].T @ v[0].T, ut[1].T @ v[1].T)
+
+
+@pytest.fixture(scope="module")
+def cleo_wing(vehicle):
+    """The shipped vehicle's unsteady wing pair (2 x 50 strips), vortex wake."""
+    w = wing_pair(vehicle.replace(**{"unsteady.wake_lag": "vortex-wake"}).for_model("unsteady"), 4.7)
+    assert w.wake_v.size > 0
+    return w
+
+
+def test_at_rest_the_vortex_wake_is_the_lifting_line(cleo_wing):
+    """With every filter at the circulation (z_m = Gamma, the wake at rest),
+    Gamma = G' (alpha V + sum_m C_m z_m) is the quasi-steady lifting line's
+    G alpha V, for any load (random alpha V), to 1e-12 of its scale: the
+    wake's upwash is relative to a frozen wake, whose steady part is the
+    lifting line's own."""
+    w = cleo_wing
+    G = w.line.G
+    G_wake = mirror_full(w.G_halves[0].T, w.G_halves[1].T)
+    C = sum(_full(w.wake_v[m], w.wake_ut[m]) for m in range(N_FILTERS))
+    rhs = np.random.default_rng(3).uniform(-1.0, 1.0, G.shape[0])
+    gamma_ll = G @ rhs
+    gamma = G_wake @ (rhs + C @ gamma_ll)
+    np.testing.assert_allclose(gamma, gamma_ll, rtol=0, atol=1e-12 * np.abs(gamma_ll).max())
+
+
+def test_upwash_is_the_kept_matrices_times_the_states(cleo_wing):
+    """wake_upwash (registers, low-rank mirror factors) equals the dense
+    sum_m C_m z_m of the same kept matrices to 1e-14 of its scale, for
+    random, asymmetric states."""
+    w = cleo_wing
+    n2 = w.n_stations
+    states = np.random.default_rng(5).uniform(-0.2, 0.3, (3, n2))
+    out, scratch = np.empty(n2), np.empty(n2)
+    wake_upwash(w.wake_v, w.wake_ut, states, out, scratch)
+    dense = sum(_full(w.wake_v[m], w.wake_ut[m]) @ states[m] for m in range(N_FILTERS))
+    np.testing.assert_allclose(out, dense, rtol=0, atol=1e-14 * np.abs(dense).max())
+
+
+def test_a_step_starts_at_wagners_half_in_two_dimensions():
+    """In 2-D a step in angle of attack gives at once half the steady
+    circulation (Wagner's phi(0) = 1/2): the lattice's new circulation sees
+    only its starting vortex, a quarter chord behind the trailing edge, which
+    halves the section's lift at the 3/4-chord point. A long rectangular
+    wing approaches it from above as its aspect ratio grows (its trailing
+    vortices add downwash of their own): at mid-span, AR 10 and 40."""
+    initial = []
+    for semi in (0.5, 2.0):
+        law, strips, line = _rectangle(semi, 0.1, 20)
+        rows, _ = _rows(law, strips, line)
+        G, n = line.G, line.n_per_wing
+        steady = G @ np.ones(G.shape[0])
+        at_once = np.linalg.solve(np.eye(G.shape[0]) + G @ rows.sum(axis=0), steady)
+        initial.append(at_once[n - 1] / steady[n - 1])
+    assert initial[0] > initial[1] > 0.5
+    assert initial[1] == pytest.approx(0.5, abs=0.02)
+
+
+def test_the_filters_reproduce_the_lattice_over_the_flapping_band(cleo_wing, vehicle):
+    """The two filters' upwash for a uniform circulation oscillating at
+    kappa = omega / U from 1 to 20 1/m (a slow body mode to the flap law's
+    third harmonic at 4.7 Hz and 7 m/s) is the lattice's own within 11 % of
+    the lattice's largest there, at every station, on the Cleo wing
+    (measured 5.5-10 %: two filters, fitted relative to the response at each
+    frequency; against the lattice itself the validation's thrust moves by
+    under 0.5 % of the UVLM's, docs/validation.md)."""
+    w = cleo_wing
+    law, strips = w.chord_law, w.strips
+    rows, dx = _rows(law, strips, w.line)
+    kappa = np.geomspace(1.0, 20.0, 9)
+    lattice = wake_response(rows, dx, kappa) @ np.ones(w.n_stations)
+    lengths = 1.0 / w.lag[2:4]
+    C = [_full(w.wake_v[m], w.wake_ut[m]) @ np.ones(w.n_stations) for m in range(N_FILTERS)]
+    filters = sum(filter_response(kappa, lengths[m:m + 1]) * C[m][None, :] for m in range(N_FILTERS))
+    err = np.abs(filters - lattice).max(axis=1) / np.abs(lattice).max(axis=1)
+    assert err.max() < 0.11, err
+
+
+def test_the_wake_is_built_once_per_geometry(cleo_wing):
+    """A second wing of the same geometry shares the first one's read-only
+    arrays (a sweep or an ensemble builds the same wing many times)."""
+    w = cleo_wing
+    law, line = w.chord_law, w.line
+    e = w.strips.edges_m
+    again = vortex_wake(e, law.chord_of_y(e), law.quarter_chord_x_of_y(e), line.y_m, w.chord_m,
+                        law.quarter_chord_x_of_y(np.abs(line.y_m)), line.G)
+    assert again[1] is w.wake_v and not again[1].flags.writeable
+    assert math.isfinite(again[4]) and again[4] < 0.1
