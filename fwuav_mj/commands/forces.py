@@ -10,9 +10,11 @@ from fwuav_mj.commands.common import bounded, config_option, vehicle_input, writ
 HELP = "wing forces over flap cycles at fixed airspeed, AoA and frequency (thesis 3.4)"
 DESCRIPTION = """\
 Evaluate the flapping wings with the body held at a fixed airspeed and angle of
-attack (thesis section 3.4): quasi-steady lifting line per strip, added mass
-(eq 3.17) and wing inertia (eq 3.18). Prints the cycle-mean lift, thrust and
-flapping power; writes forces.csv and PNG plots matching thesis Figs 3.11-3.18.
+attack (thesis section 3.4): the lifting line per strip (quasi-steady with
+--aero thesis; with --aero unsteady its wake lag, stall and dynamic-stall states
+integrated in time), added mass (eq 3.17) and wing inertia (eq 3.18). Prints
+each cycle's mean lift, thrust and flapping power; writes forces.csv and PNG
+plots matching thesis Figs 3.11-3.18.
 
 Lift is the wing force normal to the flight direction, thrust the force along
 it (wind axes), both wings, N. Power is the drive's flapping power, W.
@@ -27,8 +29,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="airspeed V, m/s (0 < V <= 100)")
     p.add_argument("--aoa", type=bounded("aoa", -30.0, 30.0, "deg"), metavar="DEG",
                    help="body angle of attack, deg (-30 ... 30)")
-    p.add_argument("--cycles", type=bounded("cycles", 1, 1000, integer=True), default=1, metavar="N",
-                   help="flap cycles to evaluate (1 ... 1000, default 1)")
+    p.add_argument("--cycles", type=bounded("cycles", 1, 1000, integer=True), metavar="N",
+                   help="flap cycles to evaluate (1 ... 1000; default 1 for the thesis model, 4 for the unsteady "
+                        "one, whose states start at rest and take a few cycles to become periodic)")
     config_option(p, "aero_model")
     config_option(p, "strips", dest="strips",
                    help="strips per wing", help_default="default: the vehicle file's")
@@ -46,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
     from fwuav_mj.errors import InputError
     from fwuav_mj.outputs import check_outputs
     from fwuav_mj.studies.reports import forces_plots, write_forces_csv
+    from fwuav_mj.studies.validation import CYCLES
     from fwuav_mj.vehicle import load_vehicle
     from fwuav_mj.vehicle.aero_model import wing_pair
 
@@ -59,14 +63,15 @@ def run(args: argparse.Namespace) -> int:
     speed = args.speed if args.speed is not None else case.speed_mps
     aoa = args.aoa if args.aoa is not None else case.aoa_deg
     wing = wing_pair(vehicle, freq, args.strips)
-    res = held_fixed_forces(wing, speed, np.radians(aoa), args.cycles, args.samples)
+    n_cycles = args.cycles or CYCLES[vehicle.aero_model]
+    res = held_fixed_forces(wing, speed, np.radians(aoa), n_cycles, args.samples)
     cycles = res.cycle_means()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     write_forces_csv(res, out / "forces.csv")
     pngs = [] if args.no_plots else forces_plots(res, out)
     print(f"held fixed: f = {freq:g} Hz, V = {speed:g} m/s, alpha = {aoa:g} deg, "
-          f"{wing.n_per_wing} strips per wing, {args.cycles} cycle(s)")
+          f"{wing.n_per_wing} strips per wing, {n_cycles} cycle(s)")
     print(f"{'cycle':>5} {'lift N':>9} {'thrust N':>9} {'power W':>9}")
     for c in cycles:
         print(f"{c['cycle']:>5} {c['mean_lift_N']:9.4f} {c['mean_thrust_N']:9.4f} {c['mean_power_W']:9.4f}")

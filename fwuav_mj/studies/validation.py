@@ -29,7 +29,9 @@ from fwuav_mj.vehicle import Vehicle
 
 REFERENCE_FILE = "uvlm_reference.json"
 TOLERANCES = dict(mean_lift=0.05, mean_thrust=0.10, lift_history=0.15, thrust_history=0.15)
-CYCLES = {"thesis": 1, "unsteady": 4}     # the unsteady states need a few cycles to become periodic
+# held-fixed cycles per model (also fwuav forces' default): the unsteady states
+# start at rest and need a few cycles to become periodic
+CYCLES = {"thesis": 1, "unsteady": 4}
 SAMPLES_PER_CYCLE = 160
 
 

@@ -155,3 +155,18 @@ def test_vehicle_without_forces_case(tmp_path, vehicle_text):
     assert "Traceback" not in r.stderr, r.stderr
     if r.returncode != 0:
         _assert_one_line_error(r)
+
+
+def test_unsteady_default_reaches_its_periodic_cycle(tmp_path):
+    """With --aero unsteady and no --cycles the command evaluates 4 cycles
+    (its lag and stall states start at rest): the --json cycle means of the
+    last two agree to 1e-3 of the lift, while the first, from rest, does
+    not (the transient the default leaves behind)."""
+    out = tmp_path / "f.json"
+    r = fwuav("--aero", "unsteady", "--no-plots", "--out", tmp_path / "o", "--json", out)
+    assert r.returncode == 0, r.stderr
+    cycles = json.loads(out.read_text())["cycles"]
+    assert len(cycles) == 4
+    lift = [c["mean_lift_N"] for c in cycles]
+    assert abs(lift[3] - lift[2]) < 1e-3 * abs(lift[3])
+    assert abs(lift[0] - lift[3]) > 1e-2 * abs(lift[3])
