@@ -12,7 +12,8 @@ u_z) at the quarter chord, V its magnitude):
    - the vortex wake (aero.wake): the 3-D shed and trailing wake's upwash
      u = sum_m C_m (z_m - Gamma) on top of the lifting line, with states
      z_m, dz_m/dt = (U / l_m) (Gamma - z_m), U the chordwise flow at the
-     strip (-u_x, the speed its wake leaves at); alpha_circ = alpha_qs and
+     strip (max(-u_x, 0), the speed its wake leaves at; a strip flying
+     backwards sheds nothing); alpha_circ = alpha_qs and
      the lifting line's product is G' (alpha V + sum_m C_m z_m);
    - a per-strip lag of the angle (Wagner's function as exponentials):
      states x_i with dx_i/dt = b_i (2V/c) (A_i alpha_qs - x_i) and
@@ -107,9 +108,11 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
     Inputs (2N,): u_x, u_z air velocity [m/s]; twist_rad [rad];
     pitch_rate_radps: the section's nose-up pitch rate [rad/s]; hddot_mps2
     heave acceleration along the normal [m/s^2]; chord_m, width_m [m].
-    states (N_STATES, 2N): lag angles [rad] and attached fraction f.
-    G_halves: the lifting line's mirror blocks of G (of G' for the vortex
-    wake), and w_per_gamma its 2 / (a0 c) [1/m] (both built with the polar's
+    states (N_STATES, 2N): two lag angles [rad] (the vortex wake's: two
+    filtered circulations [m^2/s]) and the attached fraction f.
+    G_halves: the mirror blocks of the matrix the lifting line solves with
+    (UnsteadyWingPair.solve_halves: G, or G' for the vortex wake), and
+    w_per_gamma its 2 / (a0 c) [1/m] (both built with the polar's
     a0: w = rhs - w_per_gamma Gamma); wake_v, wake_ut: the vortex wake's
     C_1, C_2 as low-rank mirror factors [1/m] (aero.wake.vortex_wake; read
     only with the vortex wake).
@@ -137,7 +140,7 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
     wake = lag[LAG_WAKE] != 0.0
     keep = 0.0 if wake else 1.0                   # the angle lag's states enter alpha_circ
     if wake:
-        wake_upwash(wake_v, wake_ut, states, wake_up, wake_tmp)
+        wake_upwash(wake_v, wake_ut, states, wake_up[:n], wake_tmp[:n])
     else:
         wake_up[:n] = 0.0
     for k in range(n):

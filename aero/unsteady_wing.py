@@ -14,7 +14,7 @@ import numpy as np
 from aero.flow import held_fixed_strip_air_velocity
 from aero.geometry import ChordLaw
 from aero.kinematics import FlapKinematics
-from aero.lag import lag_coefficients
+from aero.lag import LAG_WAKE, lag_coefficients
 from aero.loads import twist_rate_at_stations
 from aero.polar import MembranePolar
 from aero.twist import TwistTable, downstroke_weight_rate
@@ -43,12 +43,14 @@ class UnsteadyWingPair(WingPair):
         self.polar_vec = polar.as_array()
         area = float(np.sum(self.chord_m * self.width_m))          # both wings
         self.aspect_ratio = (2.0 * self.line.semi_span_m) ** 2 / area
+        # the matrix the lifting line solves with: G, or G' with the vortex wake (aero.wake)
+        self.solve_halves = self.G_halves
         self.wake_v = np.zeros((N_FILTERS, 2, 0, WAKE_RANK))
         self.wake_ut = np.zeros((N_FILTERS, 2, WAKE_RANK, 0))
         self.wake_fit_residual = None
         lengths = None
         if lag_kind == "vortex-wake":
-            lengths, self.wake_v, self.wake_ut, self.G_halves, self.wake_fit_residual = self._vortex_wake()
+            lengths, self.wake_v, self.wake_ut, self.solve_halves, self.wake_fit_residual = self._vortex_wake()
         self.lag = lag_coefficients(lag_kind, self.aspect_ratio, lengths)
         self.solver = np.zeros(4)
         self.solver[U_TAU1], self.solver[U_TAU2] = stall_lag_tau1, stall_lag_tau2
@@ -59,6 +61,11 @@ class UnsteadyWingPair(WingPair):
         self._t = None
         self._scratch = np.zeros((N_SCRATCH_ROWS, n))
         self.iterations = 0
+
+    @property
+    def has_vortex_wake(self) -> bool:
+        """Whether the wake lag is the vortex wake (its factors and G' in use)."""
+        return bool(self.lag[LAG_WAKE] != 0.0)
 
     def _vortex_wake(self) -> tuple:
         """aero.wake.vortex_wake of this wing: filter lengths, C_m factors and G' blocks, fit residual."""
@@ -92,7 +99,7 @@ class UnsteadyWingPair(WingPair):
         c = np.ascontiguousarray
         self.iterations = unsteady_strip_loads(
             c(u_x, dtype=float), c(u_z, dtype=float), c(twist_rad, dtype=float), c(pitch_rate_radps, dtype=float),
-            c(hddot_mps2, dtype=float), c(states), self.G_halves, self.wake_v, self.wake_ut, self.w_per_gamma,
+            c(hddot_mps2, dtype=float), c(states), self.solve_halves, self.wake_v, self.wake_ut, self.w_per_gamma,
             self.chord_m, self.width_m, self.rho, self.polar_vec, self.lag, self.solver, self.correction, out["f_x"],
             out["f_z"], out["am_z"], out["gamma"], out["alpha_i"], out["alpha_e"], out["speed"], out["alpha_qs"],
             out["section_cl"], out["rates"], self._scratch)

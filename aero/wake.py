@@ -32,8 +32,8 @@ rest (z_m = Gamma) that is G alpha V, the lifting line exactly.
 The C_m are smooth across the span: their mirror blocks' singular values fall
 by about half from one to the next, so each block is kept to WAKE_RANK terms
 (relative size below 1e-2; the validation's numbers do not change in their
-fourth digit from rank 6 on), which makes the per-step product a fifth of a
-dense one.
+fourth digit from rank 6 on), which makes the per-step product a quarter of a
+dense one's time.
 
 Frames: the wing's plane at zero flap (x forward, y left, z up), both wings;
 stations in the lifting line's order. Pure numpy/numba; SI units.
@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import functools
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
@@ -66,6 +67,7 @@ FIT_FREQUENCIES = 60
 WAKE_LENGTH_SPANS = 10.0            # wake kept for 10 semi-spans, then a steady horseshoe to infinity
 ROWS_PER_MIN_CHORD = 15
 FAR_M = 1.0e3
+ROWS_PER_BLOCK = 200
 
 
 @njit(cache=True)
@@ -84,14 +86,16 @@ def _segment_w(px: float, py: float, ax: float, ay: float, bx: float, by: float)
 
 @njit(cache=True)
 def ring_rows(px: np.ndarray, py: np.ndarray, x_left: np.ndarray, x_right: np.ndarray, y_left: np.ndarray,
-              y_right: np.ndarray, dx: float, rows: int, far: float) -> np.ndarray:
-    """(rows, P, K) z-velocity at points (px, py) of unit ring vortices: row r of
-    strip k spans x_left/right - r dx to x_left/right - (r + 1) dx (the last row
+              y_right: np.ndarray, dx: float, first: int, count: int, rows: int, far: float) -> np.ndarray:
+    """(count, P, K) z-velocity at points (px, py) of unit ring vortices, rows
+    first ... first + count - 1 of ``rows``: row r of strip k spans
+    x_left/right - r dx to x_left/right - (r + 1) dx (the last row, rows - 1,
     to ``far`` behind), between its left and right edges (y_left > y_right);
     circulation positive for lift (the front segment runs left to right)."""
     n_p, n_k = px.shape[0], x_left.shape[0]
-    out = np.empty((rows, n_p, n_k))
-    for r in range(rows):
+    out = np.empty((count, n_p, n_k))
+    for i in range(count):
+        r = first + i
         for k in range(n_k):
             fl, fr = x_left[k] - r * dx, x_right[k] - r * dx
             back = far if r == rows - 1 else dx
@@ -99,12 +103,12 @@ def ring_rows(px: np.ndarray, py: np.ndarray, x_left: np.ndarray, x_right: np.nd
             yl, yr = y_left[k], y_right[k]
             for p in range(n_p):
                 x, y = px[p], py[p]
-                out[r, p, k] = (_segment_w(x, y, fl, yl, fr, yr) + _segment_w(x, y, fr, yr, br, yr)
+                out[i, p, k] = (_segment_w(x, y, fl, yl, fr, yr) + _segment_w(x, y, fr, yr, br, yr)
                                 + _segment_w(x, y, br, yr, bl, yl) + _segment_w(x, y, bl, yl, fl, yl))
     return out
 
 
-def _full_span(edges_m: np.ndarray, edge_values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _full_span(edge_values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per strip of the full span (the lifting line's order: left tip -> root,
     right root -> tip), the value at its left (+y) and right edges."""
     left = np.concatenate([edge_values[::-1][:-1], edge_values[:-1]])
@@ -112,35 +116,63 @@ def _full_span(edges_m: np.ndarray, edge_values: np.ndarray) -> tuple[np.ndarray
     return left, right
 
 
-def wake_influence(edges_m: np.ndarray, edge_chord_m: np.ndarray, edge_qc_x_m: np.ndarray, station_y_m: np.ndarray,
-                   station_chord_m: np.ndarray, station_qc_x_m: np.ndarray) -> tuple[np.ndarray, float]:
-    """The wake lattice's rows: (rows, 2N, 2N) upwash (z-velocity, 1/m) at the
-    stations' 3/4-chord points per unit circulation of each strip's ring in
-    row r (r = 0 right behind the bound ring), and the row length dx (m).
+@dataclass(frozen=True)
+class WakeLattice:
+    """The lattice of one wing pair: the stations' 3/4-chord points (px, py),
+    each strip's wake start at its left and right edges (x_left, x_right: a
+    quarter chord behind the trailing edge, where its bound ring ends) and
+    those edges' y, the row length dx (m) and the number of rows."""
+    px: np.ndarray
+    py: np.ndarray
+    x_left: np.ndarray
+    x_right: np.ndarray
+    y_left: np.ndarray
+    y_right: np.ndarray
+    dx_m: float
+    rows: int
 
-    edges_m (N+1,): one wing's strip edges from the root; edge_chord_m,
-    edge_qc_x_m: chord and quarter-chord x there; station_* (2N,): the
-    lifting line's stations (y left positive), chords and quarter-chord x.
-    """
-    semi = float(edges_m[-1])
-    dx = float(np.min(edge_chord_m)) / ROWS_PER_MIN_CHORD
-    rows = int(math.ceil(WAKE_LENGTH_SPANS * semi / dx))
-    n = edges_m.size - 1
-    side = np.concatenate([np.ones(n), -np.ones(n)])       # body y of the left wing is +, of the right -
-    y_l, y_r = (side * e for e in _full_span(edges_m, edges_m))
-    c_l, c_r = _full_span(edges_m, edge_chord_m)
-    q_l, q_r = _full_span(edges_m, edge_qc_x_m)
-    # the wake starts where the bound ring ends, a quarter chord behind the trailing edge
-    x_l, x_r = q_l - c_l, q_r - c_r
-    px = station_qc_x_m - 0.5 * station_chord_m
-    return ring_rows(px, station_y_m, x_l, x_r, y_l, y_r, dx, rows, FAR_M), dx
+    @classmethod
+    def of_wing(cls, edges_m: np.ndarray, edge_chord_m: np.ndarray, edge_qc_x_m: np.ndarray,
+                station_y_m: np.ndarray, station_chord_m: np.ndarray, station_qc_x_m: np.ndarray) -> WakeLattice:
+        """edges_m (N+1,): one wing's strip edges from the root; edge_chord_m,
+        edge_qc_x_m: chord and quarter-chord x there; station_* (2N,): the
+        lifting line's stations (y left positive), chords and quarter-chord x."""
+        edges_m = np.asarray(edges_m, dtype=float)
+        dx = float(np.min(edge_chord_m)) / ROWS_PER_MIN_CHORD
+        n = edges_m.size - 1
+        side = np.concatenate([np.ones(n), -np.ones(n)])       # body y of the left wing is +, of the right -
+        y_l, y_r = (side * e for e in _full_span(edges_m))
+        (c_l, c_r), (q_l, q_r) = _full_span(np.asarray(edge_chord_m)), _full_span(np.asarray(edge_qc_x_m))
+        px = np.asarray(station_qc_x_m) - 0.5 * np.asarray(station_chord_m)
+        return cls(px, np.asarray(station_y_m, dtype=float), q_l - c_l, q_r - c_r, y_l, y_r, dx,
+                   int(math.ceil(WAKE_LENGTH_SPANS * float(edges_m[-1]) / dx)))
+
+    def influence(self, first: int = 0, count: int | None = None) -> np.ndarray:
+        """(count, 2N, 2N) upwash (z-velocity, 1/m) at the 3/4-chord points per
+        unit circulation of each strip's ring in rows first ... (r = 0 right
+        behind the bound ring; default all rows)."""
+        count = self.rows - first if count is None else count
+        return ring_rows(self.px, self.py, self.x_left, self.x_right, self.y_left, self.y_right, self.dx_m, first,
+                         count, self.rows, FAR_M)
+
+    def response(self, kappa_per_m: np.ndarray) -> np.ndarray:
+        """wake_response of all rows, built ROWS_PER_BLOCK rows at a time (the
+        rows of a whole wake would take (rows, 2N, 2N) floats at once)."""
+        n2 = self.px.size
+        out = np.zeros((kappa_per_m.size, n2, n2), dtype=complex)
+        for first in range(0, self.rows, ROWS_PER_BLOCK):
+            block = self.influence(first, min(ROWS_PER_BLOCK, self.rows - first))
+            out += wake_response(block, self.dx_m, kappa_per_m, first)
+        return out
 
 
-def wake_response(rows_k: np.ndarray, dx_m: float, kappa_per_m: np.ndarray) -> np.ndarray:
+def wake_response(rows_k: np.ndarray, dx_m: float, kappa_per_m: np.ndarray, first: int = 0) -> np.ndarray:
     """(n_kappa, 2N, 2N) complex: the upwash per circulation, relative to the
-    frozen wake, of a circulation oscillating at kappa = omega / U (1/m): row r
-    carries the circulation shed (r + 1) dx / U ago."""
-    xi = (np.arange(rows_k.shape[0]) + 1.0) * dx_m
+    frozen wake, of a circulation oscillating at kappa = omega / U (1/m), from
+    rows first ... of the wake (rows_k, WakeLattice.influence): row r carries
+    the circulation shed (r + 1/2) dx / U ago, its middle's age (the
+    continuous wake's convolution by the midpoint rule)."""
+    xi = (first + np.arange(rows_k.shape[0]) + 0.5) * dx_m
     phase = np.outer(kappa_per_m, xi)
     flat = rows_k.reshape(rows_k.shape[0], -1)
     with threadpool_limits(limits=1):
@@ -186,18 +218,18 @@ def fit_filters(response: np.ndarray, kappa: np.ndarray, weight: np.ndarray,
 def _vortex_wake(edges: tuple, edge_chord: tuple, edge_qc_x: tuple, station_y: tuple, station_chord: tuple,
                  station_qc_x: tuple, G_bytes: bytes) -> tuple:
     arr = np.array
-    rows_k, dx = wake_influence(arr(edges), arr(edge_chord), arr(edge_qc_x), arr(station_y), arr(station_chord),
-                                arr(station_qc_x))
+    lattice = WakeLattice.of_wing(arr(edges), arr(edge_chord), arr(edge_qc_x), arr(station_y), arr(station_chord),
+                                  arr(station_qc_x))
     semi, mean_chord = edges[-1], float(np.mean(station_chord))
     kappa = np.geomspace(FIT_KAPPA_SPAN[0] / semi, FIT_KAPPA_SPAN[1] / mean_chord, FIT_FREQUENCIES)
-    response = wake_response(rows_k, dx, kappa)
+    response = lattice.response(kappa)
     weight = 1.0 / np.linalg.norm(response.reshape(FIT_FREQUENCIES, -1), axis=1)
     lengths, c, residual = fit_filters(response, kappa, weight, np.array([0.4 * mean_chord, 2.0 * mean_chord]))
     n = len(station_y)
     G = np.frombuffer(G_bytes).reshape(n, n)
     with threadpool_limits(limits=1):
         factors = [low_rank_factors(m) for m in c]
-        c_kept = sum(mirror_full(ut[0].T @ v[0].T, ut[1].T @ v[1].T) for v, ut in factors)
+        c_kept = sum(kept_matrix(v, ut) for v, ut in factors)
         G_wake = np.linalg.solve(np.eye(n) + G @ c_kept, G)
     wake_v = np.ascontiguousarray(np.stack([v for v, _ in factors]))
     wake_ut = np.ascontiguousarray(np.stack([ut for _, ut in factors]))
@@ -220,6 +252,12 @@ def low_rank_factors(C: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         u, sigma, vt = np.linalg.svd(halves[b].T)
         v[b, :, :r], ut[b, :r] = vt[:r].T, (u[:, :r] * sigma[:r]).T
     return v, ut
+
+
+def kept_matrix(v: np.ndarray, ut: np.ndarray) -> np.ndarray:
+    """The (2N, 2N) matrix of one filter's kept factors V (2, N, r) and
+    (U Sigma)^T (2, r, N) (low_rank_factors)."""
+    return mirror_full(ut[0].T @ v[0].T, ut[1].T @ v[1].T)
 
 
 @njit(cache=True, inline="always")
@@ -254,7 +292,7 @@ def wake_upwash(wake_v: np.ndarray, wake_ut: np.ndarray, states: np.ndarray, out
     n2 = out.shape[0]
     n = n2 // 2
     sym, anti = scratch[:n], scratch[n:n2]
-    z = states[0]
+    z = states[0]                 # the filters are the state array's first two rows (aero.unsteady X_LAG1, X_LAG2)
     for j in range(n):
         sym[j], anti[j] = z[j] + z[n2 - 1 - j], z[j] - z[n2 - 1 - j]
     s0lo, s0hi = _project(wake_v[0, 0], sym, n)

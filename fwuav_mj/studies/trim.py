@@ -36,6 +36,8 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from aero.polar import PL_A0
+from aero.unsteady_wing import UnsteadyWingPair
 from fwuav_mj.sim.config import FlightConfig
 from fwuav_mj.sim.derived import flap_power, mass_model
 from fwuav_mj.sim.frames import air_data, euler_from_rotation, rotation_from_quat
@@ -49,7 +51,7 @@ FD_STEPS = np.array([1e-4, 1e-5, 1e-4, 1e-5])
 LATERAL_FD_STEPS = np.array([1e-5, 1e-4, 1e-4, 1e-5])
 # heading and altitude feed back into nothing (no wind field, constant density): multipliers exactly 1
 NEUTRAL_MODES = ("heading (neutral)", "altitude (neutral)")
-AERO_FD_STEP = 1e-6          # the aero states: lag angles (rad) and attached fractions (-)
+AERO_FD_STEP = 1e-6          # the aero states: lag angles (rad) or circulations (m^2/s), attached fractions (-)
 TRIM_LIFTING_LINE_TOLERANCE, TRIM_LIFTING_LINE_ITERATIONS = 1e-10, 60
 
 
@@ -103,6 +105,15 @@ class CycleMap:
         """Finite-difference steps of every state."""
         lateral = LATERAL_FD_STEPS if self.n_body == 8 else np.zeros(0)
         return np.concatenate([FD_STEPS, lateral, np.full(self.size - self.n_body, AERO_FD_STEP)]) * scale
+
+    def lag_per_alpha(self) -> np.ndarray | None:
+        """Each strip's lag state per radian of angle of attack (mode_classes):
+        None for lag angles; for the vortex wake's circulations the attached
+        section's dGamma/dalpha = 0.5 V c a0 at the case's airspeed."""
+        wing = self.sim.wing
+        if not (isinstance(wing, UnsteadyWingPair) and wing.has_vortex_wake):
+            return None
+        return 0.5 * self.sim.config.speed_mps * wing.chord_m * wing.polar_vec[PL_A0]
 
     def rest_state(self, x_body: Sequence[float] | np.ndarray) -> np.ndarray:
         """The full state for the body state with the aero states at rest."""
@@ -241,14 +252,17 @@ def label_modes(multipliers: np.ndarray, period_s: float, classes: Sequence[str]
     return out
 
 
-def mode_classes(vecs: np.ndarray, n_body: int) -> list[str]:
+def mode_classes(vecs: np.ndarray, n_body: int, lag_per_alpha: np.ndarray | None = None) -> list[str]:
     """The class of each eigenvector (columns of vecs): which part outweighs
     the others, each state in units of a typical change: the body's FD
-    steps; a lag angle like alpha; an attached fraction as its change for
-    that alpha near stall (f falls by ~1 over ~0.05 rad)."""
+    steps; a lag state as its change for that alpha (lag_per_alpha (2N,),
+    per rad: 1 for a lag angle, the default; dGamma/dalpha for the vortex
+    wake's circulations); an attached fraction as its change for that alpha
+    near stall (f falls by ~1 over ~0.05 rad)."""
     n = (vecs.shape[0] - n_body) // 3
     lateral = LATERAL_FD_STEPS if n_body == 8 else np.zeros(0)
-    scale = np.concatenate([FD_STEPS, lateral, np.full(2 * n, FD_STEPS[1]), np.full(n, 20.0 * FD_STEPS[1])])
+    lag = np.ones(n) if lag_per_alpha is None else np.asarray(lag_per_alpha, dtype=float)
+    scale = np.concatenate([FD_STEPS, lateral, np.tile(lag * FD_STEPS[1], 2), np.full(n, 20.0 * FD_STEPS[1])])
     w = np.abs(vecs) / scale[:, None]
     weights = np.vstack([np.linalg.norm(w[:4], axis=0),
                          np.linalg.norm(w[4:n_body], axis=0) if n_body > 4 else np.zeros(w.shape[1]),
@@ -320,7 +334,7 @@ def find_trim(vehicle: Vehicle, freq_hz: float, tail_pitch_deg: float | None = N
         mus, classes = np.linalg.eigvals(M), None
     else:
         mus, vecs = np.linalg.eig(M)
-        classes = mode_classes(vecs, cmap.n_body)
+        classes = mode_classes(vecs, cmap.n_body, cmap.lag_per_alpha())
     modes = label_modes(mus, cmap.period_s, classes)
     if cmap.n_body == 8:
         modes += [dict(multiplier=[1.0, 0.0], modulus=1.0, label=name, time_constant_s=None, period_s=None,

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from aero.geometry import TableChordLaw
+from aero.lag import LAG_B1, LAG_B2
 from aero.lifting_line import LiftingLine, mirror_full
-from aero.wake import N_FILTERS, filter_response, vortex_wake, wake_influence, wake_response, wake_upwash
+from aero.wake import N_FILTERS, WakeLattice, filter_response, kept_matrix, vortex_wake, wake_upwash
 from fwuav_mj.vehicle.aero_model import wing_pair
 
 
@@ -20,15 +21,10 @@ def _rectangle(semi_span_m: float, chord_m: float, strips: int):
     return law, strips, LiftingLine.from_strips(strips)
 
 
-def _rows(law, strips, line):
+def _lattice(law, strips, line):
     e, y = strips.edges_m, line.y_m
-    return wake_influence(e, law.chord_of_y(e), law.quarter_chord_x_of_y(e), y, line.chord_m,
-                          law.quarter_chord_x_of_y(np.abs(y)))
-
-
-def _full(v, ut):
-    """C_m (2N, 2N) of the kept low-rank mirror factors of one filter."""
-    return mirror_full(ut[0].T @ v[0].T, ut[1].T @ v[1].T)
+    return WakeLattice.of_wing(e, law.chord_of_y(e), law.quarter_chord_x_of_y(e), y, line.chord_m,
+                               law.quarter_chord_x_of_y(np.abs(y)))
 
 
 @pytest.fixture(scope="module")
@@ -47,8 +43,8 @@ def test_at_rest_the_vortex_wake_is_the_lifting_line(cleo_wing):
     lifting line's own."""
     w = cleo_wing
     G = w.line.G
-    G_wake = mirror_full(w.G_halves[0].T, w.G_halves[1].T)
-    C = sum(_full(w.wake_v[m], w.wake_ut[m]) for m in range(N_FILTERS))
+    G_wake = mirror_full(w.solve_halves[0].T, w.solve_halves[1].T)
+    C = sum(kept_matrix(w.wake_v[m], w.wake_ut[m]) for m in range(N_FILTERS))
     rhs = np.random.default_rng(3).uniform(-1.0, 1.0, G.shape[0])
     gamma_ll = G @ rhs
     gamma = G_wake @ (rhs + C @ gamma_ll)
@@ -64,7 +60,7 @@ def test_upwash_is_the_kept_matrices_times_the_states(cleo_wing):
     states = np.random.default_rng(5).uniform(-0.2, 0.3, (3, n2))
     out, scratch = np.empty(n2), np.empty(n2)
     wake_upwash(w.wake_v, w.wake_ut, states, out, scratch)
-    dense = sum(_full(w.wake_v[m], w.wake_ut[m]) @ states[m] for m in range(N_FILTERS))
+    dense = sum(kept_matrix(w.wake_v[m], w.wake_ut[m]) @ states[m] for m in range(N_FILTERS))
     np.testing.assert_allclose(out, dense, rtol=0, atol=1e-14 * np.abs(dense).max())
 
 
@@ -78,7 +74,7 @@ def test_a_step_starts_at_wagners_half_in_two_dimensions():
     initial = []
     for semi in (0.5, 2.0):
         law, strips, line = _rectangle(semi, 0.1, 20)
-        rows, _ = _rows(law, strips, line)
+        rows = _lattice(law, strips, line).influence()
         G, n = line.G, line.n_per_wing
         steady = G @ np.ones(G.shape[0])
         at_once = np.linalg.solve(np.eye(G.shape[0]) + G @ rows.sum(axis=0), steady)
@@ -92,16 +88,15 @@ def test_the_filters_reproduce_the_lattice_over_the_flapping_band(cleo_wing, veh
     kappa = omega / U from 1 to 20 1/m (a slow body mode to the flap law's
     third harmonic at 4.7 Hz and 7 m/s) is the lattice's own within 11 % of
     the lattice's largest there, at every station, on the Cleo wing
-    (measured 5.5-10 %: two filters, fitted relative to the response at each
-    frequency; against the lattice itself the validation's thrust moves by
-    under 0.5 % of the UVLM's, docs/validation.md)."""
+    (two filters, fitted relative to the response at each frequency; against
+    the lattice itself the validation's thrust moves by at most 2.7 % of the
+    UVLM's, docs/validation.md)."""
     w = cleo_wing
     law, strips = w.chord_law, w.strips
-    rows, dx = _rows(law, strips, w.line)
     kappa = np.geomspace(1.0, 20.0, 9)
-    lattice = wake_response(rows, dx, kappa) @ np.ones(w.n_stations)
-    lengths = 1.0 / w.lag[2:4]
-    C = [_full(w.wake_v[m], w.wake_ut[m]) @ np.ones(w.n_stations) for m in range(N_FILTERS)]
+    lattice = _lattice(law, strips, w.line).response(kappa) @ np.ones(w.n_stations)
+    lengths = 1.0 / w.lag[[LAG_B1, LAG_B2]]
+    C = [kept_matrix(w.wake_v[m], w.wake_ut[m]) @ np.ones(w.n_stations) for m in range(N_FILTERS)]
     filters = sum(filter_response(kappa, lengths[m:m + 1]) * C[m][None, :] for m in range(N_FILTERS))
     err = np.abs(filters - lattice).max(axis=1) / np.abs(lattice).max(axis=1)
     assert err.max() < 0.11, err
