@@ -27,8 +27,11 @@ script needs nothing from the project)::
 Options: ``--out PATH`` (default ``models/<vehicle>/uvlm_reference.json``), ``--convergence``
 (run the mesh and time-step study at the highest reduced frequency first and store its table),
 ``--chordwise``, ``--spanwise``, ``--steps-per-cycle``, ``--cycles`` (override the production
-setting), ``--points`` (run only some of the operating points, by index). The heavy numerical
-kernels run on one thread (``OMP_NUM_THREADS`` etc. default to 1 unless already set).
+setting), ``--points`` (run only some of the operating points, by index),
+``--induced-drag-study N ...`` (only: the static check's induced drag at these spanwise panel
+counts, stored as ``induced_drag_study`` in the existing file; about 30 s, 1.5 and 5.5 min at 12, 24
+and 48 panels). The heavy numerical kernels run on one thread (``OMP_NUM_THREADS`` etc. default to
+1 unless already set).
 
 Geometry
 --------
@@ -415,6 +418,7 @@ def steady_check(planform: Planform, mesh: Mesh, speed_mps: float = 7.0, aoa_deg
     else:
         steady_solver.run()
     cl_vlm = float(-steady.airplanes[0].forces_W[2]) / q_pa / area_m2
+    cdi_vlm = float(-steady.airplanes[0].forces_W[0]) / q_pa / area_m2
     a0 = 2.0 * math.pi
     alpha = math.radians(aoa_deg)
     cl_prandtl = a0 * alpha / (1.0 + a0 / (math.pi * aspect_ratio))
@@ -431,6 +435,7 @@ def steady_check(planform: Planform, mesh: Mesh, speed_mps: float = 7.0, aoa_deg
         "CL_prandtl_lifting_line": cl_prandtl,
         "CL_helmbold": cl_helmbold,
         "CDi_uvlm_static": float(-thrust[-1]) / q_pa / area_m2,
+        "CDi_steady_ring_vlm": cdi_vlm,
         "CDi_elliptic": cl_uvlm**2 / (math.pi * aspect_ratio),
         "chordwise_panels": mesh.chordwise,
         "spanwise_panels_per_wing": mesh.spanwise,
@@ -442,6 +447,24 @@ def steady_check(planform: Planform, mesh: Mesh, speed_mps: float = 7.0, aoa_deg
         flush=True,
     )
     return result
+
+
+def induced_drag_study(planform: Planform, base: Mesh, spanwise: tuple[int, ...]) -> list[dict[str, Any]]:
+    """The static check's induced drag at several spanwise meshes, as span efficiency
+    e = C_L^2 / (pi AR C_Di): Munk's theorem bounds it by 1 for a planar wing, so e > 1 is the
+    solver's error, not the wing's."""
+    rows = []
+    for n in spanwise:
+        print(f"induced-drag study: {n} spanwise panels", flush=True)
+        r = steady_check(planform, Mesh(base.chordwise, n, base.steps_per_cycle, base.cycles))
+        ar = r["aspect_ratio"]
+        rows.append({"spanwise_panels_per_wing": n, "chordwise_panels": base.chordwise,
+                     "CL_uvlm_static": r["CL_uvlm_static"], "CDi_uvlm_static": r["CDi_uvlm_static"],
+                     "e_uvlm_static": r["CL_uvlm_static"] ** 2 / (math.pi * ar * r["CDi_uvlm_static"]),
+                     "CL_steady_ring_vlm": r["CL_steady_ring_vlm"], "CDi_steady_ring_vlm": r["CDi_steady_ring_vlm"],
+                     "e_steady_ring_vlm": r["CL_steady_ring_vlm"] ** 2 / (math.pi * ar * r["CDi_steady_ring_vlm"]),
+                     "wall_s": r["wall_s"]})
+    return rows
 
 
 def _study_plan(planform: Planform, base: Mesh) -> tuple[tuple, tuple, dict[str, list[int]]]:
@@ -615,6 +638,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--points", type=int, nargs="*", default=None, help="indices of the operating points to run (default all)"
     )
+    parser.add_argument(
+        "--induced-drag-study", type=int, nargs="+", metavar="N", default=None,
+        help="only: run the static check at these spanwise panel counts and store its induced drag (span efficiency) "
+        "as 'induced_drag_study' in the existing output file, leaving the rest of the file as it is",
+    )
     args = parser.parse_args(argv)
     if args.cycles < 2:
         parser.error("--cycles must be at least 2 (the last cycle is compared with the previous one)")
@@ -628,6 +656,13 @@ def main(argv: list[str] | None = None) -> int:
     out = args.out or REPO / "models" / planform.name / "uvlm_reference.json"
     started = time.perf_counter()
     print(f"{planform.name}: pterasoftware {version('pterasoftware')}, numpy {np.__version__}", flush=True)
+
+    if args.induced_drag_study:
+        document = json.loads(out.read_text())
+        document["induced_drag_study"] = induced_drag_study(planform, mesh, tuple(args.induced_drag_study))
+        out.write_text(json.dumps(document, indent=1) + "\n")
+        print(f"wrote induced_drag_study into {out} ({time.perf_counter() - started:.0f} s)", flush=True)
+        return 0
 
     convergence: list[dict[str, Any]] = []
     convergence_summary = "not run (use --convergence)"

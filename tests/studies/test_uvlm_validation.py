@@ -65,3 +65,33 @@ def test_wake_lag_removes_the_quasi_steady_thrust_excess(unsteady):
     thesis = compare_point(VEHICLE, "thesis", POINTS[0.4])
     assert thesis.errors["mean_thrust"] > 0.4
     assert abs(unsteady[0.4].errors["mean_thrust"]) < thesis.errors["mean_thrust"] / 3
+
+
+@pytest.mark.parametrize("name", ["testwing", "cleo11"])
+def test_the_references_induced_drag_is_below_munks_minimum(name):
+    """Why the lowest-k points fail (docs/validation.md): at every stored
+    spanwise mesh the UVLM's static induced drag is below the least a planar
+    wing can have for its lift (Munk: span efficiency e = C_L^2 / (pi AR
+    C_Di) <= 1), while Ptera's steady ring VLM on the same meshes falls
+    with refinement (to 0.99 at 48 panels on the test wing); our lifting
+    line obeys the bound
+    (models/<name>/uvlm_reference.json, 'induced_drag_study', from
+    scripts/uvlm_reference.py --induced-drag-study)."""
+    import math
+
+    import numpy as np
+
+    from fwuav_mj.studies.validation import inviscid_flat_wing
+    from fwuav_mj.vehicle.aero_model import wing_pair
+
+    vehicle = load_vehicle(model_dir(name) / f"{name}.toml")
+    study = load_reference(vehicle)["induced_drag_study"]
+    assert len(study) >= 2
+    assert all(row["e_uvlm_static"] > 1.0 for row in study)
+    assert study[-1]["e_steady_ring_vlm"] < study[0]["e_steady_ring_vlm"]
+    line = wing_pair(inviscid_flat_wing(vehicle, "unsteady"), 3.0).line
+    gamma, alpha_i = line.solve(math.radians(5.0), 7.0)
+    lift, drag = np.sum(gamma * line.width_m), np.sum(gamma * alpha_i * line.width_m)   # per rho V
+    area = np.sum(line.chord_m * line.width_m)
+    cl, cdi = 2.0 * lift / (7.0 * area), 2.0 * drag / (7.0 * area)
+    assert cl ** 2 / (math.pi * (2.0 * line.semi_span_m) ** 2 / area * cdi) < 1.0
