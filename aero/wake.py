@@ -215,8 +215,11 @@ def fit_filters(response: np.ndarray, kappa: np.ndarray, weight: np.ndarray,
 
 
 @functools.lru_cache(maxsize=8)
-def _vortex_wake(edges: tuple, edge_chord: tuple, edge_qc_x: tuple, station_y: tuple, station_chord: tuple,
-                 station_qc_x: tuple, G_bytes: bytes) -> tuple:
+def _wake_fit(edges: tuple, edge_chord: tuple, edge_qc_x: tuple, station_y: tuple, station_chord: tuple,
+              station_qc_x: tuple) -> tuple:
+    """The filters of one geometry: lengths, factors, the kept sum of C_m and
+    the fit's residual (the lattice depends on the geometry only, not on the
+    section's lift slope, which an ensemble may vary)."""
     arr = np.array
     lattice = WakeLattice.of_wing(arr(edges), arr(edge_chord), arr(edge_qc_x), arr(station_y), arr(station_chord),
                                   arr(station_qc_x))
@@ -225,18 +228,29 @@ def _vortex_wake(edges: tuple, edge_chord: tuple, edge_qc_x: tuple, station_y: t
     response = lattice.response(kappa)
     weight = 1.0 / np.linalg.norm(response.reshape(FIT_FREQUENCIES, -1), axis=1)
     lengths, c, residual = fit_filters(response, kappa, weight, np.array([0.4 * mean_chord, 2.0 * mean_chord]))
-    n = len(station_y)
-    G = np.frombuffer(G_bytes).reshape(n, n)
     with threadpool_limits(limits=1):
         factors = [low_rank_factors(m) for m in c]
         c_kept = sum(kept_matrix(v, ut) for v, ut in factors)
-        G_wake = np.linalg.solve(np.eye(n) + G @ c_kept, G)
     wake_v = np.ascontiguousarray(np.stack([v for v, _ in factors]))
     wake_ut = np.ascontiguousarray(np.stack([ut for _, ut in factors]))
-    out = (lengths, wake_v, wake_ut, mirror_halves(G_wake), residual)
-    for a in out[:4]:
-        a.flags.writeable = False
+    out = (lengths, wake_v, wake_ut, c_kept, residual)
+    for x in out[:4]:
+        x.flags.writeable = False
     return out
+
+
+@functools.lru_cache(maxsize=32)
+def _vortex_wake(edges: tuple, edge_chord: tuple, edge_qc_x: tuple, station_y: tuple, station_chord: tuple,
+                 station_qc_x: tuple, G_bytes: bytes) -> tuple:
+    lengths, wake_v, wake_ut, c_kept, residual = _wake_fit(edges, edge_chord, edge_qc_x, station_y, station_chord,
+                                                           station_qc_x)
+    n = len(station_y)
+    G = np.frombuffer(G_bytes).reshape(n, n)
+    with threadpool_limits(limits=1):
+        G_wake = np.linalg.solve(np.eye(n) + G @ c_kept, G)
+    halves = mirror_halves(G_wake)
+    halves.flags.writeable = False
+    return lengths, wake_v, wake_ut, halves, residual
 
 
 def low_rank_factors(C: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
