@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from aero.unsteady import N_SCRATCH_ROWS
+from aero.wake import N_FILTERS, wake_upwash
 from fwuav_mj.sim import layout as L
 
 
@@ -38,14 +40,33 @@ def section_extremes(prm: np.ndarray, stat: np.ndarray, st: np.ndarray, sc: np.n
 
 @njit(cache=True)
 def capture_strips(row: np.ndarray, stations: np.ndarray, chord_m: np.ndarray, states: np.ndarray,
-                   rho: float) -> None:
+                   rho: float, wake_v: np.ndarray, wake_ut: np.ndarray) -> None:
     """One /wings/strips log sample (N_STRIP_LOG, 2N) from the station
     outputs (rows SL_* of fwuav_mj.sim.layout): lift per span rho V Gamma,
     alpha_e, Gamma, twist, c_l = 2 Gamma / (V c), and the unsteady model's
-    states (N_STATES, 2N) as the lag angle x1 + x2 and f (empty states: the
-    thesis model, 0 and 1). The kernel's stale-cache guard covers this module."""
+    states (N_STATES, 2N) as its lag angle and f (empty states: the thesis
+    model, 0 and 1). The lag angle is x1 + x2 of a per-strip lag, and the
+    vortex wake's upwash angle sum_m C_m (z_m - Gamma) / V (aero.wake) when
+    its factors wake_v, wake_ut are given (non-empty); that product uses the
+    station outputs' scratch rows, which the kernel rewrites before it reads
+    them. The kernel's stale-cache guard covers this module."""
     n = stations.shape[1]
     unsteady = states.shape[1] == n
+    if unsteady and wake_v.shape[2] > 0:
+        scratch = stations[L.S_SCRATCH:L.S_SCRATCH + N_SCRATCH_ROWS]
+        for m in range(N_FILTERS):
+            for k in range(n):
+                scratch[m, k] = states[m, k] - stations[L.S_GAMMA, k]
+        wake_upwash(wake_v, wake_ut, scratch, scratch[N_FILTERS], scratch[N_FILTERS + 1])
+        for k in range(n):
+            v = stations[L.S_V, k]
+            row[L.SL_LAG, k] = scratch[N_FILTERS, k] / v if v > 1e-9 else 0.0
+    elif unsteady:
+        for k in range(n):
+            row[L.SL_LAG, k] = states[0, k] + states[1, k]
+    else:
+        for k in range(n):
+            row[L.SL_LAG, k] = 0.0
     for k in range(n):
         v = stations[L.S_V, k]
         row[L.SL_LIFT, k] = rho * v * stations[L.S_GAMMA, k]
@@ -53,5 +74,4 @@ def capture_strips(row: np.ndarray, stations: np.ndarray, chord_m: np.ndarray, s
         row[L.SL_GAMMA, k] = stations[L.S_GAMMA, k]
         row[L.SL_TWIST, k] = stations[L.S_TWIST, k]
         row[L.SL_CL, k] = 2.0 * stations[L.S_GAMMA, k] / (v * chord_m[k]) if v > 1e-9 else 0.0
-        row[L.SL_LAG, k] = states[0, k] + states[1, k] if unsteady else 0.0
         row[L.SL_ATTACHED, k] = states[2, k] if unsteady else 1.0

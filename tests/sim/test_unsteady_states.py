@@ -348,3 +348,27 @@ def test_in_vacuum_the_unsteady_model_flies_as_the_thesis_model(vehicle, integra
     (q0, w0), (q1, w1) = runs
     np.testing.assert_array_equal(q1, q0)
     np.testing.assert_array_equal(w1, w0)
+
+
+def test_logged_lag_angle_of_the_vortex_wake_is_its_upwash_angle(vehicle):
+    """A /wings/strips sample's lag angle (section_kernel.capture_strips)
+    with the vortex wake is its upwash angle sum_m C_m (z_m - Gamma) / V
+    (aero.wake), to 1e-12 of its scale, on states away from rest; for the
+    per-strip lag it stays x1 + x2."""
+    from aero.wake import N_FILTERS, kept_matrix
+    from fwuav_mj.sim.section_kernel import capture_strips
+
+    sim = _sim(vehicle)
+    wing, cb = sim.wing, sim.callback
+    n = wing.n_stations
+    states = np.ascontiguousarray(_states(sim).copy())
+    states[:2] *= np.random.default_rng(11).uniform(0.8, 1.2, (2, n))
+    stations = cb.stations.copy()
+    row = np.empty((L.N_STRIP_LOG, n))
+    capture_strips(row, stations, wing.chord_m, states, 1.225, wing.wake_v, wing.wake_ut)
+    gamma, v = stations[L.S_GAMMA], stations[L.S_V]
+    up = sum(kept_matrix(wing.wake_v[m], wing.wake_ut[m]) @ (states[m] - gamma) for m in range(N_FILTERS)) / v
+    np.testing.assert_allclose(row[L.SL_LAG], up, rtol=0, atol=1e-12 * np.abs(up).max())
+    assert np.abs(up).max() > 1e-4                       # rad: a real upwash, not a zero
+    capture_strips(row, stations, wing.chord_m, states, 1.225, wing.wake_v[:, :, :0], wing.wake_ut[:, :, :, :0])
+    np.testing.assert_array_equal(row[L.SL_LAG], states[0] + states[1])
