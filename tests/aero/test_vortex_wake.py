@@ -112,3 +112,25 @@ def test_the_wake_is_built_once_per_geometry(cleo_wing):
                         law.quarter_chord_x_of_y(np.abs(line.y_m)), line.G)
     assert again[1] is w.wake_v and not again[1].flags.writeable
     assert math.isfinite(again[4]) and again[4] < 0.1
+
+
+def test_two_dimensional_limit_against_theodorsen():
+    """A sinusoidal angle of attack on a long rectangle (AR 40, mid-span):
+    the lattice's circulation relative to its steady value against
+    Theodorsen's C(k) at k = 0.1 and 0.3. The one-panel lattice is a little
+    stiff: |C| 6 % and 11 % high, 2-2.5 deg less phase lag (docs/model.md);
+    held to 8 % / 13 % and 3.5 deg, and always between Theodorsen and no lag
+    at all, so that a sign or a delay error in the wake would show."""
+    from aero.wagner import theodorsen
+
+    law, strips, line = _rectangle(2.0, 0.1, 20)
+    lattice = _lattice(law, strips, line)
+    G, mid = line.G, line.n_per_wing - 1
+    steady = G @ np.ones(G.shape[0])
+    for k, tol in ((0.1, 0.08), (0.3, 0.13)):
+        H = lattice.response(np.array([2.0 * k / 0.1]))[0]
+        c = np.linalg.solve(np.eye(G.shape[0]) - G @ H, steady)[mid] / steady[mid]
+        ck = theodorsen(k)
+        assert abs(ck) < abs(c) < 1.0 and abs(c) == pytest.approx(abs(ck), rel=tol)
+        assert np.angle(ck) < np.angle(c) < 0.0
+        assert math.degrees(np.angle(c) - np.angle(ck)) < 3.5
