@@ -39,7 +39,8 @@ u_z) at the quarter chord, V its magnitude):
    term is left out: the twist tables are piecewise linear in phi_w).
 
 States per strip (rows of the (N_STATES, 2N) state array): two lag angles
-(rad) or the vortex wake's two filtered circulations (m^2/s), and f (-). Pure numba; SI units, angles in rad.
+(rad) or the vortex wake's two filtered circulations (m^2/s), and f (-).
+Pure numba; SI units, angles in rad.
 """
 from __future__ import annotations
 
@@ -96,13 +97,11 @@ def rest_states(alpha_qs_rad: np.ndarray, alpha_e_rad: np.ndarray, lag: np.ndarr
 @njit(cache=True, error_model="numpy")
 def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray, pitch_rate_radps: np.ndarray,
                          hddot_mps2: np.ndarray, states: np.ndarray, G_halves: np.ndarray, wake_v: np.ndarray,
-                         wake_ut: np.ndarray,
-                         w_per_gamma: np.ndarray,
-                         chord_m: np.ndarray, width_m: np.ndarray, rho: float, polar: np.ndarray, lag: np.ndarray,
-                         solver: np.ndarray, correction: np.ndarray, f_x: np.ndarray, f_z: np.ndarray,
-                         am_z: np.ndarray, gamma: np.ndarray, alpha_i: np.ndarray, alpha_e: np.ndarray,
-                         speed: np.ndarray, alpha_qs: np.ndarray, section_cl: np.ndarray, rates: np.ndarray,
-                         scratch: np.ndarray) -> int:
+                         wake_ut: np.ndarray, w_per_gamma: np.ndarray, chord_m: np.ndarray, width_m: np.ndarray,
+                         rho: float, polar: np.ndarray, lag: np.ndarray, solver: np.ndarray, correction: np.ndarray,
+                         f_x: np.ndarray, f_z: np.ndarray, am_z: np.ndarray, gamma: np.ndarray, alpha_i: np.ndarray,
+                         alpha_e: np.ndarray, speed: np.ndarray, alpha_qs: np.ndarray, section_cl: np.ndarray,
+                         rates: np.ndarray, scratch: np.ndarray) -> int:
     """Loads and state rates of all 2N stations (module docstring).
 
     Inputs (2N,): u_x, u_z air velocity [m/s]; twist_rad [rad];
@@ -111,7 +110,7 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
     states (N_STATES, 2N): two lag angles [rad] (the vortex wake's: two
     filtered circulations [m^2/s]) and the attached fraction f.
     G_halves: the mirror blocks of the matrix the lifting line solves with
-    (UnsteadyWingPair.solve_halves: G, or G' for the vortex wake), and
+    (WingPair.solve_halves: G, or G' for the vortex wake), and
     w_per_gamma its 2 / (a0 c) [1/m] (both built with the polar's
     a0: w = rhs - w_per_gamma Gamma); wake_v, wake_ut: the vortex wake's
     C_1, C_2 as low-rank mirror factors [1/m] (aero.wake.vortex_wake; read

@@ -43,14 +43,11 @@ class UnsteadyWingPair(WingPair):
         self.polar_vec = polar.as_array()
         area = float(np.sum(self.chord_m * self.width_m))          # both wings
         self.aspect_ratio = (2.0 * self.line.semi_span_m) ** 2 / area
-        # the matrix the lifting line solves with: G, or G' with the vortex wake (aero.wake)
-        self.solve_halves = self.G_halves
         self.wake_v = np.zeros((N_FILTERS, 2, 0, WAKE_RANK))
         self.wake_ut = np.zeros((N_FILTERS, 2, WAKE_RANK, 0))
-        self.wake_fit_residual = None
         lengths = None
-        if lag_kind == "vortex-wake":
-            lengths, self.wake_v, self.wake_ut, self.solve_halves, self.wake_fit_residual = self._vortex_wake()
+        if lag_kind == "vortex-wake":   # the lifting line then solves with G' (aero.wake)
+            lengths, self.wake_v, self.wake_ut, self.solve_halves, _ = self._vortex_wake()
         self.lag = lag_coefficients(lag_kind, self.aspect_ratio, lengths)
         self.solver = np.zeros(4)
         self.solver[U_TAU1], self.solver[U_TAU2] = stall_lag_tau1, stall_lag_tau2

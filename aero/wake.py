@@ -49,11 +49,12 @@ from numba import njit
 from scipy.optimize import minimize
 from threadpoolctl import threadpool_limits
 
-import aero.simd  # noqa: E402  (the module whose intrinsics these kernels compile in)
+import aero.simd
 from aero.lifting_line import mirror_full, mirror_halves
 from aero.numba_cache import drop_stale_cache
 from aero.simd import LANES, vlane, vload, vmuladd, vzero
 
+# the modules whose kernels or constants these kernels compile in (aero.numba_cache)
 drop_stale_cache(__file__, (aero.simd,))
 
 N_FILTERS = 2          # wake_upwash is written for two
@@ -285,6 +286,19 @@ def _project(v: np.ndarray, x: np.ndarray, n: int) -> tuple:
 
 
 @njit(cache=True, inline="always")
+def _project_filter(v: np.ndarray, z: np.ndarray, sym: np.ndarray, anti: np.ndarray, n: int) -> tuple:
+    """One filter's state z (2N,) split into its mirror sums z_L + z_P and
+    differences z_L - z_P (into sym, anti (N,)), each projected on its block's
+    V (v: (2, N, WAKE_RANK)): (S lo, S hi, D lo, D hi) four-lane registers."""
+    n2 = 2 * n
+    for j in range(n):
+        sym[j], anti[j] = z[j] + z[n2 - 1 - j], z[j] - z[n2 - 1 - j]
+    slo, shi = _project(v[0], sym, n)
+    dlo, dhi = _project(v[1], anti, n)
+    return slo, shi, dlo, dhi
+
+
+@njit(cache=True, inline="always")
 def _expand(acc: object, ut: np.ndarray, i0: int, lo: object, hi: object) -> object:
     """acc + ((U Sigma) p)[i0:i0 + 4] for p = (lo, hi), ut = (U Sigma)^T."""
     for q in range(LANES):
@@ -306,16 +320,9 @@ def wake_upwash(wake_v: np.ndarray, wake_ut: np.ndarray, states: np.ndarray, out
     n2 = out.shape[0]
     n = n2 // 2
     sym, anti = scratch[:n], scratch[n:n2]
-    z = states[0]                 # the filters are the state array's first two rows (aero.unsteady X_LAG1, X_LAG2)
-    for j in range(n):
-        sym[j], anti[j] = z[j] + z[n2 - 1 - j], z[j] - z[n2 - 1 - j]
-    s0lo, s0hi = _project(wake_v[0, 0], sym, n)
-    d0lo, d0hi = _project(wake_v[0, 1], anti, n)
-    z = states[1]
-    for j in range(n):
-        sym[j], anti[j] = z[j] + z[n2 - 1 - j], z[j] - z[n2 - 1 - j]
-    s1lo, s1hi = _project(wake_v[1, 0], sym, n)
-    d1lo, d1hi = _project(wake_v[1, 1], anti, n)
+    # the filters are the state array's first two rows (aero.unsteady X_LAG1, X_LAG2)
+    s0lo, s0hi, d0lo, d0hi = _project_filter(wake_v[0], states[0], sym, anti, n)
+    s1lo, s1hi, d1lo, d1hi = _project_filter(wake_v[1], states[1], sym, anti, n)
     k = 0
     while k < n:
         i0 = min(k, n - LANES)

@@ -49,6 +49,8 @@ class WingPair:
         self.chord_m = np.ascontiguousarray(self.line.chord_m)
         self.width_m = np.ascontiguousarray(self.line.width_m)
         self.G_halves, self.w_per_gamma = self.line.G_halves, self.line.downwash_per_circulation
+        # the mirror blocks the kernels solve the lifting line with: G here (G' with the vortex wake, aero.wake)
+        self.solve_halves = self.G_halves
 
     @property
     def n_stations(self) -> int:

@@ -76,7 +76,7 @@ class AeroCallback:
         self.ints = self.layout.new_ints(body_ids, chains, self._act_slice.start if self.unsteady else -1)
         self.static, sv = self.layout.new_static()
         _fill_stations(sv["stat"], wing)
-        sv["g_halves"][:] = wing.solve_halves if isinstance(wing, UnsteadyWingPair) else wing.G_halves
+        sv["g_halves"][:] = wing.solve_halves
         if self.layout.wake:
             sv["wake"][0], sv["wake"][1] = wing.wake_v.reshape(N_FILTERS, 2, -1), wing.wake_ut.reshape(N_FILTERS, 2, -1)
         for s, (grid, tab) in enumerate(((wing.phi_down, wing.table_down), (wing.phi_up, wing.table_up))):

@@ -40,11 +40,9 @@ import aero.lag
 import aero.unsteady
 import aero.wake
 from aero.kinematics import flap_state
-from aero.lag import LAG_WAKE
 from aero.numba_cache import drop_stale_cache
 from aero.unsteady import N_STATES
-from aero.wake import N_FILTERS, WAKE_RANK
-from fwuav_mj.sim import autopilot, commands, index, recorder, section_kernel, views
+from fwuav_mj.sim import autopilot, commands, index, recorder, section_kernel, unsteady_kernel, views
 from fwuav_mj.sim import layout as L
 from fwuav_mj.sim.autopilot import TAIL_TERM
 from fwuav_mj.sim.autopilot import TERMS as CONTROL_TERMS
@@ -52,11 +50,12 @@ from fwuav_mj.sim.commands import COMMAND_RAMP_S
 from fwuav_mj.sim.index import ACTUATOR_ORDER
 from fwuav_mj.sim.recorder import WIDTH, write_row
 from fwuav_mj.sim.section_kernel import capture_strips
+from fwuav_mj.sim.unsteady_kernel import wake_factors
 from fwuav_mj.sim.views import c_view
 
 # the modules whose kernels this one calls or whose constants it reads (aero.numba_cache)
 CACHE_DEPENDENCIES = (aero.kinematics, aero.lag, aero.unsteady, aero.wake, autopilot, commands, index, L, recorder,
-                      section_kernel, views)
+                      section_kernel, unsteady_kernel, views)
 drop_stale_cache(__file__, CACHE_DEPENDENCIES)
 
 N_ACT = len(ACTUATOR_ORDER)
@@ -161,10 +160,7 @@ def _strip_sample(t: float, act: np.ndarray, kernel_ints: np.ndarray, static: np
     chord = c_view(static, kernel_ints[L.H_STAT], (L.N_STAT, n))[L.T_CHORD]
     a = kernel_ints[L.H_ACT]
     states = c_view(act, a, (N_STATES, n)) if a >= 0 else c_view(act, 0, (N_STATES, 0))
-    # the vortex wake's factors (fwuav_mj.sim.layout.KernelLayout.wake; empty without it)
-    nw = n // 2 if a >= 0 and static[kernel_ints[L.H_UNST] + L.U_LAG + LAG_WAKE] != 0.0 else 0
-    wake_v = c_view(static, kernel_ints[L.H_WAKE], (N_FILTERS, 2, nw, WAKE_RANK))
-    wake_ut = c_view(static, kernel_ints[L.H_WAKE] + N_FILTERS * 2 * nw * WAKE_RANK, (N_FILTERS, 2, WAKE_RANK, nw))
+    wake_v, wake_ut = wake_factors(static, kernel_ints, n)
     capture_strips(sample, stations, chord, states, static[L.P_RHO], wake_v, wake_ut)
 
 

@@ -33,10 +33,7 @@ def unsteady_strip_state(t: float, act: np.ndarray, userdata: np.ndarray, ints: 
     section_pitch_rate(t, prm, stat, pose, tw_grid, tw_tab, n_dn, n_up, sc, st)
     unst = static[ints[L.H_UNST]:ints[L.H_STATIC_END]]
     lag = unst[L.U_LAG:L.U_SOLVER]
-    nw = n // 2 if lag[LAG_WAKE] != 0.0 else 0         # the vortex wake's factors (KernelLayout.wake)
-    size = N_FILTERS * 2 * nw * WAKE_RANK
-    wake_v = c_view(static, ints[L.H_WAKE], (N_FILTERS, 2, nw, WAKE_RANK))
-    wake_ut = c_view(static, ints[L.H_WAKE] + size, (N_FILTERS, 2, WAKE_RANK, nw))
+    wake_v, wake_ut = wake_factors(static, ints, n)
     states = c_view(act, ints[L.H_ACT], (N_STATES, n))
     rates = c_view(out, ints[L.H_RATES], (N_STATES, n))
     sc[L.C_LL_ITER] = unsteady_strip_loads(
@@ -45,6 +42,19 @@ def unsteady_strip_state(t: float, act: np.ndarray, userdata: np.ndarray, ints: 
         unst[L.U_SOLVER:], userdata[ints[L.H_WARM]:ints[L.H_WARM] + n], st[L.S_FX], st[L.S_FZ], st[L.S_AMZ],
         st[L.S_GAMMA], st[L.S_AI], st[L.S_AE], st[L.S_V], st[L.S_AQS], st[L.S_CL], rates,
         st[L.S_SCRATCH:L.S_SCRATCH + N_SCRATCH_ROWS])
+
+
+@njit(cache=True, inline="always")
+def wake_factors(static: np.ndarray, ints: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The vortex wake's factors V (N_FILTERS, 2, N, WAKE_RANK) and
+    (U Sigma)^T (N_FILTERS, 2, WAKE_RANK, N), one after the other in the
+    static "wake" block (fwuav_mj.sim.layout.KernelLayout.wake); empty (N = 0)
+    without the vortex wake (the lag vector's flag, 0 for the thesis model,
+    whose unsteady block stays zero). n: the 2N stations."""
+    nw = n // 2 if static[ints[L.H_UNST] + L.U_LAG + LAG_WAKE] != 0.0 else 0
+    start = ints[L.H_WAKE]
+    return (c_view(static, start, (N_FILTERS, 2, nw, WAKE_RANK)),
+            c_view(static, start + N_FILTERS * 2 * nw * WAKE_RANK, (N_FILTERS, 2, WAKE_RANK, nw)))
 
 
 @njit(cache=True, inline="always")
