@@ -5,6 +5,8 @@ step in one call, so recording costs about a microsecond a step.
 """
 from __future__ import annotations
 
+import mmap
+
 import numpy as np
 from numba import njit
 
@@ -83,6 +85,26 @@ def segment_rows(n_rows: int) -> int:
     return min(n_rows, SEGMENT_ROWS)
 
 
+def zeroed_rows(n_rows: int, width: int = 0) -> np.ndarray:
+    """A zeroed float64 (n_rows, width or WIDTH) array in its own anonymous
+    mapping of 4 KiB pages, paged in when mapped (where the OS can).
+
+    numpy asks for transparent huge pages for an array this size, and a
+    kernel that compacts memory to find them (Linux's default "madvise"
+    defrag) stalls the first touch of each flight's rows, unevenly: on a
+    2-core VM a batch of 16 flights spent a third of its time in the kernel
+    and its wall time varied by 40 %. Paging the rows in at once, in
+    one system call, is cheaper than a fault per page while the flight steps
+    (docs/performance.md)."""
+    width = width or WIDTH
+    size = n_rows * width
+    if not hasattr(mmap, "MAP_ANONYMOUS"):      # not a POSIX system
+        return np.zeros((n_rows, width))
+    flags = mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS | getattr(mmap, "MAP_POPULATE", 0)
+    buffer = mmap.mmap(-1, max(1, size) * 8, flags=flags)
+    return np.frombuffer(buffer, dtype=np.float64)[:size].reshape(n_rows, width)
+
+
 class Recorder:
     """Rows of CHANNELS for up to ``capacity`` steps at a time; ``data``
     (capacity, WIDTH) float64 to record into given memory (a logger's shared
@@ -94,7 +116,7 @@ class Recorder:
     def __init__(self, capacity: int, data: np.ndarray | None = None, counter: np.ndarray | None = None) -> None:
         self.owns_data = data is None        # False: given memory (a logger's), which outlives the run
         if data is None:
-            data = np.zeros((capacity, WIDTH))
+            data = zeroed_rows(capacity)
         elif data.shape != (capacity, WIDTH) or data.dtype != np.float64:
             raise ValueError(f"recorder data must be float64 ({capacity}, {WIDTH}), got {data.dtype} {data.shape}")
         self.data = data
@@ -139,7 +161,7 @@ class History:
     def __init__(self, n_rows: int, tail_rows: int) -> None:
         self.keep_every = max(1, -(-n_rows // HISTORY_ROWS))
         self.sparse: list[np.ndarray] = []
-        self.ring = np.zeros((max(1, tail_rows), WIDTH))
+        self.ring = zeroed_rows(max(1, tail_rows))
         self.filled = 0          # rows in the ring
         self.start = 0           # ring index of its oldest row
         self.first = 0           # the run's row index of its oldest row
