@@ -34,11 +34,17 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from aero.errors import check_range
+from aero.weissinger import weissinger_matrices
 
 if TYPE_CHECKING:
     from aero.geometry import StripGeometry
 
 TWO_PI = 2.0 * np.pi
+# The lifting lines a wing can be solved with: Prandtl's (Glauert's method,
+# the thesis') and Weissinger's (aero.weissinger).
+LIFTING_LINES = ("prandtl", "weissinger")
+_NO_TILT = np.zeros((2, 0, 0))
+_NO_TILT.flags.writeable = False
 
 
 def mirror_halves(M: np.ndarray) -> np.ndarray:
@@ -137,6 +143,7 @@ class LiftingLine:
         self.right_root_to_tip = np.arange(n_half, 2 * n_half)
         self.G, self.W, self.G_halves = _influence(2.0 * semi, a0, tuple(theta.tolist()), tuple(self.chord_m.tolist()))
         self.downwash_per_circulation = 2.0 / (a0 * self.chord_m)
+        self.tilt_halves = _NO_TILT    # Prandtl's line turns its force by its own downwash (WeissingerLine)
 
     @classmethod
     def from_chord(cls, semi_span_m: float, chord_of_y: Callable[[np.ndarray], np.ndarray], strips_per_wing: int = 50,
@@ -174,3 +181,48 @@ class LiftingLine:
         with np.errstate(divide="ignore", invalid="ignore"):
             alpha_i = np.where(speed > 0.0, w / speed, 0.0)
         return gamma, alpha_i
+
+
+@functools.lru_cache(maxsize=32)
+def _weissinger_influence(a0: float, edges: tuple[float, ...], edge_qc_x: tuple[float, ...], y: tuple[float, ...],
+                          chord: tuple[float, ...]) -> tuple[np.ndarray, ...]:
+    """G, W, G's mirror blocks and the tilt's mirror blocks of one geometry
+    (WeissingerLine), read-only and shared as _influence's."""
+    chord_k = np.array(chord)
+    A, T = weissinger_matrices(np.array(edges), np.array(edge_qc_x), np.array(y), chord_k)
+    D = np.diag(2.0 / (a0 * chord_k))
+    with threadpool_limits(limits=1):    # the same matrices in every process (_influence)
+        G = np.linalg.inv(A)
+    W = np.eye(chord_k.size) - D @ G
+    out = (np.ascontiguousarray(G), np.ascontiguousarray(W), mirror_halves(G), mirror_halves(A - D - T))
+    for a in out:
+        a.flags.writeable = False
+    return out
+
+
+class WeissingerLine(LiftingLine):
+    """Weissinger's lifting line (aero.weissinger) on the stations of
+    LiftingLine, with the same attributes: G, W and G_halves from the
+    tangency at 3/4 chord, so that w = alpha_g V - downwash_per_circulation
+    Gamma is a section's induced wash there. tilt_halves: the mirror blocks
+    of B (aero.weissinger), whose product with Gamma over V is the angle
+    (rad) by which the section force turns back from that wash to the
+    quarter-chord line's (the induced drag's)."""
+
+    def __init__(self, semi_span_m: float, edges_m: np.ndarray, chord_m: np.ndarray,
+                 edge_quarter_chord_x_m: np.ndarray, lift_slope_per_rad: float = TWO_PI):
+        super().__init__(semi_span_m, edges_m, chord_m, lift_slope_per_rad)
+        qc = np.asarray(edge_quarter_chord_x_m, dtype=float)
+        if qc.shape != (self.n_per_wing + 1,) or not np.all(np.isfinite(qc)):
+            raise ValueError("edge_quarter_chord_x_m: need one finite x per strip edge")
+        self.G, self.W, self.G_halves, self.tilt_halves = _weissinger_influence(
+            self.lift_slope_per_rad, tuple(np.asarray(edges_m, dtype=float).tolist()), tuple(qc.tolist()),
+            tuple(self.y_m.tolist()), tuple(self.chord_m.tolist()))
+
+    @classmethod
+    def from_strips(cls, strips: StripGeometry, quarter_chord_x_of_y: Callable[[np.ndarray], np.ndarray],
+                    lift_slope_per_rad: float = TWO_PI) -> WeissingerLine:
+        """Weissinger's line on the strips of aero.geometry.StripGeometry, its
+        bound legs through the quarter-chord line x(y) (m, y from the root)."""
+        return cls(strips.semi_span_m, strips.edges_m, strips.chord_m, quarter_chord_x_of_y(strips.edges_m),
+                   lift_slope_per_rad)

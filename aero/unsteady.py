@@ -22,7 +22,8 @@ u_z) at the quarter chord, V its magnitude):
      DeLaurier 1993) whose steady part AR/(2+AR) the lifting line supplies.
 3. Nonlinear lifting line: Gamma = 0.5 V c c_l(alpha_circ - alpha0 - w/V, f)
    with the trailing vortices' downwash w of aero.lifting_line (less the
-   vortex wake's upwash), solved by
+   vortex wake's upwash), or Weissinger's line (aero.weissinger: w at
+   3/4 chord, the same form), solved by
    alpha corrections (decambering): the linear solution for the corrected
    angles, a correction r/a0 per strip from the section's residual r, until
    max |r| <= tolerance; warm-started from the last call's corrections.
@@ -30,7 +31,9 @@ u_z) at the quarter chord, V its magnitude):
    state, tau1 (c/2V) df/dt = f_static(alpha_E - tau2 (c/2V) alpha_dot) - f.
 5. Loads per span: the section's normal and suction forces 0.5 rho V^2 c
    (c_n, c_c) at alpha_E in the axes of its zero-lift line (so the suction
-   follows the lagged angle, as in Garrick's thrust), profile drag
+   follows the lagged angle, as in Garrick's thrust); with Weissinger's
+   line turned forward by (B Gamma)/V, from the 3/4-chord wash to the
+   quarter-chord line's, where the Kutta-Joukowski force acts; profile drag
    0.5 rho V^2 c c_d0 along the effective flow (the local flow turned by the
    induced angle w/V), and the non-circulatory force at mid-chord along the
    section normal,
@@ -96,12 +99,12 @@ def rest_states(alpha_qs_rad: np.ndarray, alpha_e_rad: np.ndarray, lag: np.ndarr
 
 @njit(cache=True, error_model="numpy")
 def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray, pitch_rate_radps: np.ndarray,
-                         hddot_mps2: np.ndarray, states: np.ndarray, G_halves: np.ndarray, wake_v: np.ndarray,
-                         wake_ut: np.ndarray, w_per_gamma: np.ndarray, chord_m: np.ndarray, width_m: np.ndarray,
-                         rho: float, polar: np.ndarray, lag: np.ndarray, solver: np.ndarray, correction: np.ndarray,
-                         f_x: np.ndarray, f_z: np.ndarray, am_z: np.ndarray, gamma: np.ndarray, alpha_i: np.ndarray,
-                         alpha_e: np.ndarray, speed: np.ndarray, alpha_qs: np.ndarray, section_cl: np.ndarray,
-                         rates: np.ndarray, scratch: np.ndarray) -> int:
+                         hddot_mps2: np.ndarray, states: np.ndarray, G_halves: np.ndarray, tilt_halves: np.ndarray,
+                         wake_v: np.ndarray, wake_ut: np.ndarray, w_per_gamma: np.ndarray, chord_m: np.ndarray,
+                         width_m: np.ndarray, rho: float, polar: np.ndarray, lag: np.ndarray, solver: np.ndarray,
+                         correction: np.ndarray, f_x: np.ndarray, f_z: np.ndarray, am_z: np.ndarray,
+                         gamma: np.ndarray, alpha_i: np.ndarray, alpha_e: np.ndarray, speed: np.ndarray,
+                         alpha_qs: np.ndarray, section_cl: np.ndarray, rates: np.ndarray, scratch: np.ndarray) -> int:
     """Loads and state rates of all 2N stations (module docstring).
 
     Inputs (2N,): u_x, u_z air velocity [m/s]; twist_rad [rad];
@@ -112,7 +115,9 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
     G_halves: the mirror blocks of the matrix the lifting line solves with
     (WingPair.solve_halves: G, or G' for the vortex wake), and
     w_per_gamma its 2 / (a0 c) [1/m] (both built with the polar's
-    a0: w = rhs - w_per_gamma Gamma); wake_v, wake_ut: the vortex wake's
+    a0: w = rhs - w_per_gamma Gamma); tilt_halves: Weissinger's tilt B as
+    mirror blocks (aero.lifting_line.WeissingerLine; (2, 0, 0) for
+    Prandtl's line, which turns nothing); wake_v, wake_ut: the vortex wake's
     C_1, C_2 as low-rank mirror factors [1/m] (aero.wake.vortex_wake; read
     only with the vortex wake).
     polar (N_POLAR,), lag (N_LAG,), solver (N_UNSTEADY,).
@@ -176,6 +181,9 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
             rhs[k] = (target[k] + correction[k]) * speed[k] + wake_up[k]
         if worst <= tol or iterations >= max_iter:
             break
+    tilt = tilt_halves.shape[1] > 0
+    if tilt:      # B Gamma, m/s, in the wake's scratch row (free once its upwash is in wake_up)
+        mirror_matvec(tilt_halves, gamma, wake_tmp)
     inv_tau1, half_tau2 = 1.0 / solver[U_TAU1], 0.5 * solver[U_TAU2]
     cos_a0, sin_a0 = math.cos(alpha0), math.sin(alpha0)
     cd0 = polar[PL_CD0]
@@ -201,6 +209,10 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
         alpha_e[k] = ae_p + alpha0
         f = states[X_ATTACHED, k]
         cn, cc, cl = forces_from_trig(sin_e[k], cos_e[k], f, polar)   # alpha_E' of the last iteration
+        if tilt:     # turned forward from the 3/4-chord wash to the quarter-chord line's
+            d = wake_tmp[k] * iv
+            cd, sd = math.cos(d), math.sin(d)
+            cn, cc = cn * cd - cc * sd, cc * cd + cn * sd
         section_cl[k] = cl
         gamma[k] = 0.5 * v * c * cl
         q = 0.5 * rho * v * v * c * dy

@@ -29,16 +29,18 @@ class UnsteadyWingPair(WingPair):
     polar: the section (aero.polar.MembranePolar); lag_kind: one of
     aero.unsteady.LAG_KINDS; stall_lag_tau1, stall_lag_tau2: Goman-Khrabrov
     time constants in units of c / (2V); tolerance: of the lifting line, on
-    the section lift coefficient; max_iterations: its iteration cap.
+    the section lift coefficient; max_iterations: its iteration cap;
+    lifting_line: Prandtl's or Weissinger's (aero.lifting_line.LIFTING_LINES).
     """
 
     def __init__(self, chord_law: ChordLaw, kinematics: FlapKinematics, twist_table: TwistTable,
                  strips_per_wing: int, polar: MembranePolar, lag_kind: str, stall_lag_tau1: float,
                  stall_lag_tau2: float, tolerance: float, max_iterations: int, air_density_kgpm3: float,
-                 wing_mass_kg: float, wing_cg_from_hinge_m: float, wing_radius_of_gyration_m: float):
+                 wing_mass_kg: float, wing_cg_from_hinge_m: float, wing_radius_of_gyration_m: float,
+                 lifting_line: str = "prandtl"):
         super().__init__(chord_law, kinematics, twist_table, strips_per_wing, polar.lift_slope_per_rad,
                          air_density_kgpm3, polar.cd0, wing_mass_kg, wing_cg_from_hinge_m,
-                         wing_radius_of_gyration_m)
+                         wing_radius_of_gyration_m, lifting_line)
         self.polar = polar
         self.polar_vec = polar.as_array()
         area = float(np.sum(self.chord_m * self.width_m))          # both wings
@@ -96,7 +98,8 @@ class UnsteadyWingPair(WingPair):
         c = np.ascontiguousarray
         self.iterations = unsteady_strip_loads(
             c(u_x, dtype=float), c(u_z, dtype=float), c(twist_rad, dtype=float), c(pitch_rate_radps, dtype=float),
-            c(hddot_mps2, dtype=float), c(states), self.solve_halves, self.wake_v, self.wake_ut, self.w_per_gamma,
+            c(hddot_mps2, dtype=float), c(states), self.solve_halves, self.line.tilt_halves, self.wake_v,
+            self.wake_ut, self.w_per_gamma,
             self.chord_m, self.width_m, self.rho, self.polar_vec, self.lag, self.solver, self.correction, out["f_x"],
             out["f_z"], out["am_z"], out["gamma"], out["alpha_i"], out["alpha_e"], out["speed"], out["alpha_qs"],
             out["section_cl"], out["rates"], self._scratch)

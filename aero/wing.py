@@ -12,7 +12,7 @@ from aero import loads
 from aero.flow import held_fixed_strip_air_velocity
 from aero.geometry import ChordLaw
 from aero.kinematics import FlapKinematics
-from aero.lifting_line import LiftingLine
+from aero.lifting_line import LIFTING_LINES, LiftingLine, WeissingerLine
 from aero.twist import TwistTable
 
 
@@ -22,16 +22,23 @@ class WingPair:
     Stations: the lifting line's 2N stations (left wing tip->root, then right
     wing root->tip). ``span_y_m`` (2N,) is each station's distance from its
     wing root (>= 0); ``side`` (2N,) is +1 for the left wing, -1 for the right.
+    lifting_line: one of aero.lifting_line.LIFTING_LINES (the thesis model:
+    Prandtl's).
     """
 
     def __init__(self, chord_law: ChordLaw, kinematics: FlapKinematics, twist_table: TwistTable,
                  strips_per_wing: int, lift_slope_per_rad: float, air_density_kgpm3: float,
                  profile_drag_coeff: float, wing_mass_kg: float, wing_cg_from_hinge_m: float,
-                 wing_radius_of_gyration_m: float):
+                 wing_radius_of_gyration_m: float, lifting_line: str = "prandtl"):
         n = int(strips_per_wing)
         self.chord_law = chord_law
         self.strips = chord_law.strips(n)
-        self.line = LiftingLine.from_strips(self.strips, lift_slope_per_rad)
+        if lifting_line not in LIFTING_LINES:
+            raise ValueError(f"lifting_line: one of {', '.join(LIFTING_LINES)}, got {lifting_line!r}")
+        if lifting_line == "weissinger":
+            self.line = WeissingerLine.from_strips(self.strips, chord_law.quarter_chord_x_of_y, lift_slope_per_rad)
+        else:
+            self.line = LiftingLine.from_strips(self.strips, lift_slope_per_rad)
         self.kinematics = kinematics
         self.span_y_m = np.abs(self.line.y_m)
         self.quarter_chord_x_m = chord_law.quarter_chord_x_of_y(self.span_y_m)   # (2N,) strip points' x, m

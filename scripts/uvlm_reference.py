@@ -15,14 +15,20 @@ Run it from the repository root::
     python scripts/uvlm_reference.py --vehicle testwing
     python scripts/uvlm_reference.py --vehicle cleo11 --convergence   # add the mesh / time-step study (~15 min)
 
-The stored references were made with Ptera Software 5.1.0, which pins ``mujoco<4`` while this project needs
-``mujoco>=4.0.1``; so the ``[uvlm]`` extra installs 5.0.0 (no mujoco pin), which this script also runs. 5.0.0
-ages its newest wake row 0 instead of one time step, which gives about 1 % more lift than 5.1.0 (3 Hz test-wing
-point: lift +1.1 %, thrust +0.2 %). To reproduce the stored files exactly, use 5.1.0 in a venv of its own (the
-script needs nothing from the project)::
+The stored references were made with Ptera Software 5.1.0 (vortex cores off, 24 spanwise panels)::
+
+    python scripts/uvlm_reference.py --vehicle NAME --spanwise 24
+    python scripts/uvlm_reference.py --vehicle NAME --spanwise 24 --spanwise-study 12 24 --induced-drag-study 12 24 48
+
+Ptera 5.1.0 pins ``mujoco<4`` while this project needs ``mujoco>=4.0.1``; so the ``[uvlm]`` extra installs
+5.0.0 (no mujoco pin), which this script also runs. With vortex cores on, 5.0.0 ages its newest wake row 0
+instead of one time step, which gave about 1 % more lift than 5.1.0 (3 Hz test-wing point: lift +1.1 %,
+thrust +0.2 %); the age sets only the core's growth, so with cores off the two should agree (not re-checked).
+To reproduce the stored files exactly, use 5.1.0 in a venv of its own (the script needs nothing from the
+project)::
 
     python -m venv /tmp/uvlm && /tmp/uvlm/bin/pip install "pterasoftware==5.1.0"
-    /tmp/uvlm/bin/python scripts/uvlm_reference.py --vehicle cleo11 --convergence
+    /tmp/uvlm/bin/python scripts/uvlm_reference.py --vehicle cleo11 --spanwise 24
 
 Options: ``--out PATH`` (default ``models/<vehicle>/uvlm_reference.json``), ``--convergence``
 (run the mesh and time-step study at the highest reduced frequency first and store its table),
@@ -30,7 +36,9 @@ Options: ``--out PATH`` (default ``models/<vehicle>/uvlm_reference.json``), ``--
 setting), ``--points`` (run only some of the operating points, by index),
 ``--induced-drag-study N ...`` (only: the static check's induced drag at these spanwise panel
 counts, stored as ``induced_drag_study`` in the existing file; about 30 s, 1.5 and 5.5 min at 12, 24
-and 48 panels). The heavy numerical kernels run on one thread (``OMP_NUM_THREADS`` etc. default to
+and 48 panels), ``--spanwise-study N ...`` (only: the lowest and highest reduced frequency at these
+spanwise panel counts, ``spanwise_study``), ``--vortex-core`` (keep Ptera's vortex cores).
+The heavy numerical kernels run on one thread (``OMP_NUM_THREADS`` etc. default to
 1 unless already set).
 
 Geometry
@@ -74,8 +82,16 @@ checks that.
 
 Solver settings
 ---------------
-Ptera's UVLM is inviscid. The wake is prescribed (shed ring vortices convect with the
-freestream; no wake roll-up); Ptera's free wake is O(wake^2) per step and far slower.
+The UVLM is run inviscid: Ptera's vortex-core model (a core of 3 % of the mean chord that grows
+with the filament's age, a model of viscous cores) is turned off unless ``--vortex-core`` is given,
+so every filament is a plain Biot-Savart line as in Katz & Plotkin's UVLM and in Ptera's own steady
+ring VLM (``without_vortex_cores`` says why: the core biased the static lift by +2.6 % and put
+the induced drag below Munk's minimum). Without cores the sine-spaced mesh cannot be refined
+without bound: at 48 spanwise panels the tip panels are 0.24 mm wide and the flapping wing's
+thrust shows spikes of -0.4 N (test wing, k = 0.04); 24 panels are smooth and are the stored
+setting (``spanwise_study`` in the file: 12 against 24). The wake is prescribed (shed ring
+vortices convect with the freestream; no wake roll-up); Ptera's free wake is O(wake^2) per step
+and far slower.
 Chordwise panels are uniform (Ptera's advice for unsteady runs). The run starts impulsively at
 t = 0 and covers several flap cycles; the last cycle is stored and compared with the one
 before it (``periodicity_error``).
@@ -122,21 +138,30 @@ class Planform:
 
     name: str
     semi_span_m: float
-    stations: Callable[[int], tuple[np.ndarray, np.ndarray]]  # n -> (y_m, chord_m), n + 1 values
+    stations: Callable[[int, str], tuple[np.ndarray, np.ndarray]]  # n, spacing -> (y_m, chord_m), n + 1 values
     points: tuple[tuple[float, float, float], ...]  # (f Hz, V m/s, alpha deg)
 
 
-def cleo11_stations(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Thesis eqs 3.3-3.4 at s_j = 1 + 50 j / n (continuous station number), j = 0..n."""
-    s = 1.0 + (NUM_THESIS_STATIONS - 1) * np.arange(n + 1) / n
-    y = SPAN_A_M * np.sin(SPAN_B_RAD * (s - 1.0))
+SPANWISE_SPACINGS = ("uniform", "sine")
+
+
+def _station_y(semi_span_m: float, n: int, spacing: str) -> np.ndarray:
+    """n + 1 edge positions from root to tip: uniform in y, or sine (finer at the tip)."""
+    j = np.arange(n + 1) / n
+    return semi_span_m * (j if spacing == "uniform" else np.sin(0.5 * math.pi * j))
+
+
+def cleo11_stations(n: int, spacing: str = "uniform") -> tuple[np.ndarray, np.ndarray]:
+    """Thesis eqs 3.3-3.4: y = 0.4544 sin(0.03142 (s - 1)) and c(s) with a continuous station number s;
+    sine spacing is s_j = 1 + 50 j / n (the thesis' own stations), uniform spacing s(y) at y_j = y_tip j / n."""
+    y = _station_y(SPAN_A_M * math.sin(SPAN_B_RAD * (NUM_THESIS_STATIONS - 1)), n, spacing)
+    s = 1.0 + np.arcsin(np.clip(y / SPAN_A_M, -1.0, 1.0)) / SPAN_B_RAD
     return y, np.polyval(CHORD_POLY_M, s)
 
 
-def testwing_stations(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Rectangle 0.45 m x 0.15 m, sine spacing in y (finer at the tip)."""
-    y = 0.45 * np.sin(0.5 * math.pi * np.arange(n + 1) / n)
-    return y, np.full(n + 1, 0.15)
+def testwing_stations(n: int, spacing: str = "uniform") -> tuple[np.ndarray, np.ndarray]:
+    """Rectangle 0.45 m x 0.15 m."""
+    return _station_y(0.45, n, spacing), np.full(n + 1, 0.15)
 
 
 PLANFORMS = {
@@ -157,12 +182,20 @@ PLANFORMS = {
 
 @dataclass(frozen=True)
 class Mesh:
-    """Discretisation: chordwise panels, spanwise panels per half wing, time steps per cycle, cycles."""
+    """Discretisation: chordwise panels, spanwise panels per half wing, time steps per cycle, cycles,
+    the spanwise spacing (SPANWISE_SPACINGS)."""
 
     chordwise: int
     spanwise: int
     steps_per_cycle: int
     cycles: int
+    spanwise_spacing: str = "uniform"
+
+
+def _mesh_of(row: dict[str, Any]) -> Mesh:
+    """The Mesh a stored run was made on (files before the spacing was stored: sine)."""
+    return Mesh(row["chordwise_panels"], row["spanwise_panels_per_wing"], row["steps_per_cycle"], row["cycles"],
+                row.get("spanwise_spacing", "sine"))
 
 
 # Production setting (chosen from the convergence study, see the JSON's "convergence").
@@ -200,7 +233,7 @@ def flap_shape(x: float | np.ndarray) -> float | np.ndarray:
 
 def exact_half_wing_area_m2(planform: Planform) -> float:
     """Area of one half wing from the continuous chord law (fine trapezoid rule)."""
-    y, c = planform.stations(20000)
+    y, c = planform.stations(20000, "uniform")
     return float(np.trapezoid(c, y))
 
 
@@ -208,7 +241,7 @@ def build_airplane(planform: Planform, mesh: Mesh, flap_deg: float) -> Any:
     """Ptera Airplane: the right half wing and its mirror image (the left), both at flap angle `flap_deg`."""
     import pterasoftware as ps
 
-    y, c = planform.stations(mesh.spanwise)
+    y, c = planform.stations(mesh.spanwise, mesh.spanwise_spacing)
     wings = []
     for mirror in (False, True):
         sections = []
@@ -301,12 +334,54 @@ def lift_thrust_directions_geometry(aoa_deg: float) -> tuple[np.ndarray, np.ndar
     return np.array([-math.sin(a), 0.0, math.cos(a)]), np.array([-math.cos(a), 0.0, -math.sin(a)])
 
 
+# Whether the UVLM keeps Ptera's vortex cores (--vortex-core); off by default (without_vortex_cores).
+VORTEX_CORES = {"on": False}
+_CORE_ARRAYS = ("_currentStackBoundRc0s", "_currentStackWakeRc0s", "_current_wake_vortex_ages")
+
+
+def without_vortex_cores(solver_class: type) -> type:
+    """The unsteady solver with every vortex filament a plain Biot-Savart line: the inviscid
+    UVLM (Katz & Plotkin, ch. 13), as Ptera's steady ring VLM already is.
+
+    Ptera 5.x's unsteady solver gives every bound and wake filament a core,
+    r_c^2 = r_c0^2 + 4 lambda (nu + a |Gamma|) age, with r_c0 = 3 % of the mean chord, and scales
+    the induced velocity by h^2 / (h^2 + r_c^2) at a distance h. That core is wider than the
+    sine-spaced tip panels (on the test wing at 12 spanwise panels the tip panel is 3.9 mm wide,
+    the core 4.5 mm), so it weakens the tip panels' own trailing legs by up to 84 %; being fixed
+    to the chord, it does not shrink with the mesh. The static wing then has 2.6 % more lift than
+    Ptera's steady ring VLM on the same mesh, and less induced drag than Munk's minimum for its
+    lift (span efficiency 1.04 at 12, 24 and 48 panels). With the cores at zero the two solvers
+    agree (C_L 0.3761 against 0.3762 at 12 panels, 0.3718 and 0.3718 at 24).
+
+    The core radii and the wake ages (used only for the cores' growth) are zeroed after each
+    step's geometry is collapsed; a solver without those arrays (another Ptera version) is
+    refused rather than run with its cores."""
+    original = solver_class._collapse_geometry
+
+    def collapse_geometry_without_cores(self: Any) -> None:
+        original(self)
+        for name in _CORE_ARRAYS:
+            getattr(self, name)[:] = 0.0
+
+    return type(solver_class.__name__ + "WithoutVortexCores", (solver_class,),
+                {"_collapse_geometry": collapse_geometry_without_cores})
+
+
 def solve_problem(problem: Any, aoa_deg: float) -> tuple[np.ndarray, np.ndarray]:
     """Run the prescribed-wake UVLM; lift and thrust (N, both wings) at every step (NaN where Ptera computed no loads)."""
     import pterasoftware as ps
 
-    solver = ps.unsteady_ring_vortex_lattice_method.UnsteadyRingVortexLatticeMethodSolver(unsteady_problem=problem)
+    solver_class = ps.unsteady_ring_vortex_lattice_method.UnsteadyRingVortexLatticeMethodSolver
+    if not VORTEX_CORES["on"]:
+        solver_class = without_vortex_cores(solver_class)
+    solver = solver_class(unsteady_problem=problem)
+    missing = [name for name in _CORE_ARRAYS if not hasattr(solver, name)]
+    if not VORTEX_CORES["on"] and missing:
+        raise RuntimeError(f"this Ptera Software version has no {', '.join(missing)}: cannot turn its vortex cores "
+                           "off (pterasoftware 5.1 can); run with --vortex-core to keep them")
     solver.run(prescribed_wake=True, calculate_streamlines=False, show_progress=False)
+    if not VORTEX_CORES["on"] and any(np.any(getattr(solver, name)) for name in _CORE_ARRAYS):
+        raise RuntimeError("the UVLM ran with non-zero vortex cores")
     e_lift, e_thrust = lift_thrust_directions_geometry(aoa_deg)
     n = len(problem.steady_problems)
     lift, thrust = np.full(n, np.nan), np.full(n, np.nan)
@@ -370,6 +445,7 @@ def run_point(planform: Planform, mesh: Mesh, point: tuple[float, float, float],
         "cycle_means": cycle_means,
         "chordwise_panels": mesh.chordwise,
         "spanwise_panels_per_wing": mesh.spanwise,
+        "spanwise_spacing": mesh.spanwise_spacing,
         "steps_per_cycle": n,
         "cycles": mesh.cycles,
         "delta_time_s": dt,
@@ -439,6 +515,7 @@ def steady_check(planform: Planform, mesh: Mesh, speed_mps: float = 7.0, aoa_deg
         "CDi_elliptic": cl_uvlm**2 / (math.pi * aspect_ratio),
         "chordwise_panels": mesh.chordwise,
         "spanwise_panels_per_wing": mesh.spanwise,
+        "spanwise_spacing": mesh.spanwise_spacing,
         "wall_s": time.perf_counter() - t0,
     }
     print(
@@ -449,14 +526,18 @@ def steady_check(planform: Planform, mesh: Mesh, speed_mps: float = 7.0, aoa_deg
     return result
 
 
-def induced_drag_study(planform: Planform, base: Mesh, spanwise: tuple[int, ...]) -> list[dict[str, Any]]:
+def induced_drag_study(planform: Planform, base: Mesh, spanwise: tuple[int, ...],
+                       stored: dict[str, Any] | None = None) -> list[dict[str, Any]]:
     """The static check's induced drag at several spanwise meshes, as span efficiency
     e = C_L^2 / (pi AR C_Di): Munk's theorem bounds it by 1 for a planar wing, so e > 1 is the
     solver's error, not the wing's."""
     rows = []
     for n in spanwise:
         print(f"induced-drag study: {n} spanwise panels", flush=True)
-        r = steady_check(planform, Mesh(base.chordwise, n, base.steps_per_cycle, base.cycles))
+        mesh = replace(base, spanwise=n)
+        same = stored is not None and (stored["chordwise_panels"], stored["spanwise_panels_per_wing"],
+                                       stored.get("spanwise_spacing", "sine")) == (mesh.chordwise, n, mesh.spanwise_spacing)
+        r = stored if same else steady_check(planform, mesh)
         ar = r["aspect_ratio"]
         rows.append({"spanwise_panels_per_wing": n, "chordwise_panels": base.chordwise,
                      "CL_uvlm_static": r["CL_uvlm_static"], "CDi_uvlm_static": r["CDi_uvlm_static"],
@@ -464,6 +545,30 @@ def induced_drag_study(planform: Planform, base: Mesh, spanwise: tuple[int, ...]
                      "CL_steady_ring_vlm": r["CL_steady_ring_vlm"], "CDi_steady_ring_vlm": r["CDi_steady_ring_vlm"],
                      "e_steady_ring_vlm": r["CL_steady_ring_vlm"] ** 2 / (math.pi * ar * r["CDi_steady_ring_vlm"]),
                      "wall_s": r["wall_s"]})
+    return rows
+
+
+def spanwise_study(planform: Planform, base: Mesh, spanwise: tuple[int, ...],
+                   stored: list[dict[str, Any]] = ()) -> list[dict[str, Any]]:
+    """The lowest and highest reduced frequency's cycle means at several spanwise panel counts
+    (the rest of `base` kept): at the lowest k the mean thrust is a small difference of the
+    induced drag and the flapping thrust, so it is where the spanwise mesh matters most. A point
+    already in `stored` (the file's points) on the same mesh is taken from there."""
+    hard, easy, _ = _study_plan(planform, base)
+    rows = []
+    for point in (easy, hard):
+        for n in spanwise:
+            mesh = replace(base, spanwise=n)
+            done = [r for r in stored if (r["freq_hz"], r["speed_mps"], r["aoa_deg"]) == point
+                    and _mesh_of(r) == mesh]
+            print(f"spanwise study: k {reduced_frequency(planform, point[0], point[1]):.3f}, {n} panels"
+                  + (" (stored)" if done else ""), flush=True)
+            r = done[0] if done else run_point(planform, mesh, point, keep_history=False)
+            rows.append({"freq_hz": point[0], "speed_mps": point[1], "aoa_deg": point[2],
+                         "reduced_frequency": r["reduced_frequency"], "spanwise_panels_per_wing": n,
+                         "spanwise_spacing": base.spanwise_spacing, "chordwise_panels": base.chordwise,
+                         "steps_per_cycle": base.steps_per_cycle, "cycles": base.cycles,
+                         "mean_lift_N": r["mean_lift_N"], "mean_thrust_N": r["mean_thrust_N"], "wall_s": r["wall_s"]})
     return rows
 
 
@@ -493,7 +598,8 @@ def convergence_study(planform: Planform, base: Mesh, tolerance: float = 0.02) -
         runs += [(hard, replace(base, **{field: v}), f"{field} study") for v in values]
     runs.append((hard, replace(base, cycles=base.cycles + 2), "cycles study"))
     runs.append(
-        (hard, Mesh(levels["chordwise"][-1], levels["spanwise"][-1], levels["steps_per_cycle"][-1], base.cycles), "all finest")
+        (hard, replace(base, chordwise=levels["chordwise"][-1], spanwise=levels["spanwise"][-1],
+                       steps_per_cycle=levels["steps_per_cycle"][-1]), "all finest")
     )
     runs.append((easy, base, "time-step check at the lowest k"))
     runs.append((easy, replace(base, steps_per_cycle=2 * base.steps_per_cycle), "time-step check at the lowest k"))
@@ -518,6 +624,7 @@ def convergence_study(planform: Planform, base: Mesh, tolerance: float = 0.02) -
                 "purpose": purpose,
                 "chordwise_panels": mesh.chordwise,
                 "spanwise_panels_per_wing": mesh.spanwise,
+                "spanwise_spacing": mesh.spanwise_spacing,
                 "steps_per_cycle": mesh.steps_per_cycle,
                 "cycles": mesh.cycles,
                 "mean_lift_N": r["mean_lift_N"],
@@ -560,7 +667,7 @@ def summarize_convergence(
     seen = {
         (
             (r["point"]["freq_hz"], r["point"]["speed_mps"], r["point"]["aoa_deg"]),
-            Mesh(r["chordwise_panels"], r["spanwise_panels_per_wing"], r["steps_per_cycle"], r["cycles"]),
+            _mesh_of(r),
         ): r
         for r in table
     }
@@ -587,7 +694,8 @@ def summarize_convergence(
     if max(abs(dl), abs(dt)) > tolerance:
         chosen = replace(chosen, cycles=base.cycles + 2)
         parts[-1] += f" (above {100 * tolerance:g} %: cycles raised to {base.cycles + 2})"
-    finest = Mesh(levels["chordwise"][-1], levels["spanwise"][-1], levels["steps_per_cycle"][-1], base.cycles)
+    finest = replace(base, chordwise=levels["chordwise"][-1], spanwise=levels["spanwise"][-1],
+                     steps_per_cycle=levels["steps_per_cycle"][-1])
     dl, dt = change(hard, base, finest)
     parts.append(
         f"all finest ({finest.chordwise}, {finest.spanwise}, {finest.steps_per_cycle}): "
@@ -633,17 +741,30 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--chordwise", type=int, default=DEFAULT_MESH.chordwise, help="chordwise panels")
     parser.add_argument("--spanwise", type=int, default=DEFAULT_MESH.spanwise, help="spanwise panels per half wing")
+    parser.add_argument("--spanwise-spacing", choices=SPANWISE_SPACINGS, default=DEFAULT_MESH.spanwise_spacing,
+                        help="spanwise panel spacing (default %(default)s; sine: finer at the tip)")
     parser.add_argument("--steps-per-cycle", type=int, default=DEFAULT_MESH.steps_per_cycle, help="time steps per flap cycle")
     parser.add_argument("--cycles", type=int, default=DEFAULT_MESH.cycles, help="flap cycles simulated (the last is stored)")
     parser.add_argument(
         "--points", type=int, nargs="*", default=None, help="indices of the operating points to run (default all)"
     )
     parser.add_argument(
+        "--vortex-core", action="store_true",
+        help="keep Ptera's vortex-core model (a viscous core of 3 %% of the mean chord, growing with age); "
+        "default: cores off, the inviscid UVLM (see without_vortex_cores)",
+    )
+    parser.add_argument(
         "--induced-drag-study", type=int, nargs="+", metavar="N", default=None,
         help="only: run the static check at these spanwise panel counts and store its induced drag (span efficiency) "
         "as 'induced_drag_study' in the existing output file, leaving the rest of the file as it is",
     )
+    parser.add_argument(
+        "--spanwise-study", type=int, nargs="+", metavar="N", default=None,
+        help="only: run the lowest and highest reduced frequency at these spanwise panel counts and store their cycle "
+        "means as 'spanwise_study' in the existing output file (with --induced-drag-study, both)",
+    )
     args = parser.parse_args(argv)
+    VORTEX_CORES["on"] = args.vortex_core
     if args.cycles < 2:
         parser.error("--cycles must be at least 2 (the last cycle is compared with the previous one)")
 
@@ -652,16 +773,28 @@ def main(argv: list[str] | None = None) -> int:
     import pterasoftware as ps  # noqa: F401  (fail early with a clear message if it is missing)
 
     planform = PLANFORMS[args.vehicle]
-    mesh = Mesh(args.chordwise, args.spanwise, args.steps_per_cycle, args.cycles)
+    mesh = Mesh(args.chordwise, args.spanwise, args.steps_per_cycle, args.cycles, args.spanwise_spacing)
     out = args.out or REPO / "models" / planform.name / "uvlm_reference.json"
     started = time.perf_counter()
     print(f"{planform.name}: pterasoftware {version('pterasoftware')}, numpy {np.__version__}", flush=True)
 
-    if args.induced_drag_study:
+    studies = {"induced_drag_study": (induced_drag_study, args.induced_drag_study),
+               "spanwise_study": (spanwise_study, args.spanwise_study)}
+    if any(counts for _, counts in studies.values()):
         document = json.loads(out.read_text())
-        document["induced_drag_study"] = induced_drag_study(planform, mesh, tuple(args.induced_drag_study))
+        if document["settings"].get("vortex_cores", "on") != ("on" if args.vortex_core else "off"):
+            parser.error(f"{out} was made with vortex cores {document['settings'].get('vortex_cores', 'on')}: "
+                         "a study must use the same setting")
+        for key, (study, counts) in studies.items():
+            if counts:
+                if key == "spanwise_study":   # rows of other spacings are kept
+                    others = [r for r in document.get(key, []) if _mesh_of(r).spanwise_spacing != mesh.spanwise_spacing]
+                    document[key] = others + study(planform, mesh, tuple(counts), document["points"])
+                else:
+                    document[key] = study(planform, mesh, tuple(counts), document.get("steady_check"))
+                print(f"wrote {key} into {out}", flush=True)
         out.write_text(json.dumps(document, indent=1) + "\n")
-        print(f"wrote induced_drag_study into {out} ({time.perf_counter() - started:.0f} s)", flush=True)
+        print(f"done ({time.perf_counter() - started:.0f} s)", flush=True)
         return 0
 
     convergence: list[dict[str, Any]] = []
@@ -676,7 +809,7 @@ def main(argv: list[str] | None = None) -> int:
     print("operating points", flush=True)
     points = [run_point(planform, mesh, planform.points[i]) for i in indices]
 
-    y, c = planform.stations(mesh.spanwise)
+    y, c = planform.stations(mesh.spanwise, mesh.spanwise_spacing)
     area = exact_half_wing_area_m2(planform)
     document = {
         "solver": {
@@ -684,6 +817,8 @@ def main(argv: list[str] | None = None) -> int:
             "version": version("pterasoftware"),
             "method": "unsteady ring vortex lattice",
             "wake": "prescribed (shed ring vortices convect with the freestream, no roll-up, not truncated)",
+            "vortex_cores": ("Ptera's (r_c0 = 3 % of the mean chord, growing with age)" if args.vortex_core else
+                             "off: every filament a plain Biot-Savart line (without_vortex_cores in the script)"),
             "notes": (
                 "Inviscid, flat plates (NACA 0012 camber line = flat), uniform chordwise panels, one spanwise panel between "
                 "neighbouring wing cross sections (sine spacing in y). Fuselage fixed, impulsive start at t = 0 with the wing at "
@@ -720,8 +855,9 @@ def main(argv: list[str] | None = None) -> int:
             "steps_per_cycle": mesh.steps_per_cycle,
             "cycles": mesh.cycles,
             "wake": "prescribed",
+            "vortex_cores": "on" if args.vortex_core else "off",
             "chordwise_spacing": "uniform",
-            "spanwise_spacing": "sine in y (finer at the tip)",
+            "spanwise_spacing": mesh.spanwise_spacing,
         },
         "steady_check": steady,
         "convergence": convergence,

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 
+from aero.lifting_line import LIFTING_LINES
 from fwuav_mj.commands.common import vehicle_input, write_json
 
 HELP = "the aerodynamic models against stored UVLM (Ptera Software) solutions of the flat flapping wing"
@@ -24,6 +25,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--vehicle", metavar="PATH", help="vehicle file (default models/cleo11/cleo11.toml)")
     p.add_argument("--aero", dest="aero_model", choices=["thesis", "unsteady"], default="unsteady",
                    help="the model whose tolerances decide the exit status (default unsteady); both are printed")
+    p.add_argument("--lifting-line", choices=LIFTING_LINES, default=None,
+                   help="the unsteady model's lifting line (default: the vehicle file's unsteady.lifting_line)")
     p.add_argument("--json", metavar="PATH", help="write the table as JSON")
 
 
@@ -34,8 +37,10 @@ def run(args: argparse.Namespace) -> int:
 
     check_outputs([vehicle_input(args)], files={"--json": args.json})
     vehicle = load_vehicle(args.vehicle)
+    if args.lifting_line is not None:
+        vehicle = vehicle.replace(**{"unsteady.lifting_line": args.lifting_line})
     results = validate(vehicle)
-    print(f"UVLM reference: {reference_path(vehicle)}")
+    print(f"UVLM reference: {reference_path(vehicle)}; unsteady lifting line: {vehicle.unsteady.lifting_line}")
     head = f"{'model':<9} {'k':>6} {'f Hz':>5} {'V m/s':>6} {'lift N':>15} {'err':>6} {'thrust N':>15} {'err':>7} " \
            f"{'L hist':>7} {'T hist':>7}"
     print(head)

@@ -62,7 +62,8 @@ class AeroCallback:
         samples = wind.samples_w_mps
         self.layout = L.KernelLayout(wing.n_stations, wing.phi_down.size, wing.phi_up.size,
                                      len(kin.fourier_b_rad), model.nv, 0 if samples is None else samples.shape[0],
-                                     wake=isinstance(wing, UnsteadyWingPair) and wing.has_vortex_wake)
+                                     wake=isinstance(wing, UnsteadyWingPair) and wing.has_vortex_wake,
+                                     tilt=wing.line.tilt_halves.shape[1] > 0)
         self.unsteady = isinstance(wing, UnsteadyWingPair)
         self._act_slice = slice(0, 0)
         if self.unsteady:
@@ -77,6 +78,8 @@ class AeroCallback:
         self.static, sv = self.layout.new_static()
         _fill_stations(sv["stat"], wing)
         sv["g_halves"][:] = wing.solve_halves
+        if self.layout.tilt:
+            sv["tilt"][:] = wing.line.tilt_halves
         if self.layout.wake:
             sv["wake"][0], sv["wake"][1] = wing.wake_v.reshape(N_FILTERS, 2, -1), wing.wake_ut.reshape(N_FILTERS, 2, -1)
         for s, (grid, tab) in enumerate(((wing.phi_down, wing.table_down), (wing.phi_up, wing.table_up))):

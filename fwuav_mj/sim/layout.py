@@ -102,14 +102,15 @@ N_SCRATCH = K_ROTATION + 9
 # -- the ``ints`` header, then body ids, then dof chains ---------------------
 (H_N_STATIONS, H_N_PHI_MAX, H_N_PHI_DOWN, H_N_PHI_UP, H_N_HARM, H_NV,
  H_STAT, H_G, H_GRID, H_TABLE, H_UNST, H_STATIC_END, H_ST, H_SC, H_RATES, H_WARM, H_OUT_END,
- H_ACT, H_WIND, H_WIND_END, H_SCRATCH, H_WAKE) = range(22)
-N_HEADER = 22              # H_ACT: first activation of the unsteady states in d.act (-1: none)
+ H_ACT, H_WIND, H_WIND_END, H_SCRATCH, H_WAKE, H_TILT, H_TILT_N) = range(24)
+N_HEADER = 24              # H_ACT: first activation of the unsteady states in d.act (-1: none)
 # H_WARM: where the unsteady lifting line keeps its warm start (angle corrections, 2N) in
 # d.userdata, so that it is MuJoCo state too (mj_getState with mjSTATE_INTEGRATION, mj_resetData)
 I_ROOT, I_WING_L, I_WING_R, I_TAIL, I_FUS, I_FIN = range(6)   # I_TAIL, I_FIN < 0: no tail, no fin
 N_IDS = 6
 
-STATIC_BLOCKS = ("prm", "stat", "g_halves", "wake", "twist_grid", "twist_table", "unsteady", "wind_field")
+# H_TILT, H_TILT_N: the "tilt" block (Weissinger's tilt B as mirror blocks, (2, n, n)) and its n (0: none)
+STATIC_BLOCKS = ("prm", "stat", "g_halves", "wake", "tilt", "twist_grid", "twist_table", "unsteady", "wind_field")
 OUT_BLOCKS = ("wrench", "stations", "scalars", "rates", "scratch")
 # the "unsteady" block: aero.polar's vector, the lag's, the solver's
 U_POLAR, U_LAG, U_SOLVER = 0, N_POLAR, N_POLAR + N_LAG
@@ -134,7 +135,8 @@ class KernelLayout:
     grid (per stroke); n_phi_down, n_phi_up: each stroke's grid; n_harmonics:
     of the flap law; nv: the model's dofs; wake: the unsteady model's
     vortex wake, whose factors V and (U Sigma)^T (aero.wake.vortex_wake) the
-    "wake" block holds, one after the other.
+    "wake" block holds, one after the other; tilt: Weissinger's lifting line,
+    whose tilt B (aero.lifting_line.WeissingerLine) the "tilt" block holds.
     """
     n_stations: int
     n_phi_down: int
@@ -143,6 +145,7 @@ class KernelLayout:
     nv: int
     n_wind: int = 0          # samples of the frozen wind field (0: a steady wind only)
     wake: bool = False
+    tilt: bool = False
 
     def __post_init__(self) -> None:
         if self.n_harmonics > MAX_HARMONICS:
@@ -155,7 +158,8 @@ class KernelLayout:
     def static_shapes(self) -> dict:
         n, half = self.n_stations, self.n_stations // 2
         wake = (2, N_FILTERS, 2, half * WAKE_RANK) if self.wake else (0,)
-        return dict(prm=(N_PRM,), stat=(N_STAT, n), g_halves=(2, half, half), wake=wake,
+        tilt = (2, half, half) if self.tilt else (0,)
+        return dict(prm=(N_PRM,), stat=(N_STAT, n), g_halves=(2, half, half), wake=wake, tilt=tilt,
                     twist_grid=(2, self.n_phi), twist_table=(2, self.n_phi, n), unsteady=(N_UNSTEADY_BLOCK,),
                     wind_field=(self.n_wind, 3))
 
@@ -187,6 +191,7 @@ class KernelLayout:
         header[H_N_PHI_DOWN], header[H_N_PHI_UP] = self.n_phi_down, self.n_phi_up
         header[H_N_HARM], header[H_NV] = self.n_harmonics, self.nv
         header[H_STAT], header[H_G], header[H_WAKE] = st["stat"][0], st["g_halves"][0], st["wake"][0]
+        header[H_TILT], header[H_TILT_N] = st["tilt"][0], self.n_stations // 2 if self.tilt else 0
         header[H_GRID], header[H_TABLE], header[H_UNST] = (st["twist_grid"][0], st["twist_table"][0],
                                                             st["unsteady"][0])
         header[H_STATIC_END] = st["unsteady"][1]

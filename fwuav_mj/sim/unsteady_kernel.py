@@ -34,10 +34,12 @@ def unsteady_strip_state(t: float, act: np.ndarray, userdata: np.ndarray, ints: 
     unst = static[ints[L.H_UNST]:ints[L.H_STATIC_END]]
     lag = unst[L.U_LAG:L.U_SOLVER]
     wake_v, wake_ut = wake_factors(static, ints, n)
+    nt = ints[L.H_TILT_N]
+    tilt = c_view(static, ints[L.H_TILT], (2, nt, nt))
     states = c_view(act, ints[L.H_ACT], (N_STATES, n))
     rates = c_view(out, ints[L.H_RATES], (N_STATES, n))
     sc[L.C_LL_ITER] = unsteady_strip_loads(
-        st[L.S_UX], st[L.S_UZ], st[L.S_TWIST], st[L.S_PITCH_RATE], hddot, states, g_halves, wake_v, wake_ut,
+        st[L.S_UX], st[L.S_UZ], st[L.S_TWIST], st[L.S_PITCH_RATE], hddot, states, g_halves, tilt, wake_v, wake_ut,
         stat[L.T_W_PER_GAMMA], stat[L.T_CHORD], stat[L.T_WIDTH], prm[L.P_RHO], unst[L.U_POLAR:L.U_LAG], lag,
         unst[L.U_SOLVER:], userdata[ints[L.H_WARM]:ints[L.H_WARM] + n], st[L.S_FX], st[L.S_FZ], st[L.S_AMZ],
         st[L.S_GAMMA], st[L.S_AI], st[L.S_AE], st[L.S_V], st[L.S_AQS], st[L.S_CL], rates,

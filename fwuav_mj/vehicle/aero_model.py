@@ -71,7 +71,7 @@ def wing_pair(vehicle: Vehicle, freq_hz: float, strips_per_wing: int | None = No
         u = vehicle.unsteady
         return UnsteadyWingPair(law, kin, table, n, u.polar(), u.wake_lag, u.stall_lag_tau1,
                                 u.stall_lag_tau2, u.lifting_line_tolerance, u.lifting_line_max_iterations, rho,
-                                w.mass_kg, w.cg_from_hinge_m, w.radius_of_gyration_m)
+                                w.mass_kg, w.cg_from_hinge_m, w.radius_of_gyration_m, u.lifting_line)
     return WingPair(law, kin, table, n, w.lift_slope_per_rad, rho, w.profile_drag_coeff, w.mass_kg,
                     w.cg_from_hinge_m, w.radius_of_gyration_m)
 

@@ -12,7 +12,6 @@ from pathlib import Path
 from typing import TypeVar
 
 from aero.errors import ParameterError
-from aero.lag import LAG_KINDS
 from fwuav_mj.errors import InputError
 from fwuav_mj.vehicle.paths import default_vehicle_path
 from fwuav_mj.vehicle.schema import (
@@ -146,8 +145,6 @@ def _build(path: Path, raw: dict) -> Vehicle:
         raise InputError(f"twist.source: must be 'prescribed' or 'table', got {tw.source!r}")
     if tw.source == "table" and not tw.table_csv:
         raise InputError("twist.table_csv: required when twist.source = 'table'")
-    if sections["unsteady"].wake_lag not in LAG_KINDS:
-        raise InputError(f"unsteady.wake_lag: one of {', '.join(LAG_KINDS)}, got {sections['unsteady'].wake_lag!r}")
     model_params = {m: _parse_model_values(sec, raw.get(sec, {}), params)
                     for m, sec in CALIBRATED_SECTION.items() if sec}
     return Vehicle(path=path, cases=cases, params=params, model_params=model_params, **sections)

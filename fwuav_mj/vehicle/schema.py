@@ -16,6 +16,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from aero.errors import ParameterError, check_range
+from aero.lag import LAG_KINDS
+from aero.lifting_line import LIFTING_LINES
 from fwuav_mj.errors import InputError
 from fwuav_mj.vehicle import limits
 
@@ -26,11 +28,12 @@ INF = math.inf
 
 
 def _p(unit: str, low: float = -INF, high: float = INF, kind: type = float,
-       length: int | tuple[int, int] | None = None, low_open: bool = False) -> Any:
+       length: int | tuple[int, int] | None = None, low_open: bool = False,
+       choices: tuple[str, ...] | None = None) -> Any:
     """Schema entry for one parameter: unit, physical range, type; a list's
-    length, exact or (fewest, most)."""
+    length, exact or (fewest, most); a string's allowed values."""
     return field(metadata=dict(unit=unit, low=low, high=high, kind=kind,
-                               length=length, low_open=low_open))
+                               length=length, low_open=low_open, choices=choices))
 
 
 @dataclass(frozen=True)
@@ -154,7 +157,8 @@ class Unsteady:
     cn90: float = _p("1", 0.0, 3.0)
     suction_efficiency: float = _p("1", 0.0, 1.0)
     stall: bool = _p("", kind=bool)
-    wake_lag: str = _p("", kind=str)
+    wake_lag: str = _p("", kind=str, choices=LAG_KINDS)
+    lifting_line: str = _p("", kind=str, choices=LIFTING_LINES)
     stall_lag_tau1: float = _p("1", 0.0, 50.0, low_open=True)
     stall_lag_tau2: float = _p("1", 0.0, 50.0)
     lifting_line_tolerance: float = _p("1", 0.0, 1.0, low_open=True)
@@ -320,6 +324,8 @@ def check_value(name: str, value: object, meta: dict) -> bool | str | int | floa
     if kind is str:
         if not isinstance(value, str):
             raise InputError(f"{name}: expected a string, got {value!r}")
+        if meta.get("choices") and value not in meta["choices"]:
+            raise InputError(f"{name}: one of {', '.join(meta['choices'])}, got {value!r}")
         return value
     if length is not None:
         fewest, most = length if isinstance(length, tuple) else (length, length)

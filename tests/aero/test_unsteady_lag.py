@@ -21,7 +21,6 @@ import numpy as np
 import pytest
 
 from aero.lag import lag_coefficients, lag_transfer
-from aero.lifting_line import LiftingLine
 from aero.polar import PL_ALPHA0, static_fraction
 from aero.unsteady import N_SCRATCH_ROWS, N_STATES, U_MAX_ITER, U_TAU1, U_TOL, X_ATTACHED, X_LAG1, X_LAG2, unsteady_strip_loads
 from aero.wagner import theodorsen
@@ -66,9 +65,10 @@ def _loads(wing, flow, states, polar, lag, solver, correction=None):
     o = {k: np.empty(n) for k in ("f_x", "f_z", "am_z", "gamma", "alpha_i", "alpha_e", "speed", "alpha_qs", "cl")}
     rates = np.empty((N_STATES, n))
     it = unsteady_strip_loads(u_x, u_z, twist, pitch_rate, hddot, np.ascontiguousarray(states), wing.solve_halves,
-                              wing.wake_v, wing.wake_ut, wing.w_per_gamma, wing.chord_m, wing.width_m, RHO, polar, lag,
-                              solver, corr, o["f_x"], o["f_z"], o["am_z"], o["gamma"], o["alpha_i"], o["alpha_e"], o["speed"],
-                              o["alpha_qs"], o["cl"], rates, np.zeros((SCRATCH_ROWS, n)))
+                              wing.line.tilt_halves, wing.wake_v, wing.wake_ut, wing.w_per_gamma, wing.chord_m,
+                              wing.width_m, RHO, polar, lag, solver, corr, o["f_x"], o["f_z"], o["am_z"], o["gamma"],
+                              o["alpha_i"], o["alpha_e"], o["speed"], o["alpha_qs"], o["cl"], rates,
+                              np.zeros((SCRATCH_ROWS, n)))
     return it, o, rates, corr
 
 
@@ -196,13 +196,15 @@ def test_step_response_is_wagners_function(wing, kind):
 
 # ------------------------------------------------------- the lifting line
 
-@pytest.fixture(scope="module", params=[1.0, 0.9], ids=["full-suction", "suction-0.9"])
+@pytest.fixture(scope="module", params=[(1.0, "weissinger"), (0.9, "weissinger"), (1.0, "prandtl")],
+                ids=["full-suction", "suction-0.9", "full-suction-prandtl"])
 def attached_wing(vehicle, request):
     """The shipped vehicle with the section attached (stall = false), no wake
-    lag (quasi-steady), alpha0 = -3 deg and suction efficiency eta_s: the
-    inviscid-like setting of the model."""
+    lag (quasi-steady), alpha0 = -3 deg, suction efficiency eta_s and a
+    lifting line: the inviscid-like setting of the model."""
+    eta, lifting_line = request.param
     v = vehicle.replace(**{"unsteady.stall": False, "unsteady.wake_lag": "quasi-steady", "unsteady.zero_lift_aoa_deg": -3.0,
-                           "unsteady.suction_efficiency": request.param}).for_model("unsteady")
+                           "unsteady.suction_efficiency": eta, "unsteady.lifting_line": lifting_line}).for_model("unsteady")
     return wing_pair(v, 3.0)
 
 
@@ -214,8 +216,8 @@ def test_small_angle_lifting_line_is_the_linear_one(attached_wing, tight):
     lifting line converges: its iteration count stays below the cap (the loop
     left by the residual test, not the cap), with the vehicle file's solver
     (tolerance 1e-3, 12 iterations) and with tolerance 1e-12 (100
-    iterations). Its circulation matches the thesis model's linear lifting
-    line LiftingLine.solve on the same strips with a0 = the polar's a0 to the
+    iterations). Its circulation matches its own lifting line's linear
+    solution (LiftingLine.solve, built with a0 = the polar's a0) to the
     difference between the section's c_l and a0 alpha_e': with full suction
     c_l = a0 sin alpha_e', the sin x vs x difference, at most alpha'^2 / 6 =
     1.27e-3 relative (1e-3 would need alpha' < 4.4 deg); with eta_s < 1,
@@ -237,7 +239,8 @@ def test_small_angle_lifting_line_is_the_linear_one(attached_wing, tight):
     assert 1 <= it < solver[U_MAX_ITER]
     ap = alpha - w.polar.zero_lift_aoa_rad
     assert math.degrees(ap) == pytest.approx(5.0, abs=1e-12)
-    line = LiftingLine.from_strips(w.strips, a0)
+    line = w.line
+    assert line.lift_slope_per_rad == a0
     g_lin, _ = line.solve(ap, V)
     rel = o["gamma"] / g_lin - 1.0
     assert rel.max() <= 1e-12

@@ -227,6 +227,7 @@ def build_rows() -> None:
     row("fly-wind-abc", "fly", "--wind", "a", "b", "c", expect="--wind")
     row("fly-wind-two", "fly", "--wind", "1", "2", expect="--wind")
     row("validate-aero-foo", "validate", "--aero", "foo", expect="--aero")
+    row("validate-lifting-line-foo", "validate", "--lifting-line", "foo", expect="--lifting-line")
     row("fly-log-rate-0", "fly", "--log-rate", "0", expect="--log-rate")
     row("fly-strip-rate-0", "fly", "--strip-rate", "0", expect="--strip-rate")
     row("fly-tf-rate--1", "fly", "--tf-rate", "-1", expect="--tf-rate")

@@ -147,7 +147,8 @@ def test_not_toml_is_input_error(tmp_path):
 
 @pytest.mark.parametrize("key,value", [("twist.compliance", 1.5), ("twist.compliance", -0.1),
                                        ("wing.profile_drag_coeff", 0.005), ("wing.mass_kg", -1.0),
-                                       ("wing.no_such_key", 1.0)])
+                                       ("wing.no_such_key", 1.0), ("unsteady.lifting_line", "lattice"),
+                                       ("unsteady.wake_lag", "none")])
 def test_replace_validates_like_load(vehicle, key, value):
     """Vehicle.replace enforces the same ranges and calibration bounds as loading
     (kappa in [0, 1], c_d0 in 0.01-0.06, wing mass > 0): InputError naming the key."""
