@@ -32,7 +32,7 @@ u_z) at the quarter chord, V its magnitude):
 5. Loads per span: the section's normal and suction forces 0.5 rho V^2 c
    (c_n, c_c) at alpha_E in the axes of its zero-lift line (so the suction
    follows the lagged angle, as in Garrick's thrust); with Weissinger's
-   line turned forward by (B Gamma)/V, from the 3/4-chord wash to the
+   line turned forward by atan((B Gamma)/V), from the 3/4-chord wash to the
    quarter-chord line's, where the Kutta-Joukowski force acts; profile drag
    0.5 rho V^2 c c_d0 along the effective flow (the local flow turned by the
    induced angle w/V), and the non-circulatory force at mid-chord along the
@@ -209,9 +209,10 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
         alpha_e[k] = ae_p + alpha0
         f = states[X_ATTACHED, k]
         cn, cc, cl = forces_from_trig(sin_e[k], cos_e[k], f, polar)   # alpha_E' of the last iteration
-        if tilt:     # turned forward from the 3/4-chord wash to the quarter-chord line's
+        if tilt:     # turned forward by atan(B Gamma / V), from the 3/4-chord wash to the quarter-chord line's
             d = wake_tmp[k] * iv
-            cd, sd = math.cos(d), math.sin(d)
+            cd = 1.0 / math.sqrt(1.0 + d * d)
+            sd = d * cd
             cn, cc = cn * cd - cc * sd, cc * cd + cn * sd
         section_cl[k] = cl
         gamma[k] = 0.5 * v * c * cl
