@@ -44,30 +44,13 @@ def test_thesis_model_exceeds_any_stall():
     assert thesis["max_section_cl"] > 2.0
 
 
-# With Weissinger's lifting line the calibration's fuselage drag area ends on
-# its lower bound (docs/calibration.md): the one bound that binds.
-BINDING = {"fuselage.drag_area_m2"}
-
-
 def test_calibrated_values_are_inside_and_off_their_bounds():
     """Every value in [unsteady_calibrated] lies inside its physical bounds
-    and, but for BINDING, more than 1 % of the range away from either."""
+    and more than 1 % of the range away from either (no bound binds)."""
     own = load_vehicle().model_params["unsteady"]
     assert own, "the shipped vehicle carries the unsteady model's calibration"
     for name, p in own.items():
         lo, hi = p.bounds
-        assert lo <= p.value <= hi and p.source.startswith("calibrated:"), (name, p.value, p.bounds)
-        if name not in BINDING:
-            margin = 0.01 * (hi - lo)
-            assert lo + margin < p.value < hi - margin, (name, p.value, p.bounds)
-
-
-@pytest.mark.xfail(strict=True, reason="the fuselage drag area binds its lower bound (docs/calibration.md)")
-def test_no_calibrated_value_binds():
-    """The issue's criterion: no calibrated value within 1 % of the range
-    from a bound."""
-    own = load_vehicle().model_params["unsteady"]
-    for name, p in own.items():
-        lo, hi = p.bounds
         margin = 0.01 * (hi - lo)
         assert lo + margin < p.value < hi - margin, (name, p.value, p.bounds)
+        assert p.source.startswith("calibrated:")
