@@ -13,7 +13,7 @@ Run it from the repository root::
     pip install ".[uvlm]"
     python scripts/uvlm_reference.py --vehicle cleo11
     python scripts/uvlm_reference.py --vehicle testwing
-    python scripts/uvlm_reference.py --vehicle cleo11 --convergence   # add the mesh / time-step study (~15 min)
+    python scripts/uvlm_reference.py --vehicle cleo11 --convergence   # add the mesh / time-step study (hours at 48 panels)
 
 The stored references were made with Ptera Software 5.1.0 (vortex cores off, 24 spanwise panels)::
 
@@ -198,8 +198,9 @@ def _mesh_of(row: dict[str, Any]) -> Mesh:
                 row.get("spanwise_spacing", "sine"))
 
 
-# Production setting (chosen from the convergence study, see the JSON's "convergence").
-DEFAULT_MESH = Mesh(chordwise=5, spanwise=12, steps_per_cycle=80, cycles=4)
+# Production setting: 48 uniform spanwise panels from the spanwise study (cores off), the rest from the
+# earlier chordwise and time-step study (the JSON's "convergence_with_vortex_cores").
+DEFAULT_MESH = Mesh(chordwise=5, spanwise=48, steps_per_cycle=80, cycles=4)
 
 
 def flap_angle_rad(t_s: np.ndarray | float, freq_hz: float) -> np.ndarray:
