@@ -141,9 +141,14 @@ class LiftingLine:
         self.width_m = np.concatenate([width[::-1], width])
         self.left_root_to_tip = np.arange(n_half)[::-1].copy()
         self.right_root_to_tip = np.arange(n_half, 2 * n_half)
-        self.G, self.W, self.G_halves = _influence(2.0 * semi, a0, tuple(theta.tolist()), tuple(self.chord_m.tolist()))
         self.downwash_per_circulation = 2.0 / (a0 * self.chord_m)
-        self.tilt_halves = _NO_TILT    # Prandtl's line turns its force by its own downwash (WeissingerLine)
+        self.G, self.W, self.G_halves, self.tilt_halves = self._influence_matrices(edges)
+
+    def _influence_matrices(self, edges_m: np.ndarray) -> tuple[np.ndarray, ...]:
+        """G, W, G's mirror blocks and the tilt's (none: Prandtl's line turns
+        its force by its own downwash; WeissingerLine) of this geometry."""
+        return (*_influence(2.0 * self.semi_span_m, self.lift_slope_per_rad, tuple(self.theta_rad.tolist()),
+                            tuple(self.chord_m.tolist())), _NO_TILT)
 
     @classmethod
     def from_chord(cls, semi_span_m: float, chord_of_y: Callable[[np.ndarray], np.ndarray], strips_per_wing: int = 50,
@@ -211,13 +216,16 @@ class WeissingerLine(LiftingLine):
 
     def __init__(self, semi_span_m: float, edges_m: np.ndarray, chord_m: np.ndarray,
                  edge_quarter_chord_x_m: np.ndarray, lift_slope_per_rad: float = TWO_PI):
-        super().__init__(semi_span_m, edges_m, chord_m, lift_slope_per_rad)
         qc = np.asarray(edge_quarter_chord_x_m, dtype=float)
-        if qc.shape != (self.n_per_wing + 1,) or not np.all(np.isfinite(qc)):
+        if qc.shape != np.shape(edges_m) or not np.all(np.isfinite(qc)):
             raise ValueError("edge_quarter_chord_x_m: need one finite x per strip edge")
-        self.G, self.W, self.G_halves, self.tilt_halves = _weissinger_influence(
-            self.lift_slope_per_rad, tuple(np.asarray(edges_m, dtype=float).tolist()), tuple(qc.tolist()),
-            tuple(self.y_m.tolist()), tuple(self.chord_m.tolist()))
+        self.edge_quarter_chord_x_m = qc
+        super().__init__(semi_span_m, edges_m, chord_m, lift_slope_per_rad)
+
+    def _influence_matrices(self, edges_m: np.ndarray) -> tuple[np.ndarray, ...]:
+        return _weissinger_influence(self.lift_slope_per_rad, tuple(edges_m.tolist()),
+                                     tuple(self.edge_quarter_chord_x_m.tolist()), tuple(self.y_m.tolist()),
+                                     tuple(self.chord_m.tolist()))
 
     @classmethod
     def from_strips(cls, strips: StripGeometry, quarter_chord_x_of_y: Callable[[np.ndarray], np.ndarray],

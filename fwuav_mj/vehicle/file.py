@@ -141,8 +141,6 @@ def _build(path: Path, raw: dict) -> Vehicle:
         raise InputError(f"kinematics.fourier_b_rad: needs one entry fewer than fourier_a_rad (a0 has no sine "
                          f"term), got {len(k.fourier_b_rad)} and {len(k.fourier_a_rad)}")
     tw = sections["twist"]
-    if tw.source not in ("prescribed", "table"):
-        raise InputError(f"twist.source: must be 'prescribed' or 'table', got {tw.source!r}")
     if tw.source == "table" and not tw.table_csv:
         raise InputError("twist.table_csv: required when twist.source = 'table'")
     model_params = {m: _parse_model_values(sec, raw.get(sec, {}), params)

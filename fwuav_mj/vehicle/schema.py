@@ -71,7 +71,7 @@ class Wing:
 
 @dataclass(frozen=True)
 class Twist:
-    source: str = _p("", kind=str)
+    source: str = _p("", kind=str, choices=("prescribed", "table"))
     table_csv: str = _p("", kind=str)
     design_speed_mps: float = _p("m/s", 0.0, 100.0, low_open=True)
     design_aoa_deg: float = _p("deg", -30.0, 30.0)
