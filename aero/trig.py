@@ -1,10 +1,11 @@
-"""atan2 for the per-step strip loops: exact to 2 ulp, and vectorisable.
+"""atan2 and sincos for the per-step strip loops: within 2 ulp, and vectorisable.
 
 The kernels take one inflow angle atan2(u_z, -u_x) per strip per step (100
-a step with 50 strips a wing). glibc's atan2 is a scalar call of about 10 ns
-that stops LLVM from vectorising the strip loop; this one is straight-line
-arithmetic (selects, no branches, no calls), so the loop that uses it runs
-four strips at a time.
+a step with 50 strips a wing), and the unsteady model the sine and cosine
+of each section's effective angle in every lifting-line iteration. glibc's
+atan2, sin and cos are scalar calls of about 10 ns each that stop LLVM from
+vectorising a strip loop; these are straight-line arithmetic (selects, no
+branches, no calls), so the loops that use them run four strips at a time.
 
 Method: Cephes' atan (S. L. Moshier, Cephes Math Library 2.8, atan.c) on the
 octant-reduced ratio a = min(|x|, |y|) / max(|x|, |y|) in [0, 1], with its
@@ -19,11 +20,21 @@ A NaN in x or y gives NaN, and signed zeros give math.atan2's angles.
 Differences from math.atan2 only where a strip loop never is: two
 infinities give NaN (not an odd multiple of pi/4), and |x| + |y| must not
 overflow (beyond about 9e307). Angles in rad.
+
+sincos: Cephes' sin and cos (sin.c) on one shared reduction: the octant
+j = floor(|x| / (pi/4)), made even, and z = |x| - j pi/4 in [-pi/4, pi/4]
+with pi/4 in three parts (DP1-DP3, exact products for |x| below about 1e8),
+then both polynomials on z and the quadrant's signs. Kept in floats
+(floor, selects), so it vectorises. tests/aero/test_trig.py measures at
+most 2 ulp from math.sin and math.cos for |x| <= 100 (the kernels' angles
+are within a few rad). Beyond |x| ~ 1e8 it loses accuracy (Cephes returns
+0 there with an error; this does not check); NaN and infinities give NaN.
 """
 from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 # Cephes atan.c, 0 <= t <= 0.66: atan(t) = t + t z P(z) / Q(z), z = t^2 (Q monic)
@@ -58,3 +69,31 @@ def atan2(y: float, x: float) -> float:
     r = (_PI_2 - r) + _MOREBITS if swap else r
     r = (_PI - r) + 2.0 * _MOREBITS if math.copysign(1.0, x) < 0.0 else r   # -0 counts as negative
     return math.copysign(r, y)
+
+
+# Cephes sin.c: sin(z) = z + z^3 S(z^2), cos(z) = 1 - z^2 / 2 + z^4 C(z^2), |z| <= pi/4
+_S = (1.58962301576546568060e-10, -2.50507477628578072866e-8, 2.75573136213857245213e-6,
+      -1.98412698295895385996e-4, 8.33333333332211858878e-3, -1.66666666666666307295e-1)
+_C = (-1.13585365213876817300e-11, 2.08757008419747316778e-9, -2.75573141792967388112e-7,
+      2.48015872888517045348e-5, -1.38888888888730564116e-3, 4.16666666666665929218e-2)
+_DP1, _DP2, _DP3 = 7.85398125648498535156e-1, 3.77489470793079817668e-8, 2.69515142907905952645e-15
+_FOUR_OVER_PI = 1.27323954473516268615
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def sincos(x: float) -> tuple[float, float]:
+    """(sin x, cos x), x in rad (module docstring)."""
+    ax = abs(x)
+    j = np.floor(ax * _FOUR_OVER_PI)
+    j = j + (j - 2.0 * np.floor(0.5 * j))           # odd octants move up: j even
+    z = ((ax - j * _DP1) - j * _DP2) - j * _DP3     # in [-pi/4, pi/4]
+    zz = z * z
+    sp = z + z * (zz * (((((_S[0] * zz + _S[1]) * zz + _S[2]) * zz + _S[3]) * zz + _S[4]) * zz + _S[5]))
+    cp = 1.0 - 0.5 * zz + zz * zz * (((((_C[0] * zz + _C[1]) * zz + _C[2]) * zz + _C[3]) * zz + _C[4]) * zz + _C[5])
+    q = 0.5 * j - 4.0 * np.floor(0.125 * j)          # quadrant 0..3
+    swap = (q == 1.0) | (q == 3.0)
+    s = cp if swap else sp
+    c = sp if swap else cp
+    s = -s if q >= 2.0 else s
+    c = -c if (q == 1.0) | (q == 2.0) else c
+    return math.copysign(1.0, x) * s, c

@@ -62,7 +62,7 @@ from aero.lag import LAG_A1, LAG_A2, LAG_B1, LAG_B2, LAG_WAKE
 from aero.loads import mirror_matvec
 from aero.numba_cache import drop_stale_cache
 from aero.polar import PL_A0, PL_ALPHA0, PL_CD0, forces_from_trig, lift_and_slope, static_fraction
-from aero.trig import atan2
+from aero.trig import atan2, sincos
 from aero.wake import wake_upwash
 
 # the modules whose kernels or constants these kernels compile in (aero.numba_cache)
@@ -164,22 +164,22 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
     while True:
         iterations += 1
         mirror_matvec(G_halves, rhs, gamma)
-        worst = 0.0
+        # branch-free, so that it runs four strips at a time: a strip at rest
+        # (V = 0, where inv_v and two_over_vc are 0) keeps its correction and
+        # counts as converged
+        unconverged = 0
         for k in range(n):
             alpha_i[k] = rhs[k] - wake_up[k] - w_per_gamma[k] * gamma[k]   # the downwash w for now
-            if speed[k] <= 1e-9:
-                continue
             ae = target[k] - alpha_i[k] * inv_v[k]
-            s, c = math.sin(ae), math.cos(ae)
+            s, c = sincos(ae)
             sin_e[k], cos_e[k] = s, c
             cl, slope = lift_and_slope(s, c, states[X_ATTACHED, k], polar)
-            r = cl - gamma[k] * two_over_vc[k]
-            if abs(r) > worst:
-                worst = abs(r)
+            r = cl - gamma[k] * two_over_vc[k] if speed[k] > 1e-9 else 0.0
+            unconverged += abs(r) > tol
             slope = min(max(slope, 0.25 * a0_line), a0_line)
             correction[k] += r * step_gain / (1.0 + slope * KAPPA)
             rhs[k] = (target[k] + correction[k]) * speed[k] + wake_up[k]
-        if worst <= tol or iterations >= max_iter:
+        if unconverged == 0 or iterations >= max_iter:
             break
     tilt = tilt_halves.shape[1] > 0
     if tilt:      # B Gamma, m/s, in the wake's scratch row (free once its upwash is in wake_up)
