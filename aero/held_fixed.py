@@ -122,6 +122,8 @@ def held_fixed_forces(wing: WingPair, speed_mps: float, aoa_rad: float, cycles: 
         c = np.cos(phi[i])
         res["fz_aero"][i] = fa[:, 1].sum() * c
         res["fz_am"][i] = fm[:, 1].sum() * c
+        if "am_y" in loads:     # the unsteady model's added mass along the span (outward), raised by phi_w
+            res["fz_am"][i] += loads["am_y"].sum() * np.sin(phi[i])
         res["fx_aero"][i] = fa[:, 0].sum()
         res["fx_am"][i] = fm[:, 0].sum()
         # Hinge moment of one wing (left), about its flap axis: sum y * f_z.

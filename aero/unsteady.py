@@ -39,7 +39,23 @@ u_z) at the quarter chord, V its magnitude):
    section normal,
        (pi/4) rho c^2 (V alpha_dot_p - h_ddot),
    h_ddot the heave acceleration along the normal (the pitch acceleration
-   term is left out: the twist tables are piecewise linear in phi_w).
+   term is left out: the twist tables are piecewise linear in phi_w), with
+   the 2-D plate's added mass scaled by the wing's 3-D factor kappa for the
+   flap mode (aero.added_mass: 0.78 on the test wing, 0.83 on Cleo 1.1).
+   That is the rate of the section's added-mass impulse m_a u_n n (m_a =
+   kappa (pi/4) rho c^2 per span, u_n the air's normal velocity at
+   mid-chord) with the normal held. As the normal turns (omega its frame's
+   rotation) the section's impulse turns with it: the added mass's and the
+   bound vortex's, whose ring on the plate (from the quarter-chord line to
+   the trailing edge, area A_b = (3/4) c per span) carries -rho Gamma A_b n.
+   The force of that turn, (m_a u_n + rho Gamma A_b)(omega x n), is kept in
+   its span part, am_y: without it a flapping wing whose stroke is not
+   symmetric gets a mean vertical force of order (m_a u_n + rho Gamma
+   A_b) phi_dot sin phi_w per strip that the fluid's momentum does not
+   allow (the added mass alone: m_a r <phi_dot^2 sin phi_w>, where a body's
+   periodic motion in potential flow gives none). Its chordwise part (times
+   the pitch rate) belongs to 2-D theory's leading-edge suction and normal
+   force, which the terms above model.
 
 States per strip (rows of the (N_STATES, 2N) state array): two lag angles
 (rad) or the vortex wake's two filtered circulations (m^2/s), and f (-).
@@ -70,9 +86,13 @@ drop_stale_cache(__file__, (aero.lag, aero.loads, aero.polar, aero.simd, aero.tr
 
 X_LAG1, X_LAG2, X_ATTACHED = range(3)
 N_STATES = 3
-# the solver and stall-lag vector
-U_TAU1, U_TAU2, U_TOL, U_MAX_ITER = range(4)
-N_UNSTEADY = 4
+# the solver, stall-lag and added-mass vector (U_AM_FACTOR: the strips' 3-D added
+# mass over strip theory's, aero.added_mass)
+U_TAU1, U_TAU2, U_TOL, U_MAX_ITER, U_AM_FACTOR = range(5)
+N_UNSTEADY = 5
+# the bound vortex's ring on the plate, from the quarter-chord line to the trailing
+# edge, as a fraction of the chord: the area whose impulse turns with the wing
+BOUND_RING_CHORDS = 0.75
 N_SCRATCH_ROWS = 8      # rows of the kernel's (N_SCRATCH_ROWS, 2N) scratch
 # The update of the angle corrections is a Newton step for a strip whose own
 # downwash angle is KAPPA c_l (a finite wing's low spanwise modes have about
@@ -99,17 +119,21 @@ def rest_states(alpha_qs_rad: np.ndarray, alpha_e_rad: np.ndarray, lag: np.ndarr
 
 @njit(cache=True, error_model="numpy")
 def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray, pitch_rate_radps: np.ndarray,
-                         hddot_mps2: np.ndarray, states: np.ndarray, G_halves: np.ndarray, tilt_halves: np.ndarray,
+                         hddot_mps2: np.ndarray, spin_radps: np.ndarray, states: np.ndarray, G_halves: np.ndarray,
+                         tilt_halves: np.ndarray,
                          wake_v: np.ndarray, wake_ut: np.ndarray, w_per_gamma: np.ndarray, chord_m: np.ndarray,
                          width_m: np.ndarray, rho: float, polar: np.ndarray, lag: np.ndarray, solver: np.ndarray,
                          correction: np.ndarray, f_x: np.ndarray, f_z: np.ndarray, am_z: np.ndarray,
-                         gamma: np.ndarray, alpha_i: np.ndarray, alpha_e: np.ndarray, speed: np.ndarray,
+                         am_y: np.ndarray, gamma: np.ndarray, alpha_i: np.ndarray, alpha_e: np.ndarray, speed: np.ndarray,
                          alpha_qs: np.ndarray, section_cl: np.ndarray, rates: np.ndarray, scratch: np.ndarray) -> int:
     """Loads and state rates of all 2N stations (module docstring).
 
     Inputs (2N,): u_x, u_z air velocity [m/s]; twist_rad [rad];
     pitch_rate_radps: the section's nose-up pitch rate [rad/s]; hddot_mps2
     heave acceleration along the normal [m/s^2]; chord_m, width_m [m].
+    spin_radps (4,): the angular velocity of each wing's frame about its
+    chordwise x and normal z axes [rad/s], (x, z) of the left wing (stations
+    0..N-1), then of the right, in those frames' own axes.
     states (N_STATES, 2N): two lag angles [rad] (the vortex wake's: two
     filtered circulations [m^2/s]) and the attached fraction f.
     G_halves: the mirror blocks of the matrix the lifting line solves with
@@ -120,11 +144,13 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
     Prandtl's line, which turns nothing); wake_v, wake_ut: the vortex wake's
     C_1, C_2 as low-rank mirror factors [1/m] (aero.wake.vortex_wake; read
     only with the vortex wake).
-    polar (N_POLAR,), lag (N_LAG,), solver (N_UNSTEADY,).
+    polar (N_POLAR,), lag (N_LAG,), solver (N_UNSTEADY,: with the 3-D added-mass factor).
     correction (2N,): the angle corrections [rad], read as the warm start and
     left converged. Outputs (2N,), written: f_x, f_z aerodynamic strip force
     [N] (non-circulatory x part included); am_z non-circulatory force along
-    the wing normal [N]; gamma [m^2/s]; alpha_i, alpha_e (alpha_circ - w/V,
+    the wing normal [N]; am_y the force along the span (wing frame y) of
+    the section's turning impulse, added mass and bound vortex [N];
+    gamma [m^2/s]; alpha_i, alpha_e (alpha_circ - w/V,
     from the chord) [rad]; speed [m/s]; alpha_qs [rad]; section_cl [-];
     rates (N_STATES, 2N) the states' time derivatives. scratch
     (N_SCRATCH_ROWS, 2N).
@@ -185,6 +211,8 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
     if tilt:      # B Gamma, m/s, in the wake's scratch row (free once its upwash is in wake_up)
         mirror_matvec(tilt_halves, gamma, wake_tmp)
     inv_tau1, half_tau2 = 1.0 / solver[U_TAU1], 0.5 * solver[U_TAU2]
+    am_factor = solver[U_AM_FACTOR]
+    half = n // 2
     cos_a0, sin_a0 = math.cos(alpha0), math.sin(alpha0)
     cd0 = polar[PL_CD0]
     for k in range(n):
@@ -199,6 +227,7 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
             f_x[k] = 0.0
             f_z[k] = 0.0
             am_z[k] = 0.0
+            am_y[k] = 0.0
             for i in range(N_STATES):
                 rates[i, k] = 0.0
             continue
@@ -227,10 +256,19 @@ def unsteady_strip_loads(u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray
         dx = (ca * u_x[k] - sa * u_z[k]) * iv
         dz = (ca * u_z[k] + sa * u_x[k]) * iv
         # non-circulatory force at mid-chord along the twisted section normal (-sin t, cos t)
-        nc = 0.25 * math.pi * rho * c * c * (v * pitch_rate_radps[k] - hddot_mps2[k]) * dy
+        m_a = am_factor * 0.25 * math.pi * rho * c * c * dy
+        nc = m_a * (v * pitch_rate_radps[k] - hddot_mps2[k])
         f_x[k] = q * (cc * cp - cn * sp + cd0 * dx) - nc * st
         f_z[k] = q * (cc * sp + cn * cp + cd0 * dz)
         am_z[k] = nc * ct
+        # ... and the turn of the section's impulse as its normal n turns, (m_a u_n +
+        # rho Gamma A_b)(omega x n): the added mass's (u_n the air's normal velocity at
+        # mid-chord) and the bound vortex ring's on the plate; the span part is kept
+        wx = spin_radps[0] if k < half else spin_radps[2]
+        wz = spin_radps[1] if k < half else spin_radps[3]
+        u_n = u_z[k] * ct - u_x[k] * st + 0.25 * c * pitch_rate_radps[k]
+        impulse = m_a * u_n + rho * gamma[k] * BOUND_RING_CHORDS * c * dy
+        am_y[k] = -impulse * (wz * st + wx * ct)
         rate = v * v * two_over_vc[k]                  # 2V/c
         if wake:     # the filters of the circulation, at the speed the strip's wake leaves
             u_wake = max(-u_x[k], 0.0)

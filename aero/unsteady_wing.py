@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from aero.added_mass import added_mass_ratio
 from aero.flow import held_fixed_strip_air_velocity
 from aero.geometry import ChordLaw
 from aero.kinematics import FlapKinematics
@@ -18,7 +19,18 @@ from aero.lag import LAG_WAKE, lag_coefficients
 from aero.loads import twist_rate_at_stations
 from aero.polar import MembranePolar
 from aero.twist import TwistTable, downstroke_weight_rate
-from aero.unsteady import N_SCRATCH_ROWS, N_STATES, U_MAX_ITER, U_TAU1, U_TAU2, U_TOL, rest_states, unsteady_strip_loads
+from aero.unsteady import (
+    N_SCRATCH_ROWS,
+    N_STATES,
+    N_UNSTEADY,
+    U_AM_FACTOR,
+    U_MAX_ITER,
+    U_TAU1,
+    U_TAU2,
+    U_TOL,
+    rest_states,
+    unsteady_strip_loads,
+)
 from aero.wake import N_FILTERS, WAKE_RANK, vortex_wake
 from aero.wing import WingPair
 
@@ -51,9 +63,13 @@ class UnsteadyWingPair(WingPair):
         if lag_kind == "vortex-wake":   # the lifting line then solves with G' (aero.wake)
             lengths, self.wake_v, self.wake_ut, self.solve_halves, _ = self._vortex_wake()
         self.lag = lag_coefficients(lag_kind, self.aspect_ratio, lengths)
-        self.solver = np.zeros(4)
+        self.solver = np.zeros(N_UNSTEADY)
         self.solver[U_TAU1], self.solver[U_TAU2] = stall_lag_tau1, stall_lag_tau2
         self.solver[U_TOL], self.solver[U_MAX_ITER] = tolerance, max_iterations
+        # the strips' 3-D added mass (aero.added_mass), for the flap mode
+        self.added_mass_factor = added_mass_ratio(chord_law.chord_of_y, chord_law.quarter_chord_x_of_y,
+                                                  self.line.semi_span_m, "flap")
+        self.solver[U_AM_FACTOR] = self.added_mass_factor
         n = self.n_stations
         self.states = np.zeros((N_STATES, n))
         self.correction = np.zeros(n)
@@ -88,20 +104,24 @@ class UnsteadyWingPair(WingPair):
 
     def evaluate_unsteady(self, u_x: np.ndarray, u_z: np.ndarray, twist_rad: np.ndarray,
                           pitch_rate_radps: np.ndarray, hddot_mps2: np.ndarray,
-                          states: np.ndarray) -> dict[str, np.ndarray]:
+                          states: np.ndarray, flap_rate_radps: float = 0.0) -> dict[str, np.ndarray]:
         """Loads and state rates at given states (N_STATES, 2N) (aero.unsteady);
-        the lifting line warm-starts from the last call."""
+        the lifting line warm-starts from the last call. flap_rate_radps: each
+        wing frame's rotation about its hinge, wing up + (the held-fixed
+        frames: both wings' y outward, so "am_y" is the force outward along
+        the span, N)."""
         n = self.n_stations
-        out = {k: np.empty(n) for k in ("f_x", "f_z", "am_z", "gamma", "alpha_i", "alpha_e", "speed", "alpha_qs",
-                                        "section_cl")}
+        out = {k: np.empty(n) for k in ("f_x", "f_z", "am_z", "am_y", "gamma", "alpha_i", "alpha_e", "speed",
+                                        "alpha_qs", "section_cl")}
         out["rates"] = np.empty((N_STATES, n))
         c = np.ascontiguousarray
+        spin = np.array([flap_rate_radps, 0.0, flap_rate_radps, 0.0])
         self.iterations = unsteady_strip_loads(
             c(u_x, dtype=float), c(u_z, dtype=float), c(twist_rad, dtype=float), c(pitch_rate_radps, dtype=float),
-            c(hddot_mps2, dtype=float), c(states), self.solve_halves, self.line.tilt_halves, self.wake_v,
+            c(hddot_mps2, dtype=float), spin, c(states), self.solve_halves, self.line.tilt_halves, self.wake_v,
             self.wake_ut, self.w_per_gamma,
             self.chord_m, self.width_m, self.rho, self.polar_vec, self.lag, self.solver, self.correction, out["f_x"],
-            out["f_z"], out["am_z"], out["gamma"], out["alpha_i"], out["alpha_e"], out["speed"], out["alpha_qs"],
+            out["f_z"], out["am_z"], out["am_y"], out["gamma"], out["alpha_i"], out["alpha_e"], out["speed"], out["alpha_qs"],
             out["section_cl"], out["rates"], self._scratch)
         out["f_aero"] = np.column_stack([out["f_x"], out["f_z"]])
         out["f_am"] = np.column_stack([np.zeros(n), out["am_z"]])
@@ -112,7 +132,7 @@ class UnsteadyWingPair(WingPair):
         u_x, u_z = held_fixed_strip_air_velocity(speed_mps, aoa_rad, phi, phi_dot, self.span_y_m)
         # held fixed, the wing turns only about its hinge: the section pitches with its twist alone
         return self.evaluate_unsteady(u_x, u_z, self.twist_rad(t_s), self.twist_rate_radps(t_s),
-                                      self.span_y_m * phi_ddot, states)
+                                      self.span_y_m * phi_ddot, states, float(phi_dot))
 
     def reset(self) -> None:
         """Start a new held-fixed history (the states are set at its first sample)."""

@@ -170,12 +170,21 @@ def _strip_terms(aero: float, mid_chord: float, stat: np.ndarray, st: np.ndarray
 
 
 @njit(cache=True, inline="always")
+def _span_terms(aero: float, mid_chord: float, stat: np.ndarray, st: np.ndarray, k: int) -> tuple:
+    """Strip k's span force f_y (wing frame) and its moment about z, acting
+    at mid_chord of the chord behind the strip point, scaled by aero."""
+    gy = aero * st[L.S_AMY, k]
+    return gy, (stat[L.T_RX, k] - mid_chord * stat[L.T_CHORD, k]) * gy
+
+
+@njit(cache=True, inline="always")
 def wing_wrenches(xmat: np.ndarray, xpos: np.ndarray, ids: np.ndarray, prm: np.ndarray, stat: np.ndarray, st: np.ndarray,
                   pose: np.ndarray, phi: float, phi_ddot: float, wrench: np.ndarray, sc: np.ndarray) -> None:
     """One wrench per wing about its hinge (the wing body's origin), world axes.
 
     Sums the strips in the wing frame (strip at (r_x, r_y, 0), force
-    (f_x, 0, f_z)) and rotates to world once; the rigid mode adds its
+    (f_x, 0, f_z); the unsteady model's added mass also (0, f_y, 0) at
+    mid-chord) and rotates to world once; the rigid mode adds its
     thesis terms (rigid_motion.rigid_wing_terms). Also the hinge moments sc[C_HINGE_*].
     """
     aero = prm[L.P_AERO]   # 0 or 1: the loads are still evaluated (logs), not applied
@@ -191,14 +200,24 @@ def wing_wrenches(xmat: np.ndarray, xpos: np.ndarray, ids: np.ndarray, prm: np.n
         fxl, fzl, txl, tyl, tzl = fxl + gx, fzl + gz, txl + ry * gz, tyl + my, tzl - ry * gx
         gx, gz, ry, my = _strip_terms(aero, mid_chord, stat, st, half + i)
         fxr, fzr, txr, tyr, tzr = fxr + gx, fzr + gz, txr + ry * gz, tyr + my, tzr - ry * gx
+    fyl = fyr = 0.0
+    if mid_chord != 0.0:
+        # the unsteady model's span force (force (0, f_y, 0) at mid-chord): no hinge moment
+        for i in range(half):
+            gy, gz_arm = _span_terms(aero, mid_chord, stat, st, i)
+            fyl, tzl = fyl + gy, tzl + gz_arm
+            gy, gz_arm = _span_terms(aero, mid_chord, stat, st, half + i)
+            fyr, tzr = fyr + gy, tzr + gz_arm
     for wing in range(2):
-        fx, fz, tx, ty, tz = (fxl, fzl, txl, tyl, tzl) if wing == 0 else (fxr, fzr, txr, tyr, tzr)
+        fx, fy, fz, tx, ty, tz = (fxl, fyl, fzl, txl, tyl, tzl) if wing == 0 else (fxr, fyr, fzr, txr, tyr, tzr)
         # tx is about the wing frame's x; the right wing's flap axis is -x.
         sc[L.C_HINGE_L if wing == 0 else L.C_HINGE_R] = tx if wing == 0 else -tx
         R = pose[wing, 0:9]
         row = L.W_WING_L if wing == 0 else L.W_WING_R
         for i in range(3):
             wrench[row, i] = R[3 * i] * fx + R[3 * i + 2] * fz
+            if mid_chord != 0.0:
+                wrench[row, i] += R[3 * i + 1] * fy
             wrench[row, 3 + i] = R[3 * i] * tx + R[3 * i + 1] * ty + R[3 * i + 2] * tz
             wrench[row, 6 + i] = pose[wing, 9 + i]
         if prm[L.P_RIGID] != 0.0:

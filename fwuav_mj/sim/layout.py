@@ -61,8 +61,9 @@ N_STAT = 7
 # -- per-station outputs ``st`` (N_ST, 2N) -----------------------------------
 S_UX, S_UZ, S_TWIST, S_FX, S_FZ, S_AMZ, S_GAMMA, S_AI, S_AE, S_V, S_HDDOT = range(11)
 # the unsteady model's rows: quasi-steady angle, section c_l, section pitch
-# rate (nose up, rad/s), and scratch for its twist rate and lifting line
-S_AQS, S_CL, S_PITCH_RATE, S_TWIST_B, S_SCRATCH = 11, 12, 13, 14, 15   # S_SCRATCH: N_SCRATCH_ROWS rows
+# rate (nose up, rad/s), the turning added mass's force along the span (N, wing
+# frame y), and scratch for its lifting line
+S_AQS, S_CL, S_PITCH_RATE, S_AMY, S_SCRATCH = 11, 12, 13, 14, 15   # S_SCRATCH: N_SCRATCH_ROWS rows
 N_ST = S_SCRATCH + N_SCRATCH_ROWS
 
 # -- scalar outputs ``sc`` (N_SC,) --------------------------------------------
@@ -93,11 +94,14 @@ WRENCH_SIZE = N_WRENCH * WRENCH_WIDTH
 # -- the kernel's scratch (out block "scratch", N_SCRATCH): each wing's pose
 # (2, POSE_WIDTH: R 9, origin 3, omega 3, origin velocity 3), the tail, fin and
 # fuselage's point, velocity, air velocity and force (N_PART_SCRATCH), the
-# rigid model's hinge rotation (9). Kept here so that the kernel allocates nothing.
+# rigid model's hinge rotation (9), each wing frame's rotation rate about its
+# own x and z (4: the unsteady model's turning added mass). Kept here so that
+# the kernel allocates nothing.
 K_POSE, POSE_WIDTH = 0, 18
 K_PARTS, N_PART_SCRATCH = 2 * POSE_WIDTH, 11
 K_ROTATION = K_PARTS + N_PART_SCRATCH
-N_SCRATCH = K_ROTATION + 9
+K_SPIN = K_ROTATION + 9
+N_SCRATCH = K_SPIN + 4
 
 # -- the ``ints`` header, then body ids, then dof chains ---------------------
 (H_N_STATIONS, H_N_PHI_MAX, H_N_PHI_DOWN, H_N_PHI_UP, H_N_HARM, H_NV,

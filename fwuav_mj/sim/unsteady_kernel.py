@@ -38,12 +38,27 @@ def unsteady_strip_state(t: float, act: np.ndarray, userdata: np.ndarray, ints: 
     tilt = c_view(static, ints[L.H_TILT], (2, nt, nt))
     states = c_view(act, ints[L.H_ACT], (N_STATES, n))
     rates = c_view(out, ints[L.H_RATES], (N_STATES, n))
+    k0 = ints[L.H_SCRATCH] + L.K_SPIN
+    spin = out[k0:k0 + 4]
+    wing_frame_spin(pose, spin)
     sc[L.C_LL_ITER] = unsteady_strip_loads(
-        st[L.S_UX], st[L.S_UZ], st[L.S_TWIST], st[L.S_PITCH_RATE], hddot, states, g_halves, tilt, wake_v, wake_ut,
-        stat[L.T_W_PER_GAMMA], stat[L.T_CHORD], stat[L.T_WIDTH], prm[L.P_RHO], unst[L.U_POLAR:L.U_LAG], lag,
+        st[L.S_UX], st[L.S_UZ], st[L.S_TWIST], st[L.S_PITCH_RATE], hddot, spin, states, g_halves, tilt, wake_v,
+        wake_ut, stat[L.T_W_PER_GAMMA], stat[L.T_CHORD], stat[L.T_WIDTH], prm[L.P_RHO], unst[L.U_POLAR:L.U_LAG], lag,
         unst[L.U_SOLVER:], userdata[ints[L.H_WARM]:ints[L.H_WARM] + n], st[L.S_FX], st[L.S_FZ], st[L.S_AMZ],
-        st[L.S_GAMMA], st[L.S_AI], st[L.S_AE], st[L.S_V], st[L.S_AQS], st[L.S_CL], rates,
+        st[L.S_AMY], st[L.S_GAMMA], st[L.S_AI], st[L.S_AE], st[L.S_V], st[L.S_AQS], st[L.S_CL], rates,
         st[L.S_SCRATCH:L.S_SCRATCH + N_SCRATCH_ROWS])
+
+
+@njit(cache=True, inline="always")
+def wing_frame_spin(pose: np.ndarray, spin: np.ndarray) -> None:
+    """Each wing frame's angular velocity about its own x (chordwise, the
+    flap axis) and z (normal) axes, rad/s, into spin (4,): left (x, z), then
+    right. pose (2, POSE_WIDTH): R row-major (its columns are the frame's
+    axes in world), then origin, then omega (world)."""
+    for wing in range(2):
+        wx, wy, wz = pose[wing, 12], pose[wing, 13], pose[wing, 14]
+        spin[2 * wing] = pose[wing, 0] * wx + pose[wing, 3] * wy + pose[wing, 6] * wz
+        spin[2 * wing + 1] = pose[wing, 2] * wx + pose[wing, 5] * wy + pose[wing, 8] * wz
 
 
 @njit(cache=True, inline="always")

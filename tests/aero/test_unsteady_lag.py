@@ -62,11 +62,13 @@ def _loads(wing, flow, states, polar, lag, solver, correction=None):
     n = wing.n_stations
     u_x, u_z, twist, pitch_rate, hddot = flow
     corr = np.zeros(n) if correction is None else correction
-    o = {k: np.empty(n) for k in ("f_x", "f_z", "am_z", "gamma", "alpha_i", "alpha_e", "speed", "alpha_qs", "cl")}
+    o = {k: np.empty(n) for k in ("f_x", "f_z", "am_z", "am_y", "gamma", "alpha_i", "alpha_e", "speed", "alpha_qs",
+                                  "cl")}
     rates = np.empty((N_STATES, n))
-    it = unsteady_strip_loads(u_x, u_z, twist, pitch_rate, hddot, np.ascontiguousarray(states), wing.solve_halves,
-                              wing.line.tilt_halves, wing.wake_v, wing.wake_ut, wing.w_per_gamma, wing.chord_m,
-                              wing.width_m, RHO, polar, lag, solver, corr, o["f_x"], o["f_z"], o["am_z"], o["gamma"],
+    it = unsteady_strip_loads(u_x, u_z, twist, pitch_rate, hddot, np.zeros(4), np.ascontiguousarray(states),
+                              wing.solve_halves, wing.line.tilt_halves, wing.wake_v, wing.wake_ut, wing.w_per_gamma,
+                              wing.chord_m, wing.width_m, RHO, polar, lag, solver, corr, o["f_x"], o["f_z"], o["am_z"],
+                              o["am_y"], o["gamma"],
                               o["alpha_i"], o["alpha_e"], o["speed"], o["alpha_qs"], o["cl"], rates,
                               np.zeros((SCRATCH_ROWS, n)))
     return it, o, rates, corr

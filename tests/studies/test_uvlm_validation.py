@@ -25,7 +25,8 @@ POINTS = {(name, round(p["reduced_frequency"], 2)): p for name, ref in REFERENCE
 # (vehicle, k) -> lifting lines with which the unsteady model meets every tolerance there: Weissinger's
 # below k = 0.3 on both wings; Prandtl's nowhere (its lift is 5.5-7 % high)
 PASSING = {(name, k): {"weissinger"} for name, k in
-           (("cleo11", 0.05), ("cleo11", 0.12), ("cleo11", 0.23), ("testwing", 0.04), ("testwing", 0.1),
+           (("cleo11", 0.05), ("cleo11", 0.12), ("cleo11", 0.23), ("cleo11", 0.38), ("testwing", 0.04),
+            ("testwing", 0.1),
             ("testwing", 0.2))}
 
 
