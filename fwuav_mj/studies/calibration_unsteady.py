@@ -16,13 +16,17 @@ the pilot's, so it is free). The tuned parameters and their physical bounds
   and cambered plates at Re 6e4-1.2e5), and the fuselage's drag area,
   0.001-0.01 m^2 (the thesis model's bound).
 
-The search starts from each parameter's estimate (the value before any
-calibration: the thesis' section 3.4.1 twist, kappa 1).
+The search starts from each parameter's current value (the file's
+[unsteady_calibrated] entry where there is one, else its estimate: the
+thesis' section 3.4.1 twist, kappa 1).
 
 Targets: mean airspeed within 5 % of 7.0 m/s and |mean climb rate| < 0.15 m/s
 over the last five cycles of the 20 s flight. A Nelder-Mead search in
 logistic coordinates keeps every value strictly inside its bounds; a value
-within 1 % of the range from a bound is reported as binding.
+within 1 % of the range from a bound is reported as binding. Its cost is
+zero once both errors are within half their tolerances (target_cost), so
+that the parameters move from where they start no further than the flight
+needs; a written calibration is therefore its own fixed point.
 """
 from __future__ import annotations
 
@@ -86,6 +90,20 @@ def _meets(s: dict) -> bool:
             and abs(s["mean_climb_rate_mps"]) < CLIMB_TOLERANCE_MPS)
 
 
+# The flight is good enough once both errors are inside this fraction of their tolerances:
+# the search moves the parameters no further than that (not to the targets' centre,
+# which pushed the fuselage's drag area onto its lower bound for a few cm/s of speed).
+SATISFIED_FRACTION = 0.5
+
+
+def target_cost(summary: dict) -> float:
+    """Zero once the mean airspeed and climb rate are within SATISFIED_FRACTION
+    of their tolerances, else the squared excess in units of the tolerances."""
+    errors = ((summary["mean_airspeed_mps"] - TARGET_SPEED_MPS) / (SPEED_TOLERANCE * TARGET_SPEED_MPS),
+              summary["mean_climb_rate_mps"] / CLIMB_TOLERANCE_MPS)
+    return float(sum(max(abs(e) - SATISFIED_FRACTION, 0.0) ** 2 for e in errors))
+
+
 # scipy.optimize's Nelder-Mead default simplex steps (nonzdelt, zdelt in _minimize_neldermead)
 SIMPLEX_RELATIVE_STEP, SIMPLEX_ZERO_STEP = 0.05, 0.00025
 
@@ -125,9 +143,7 @@ def calibrate_unsteady(vehicle: Vehicle, max_flights: int = 80, log: Callable[[s
     def cost(z: np.ndarray) -> float:
         values = values_at(z)
         s = summary_at(z)
-        c = 1e3 if s.get("status") != "ok" else (
-            ((s["mean_airspeed_mps"] - TARGET_SPEED_MPS) / (SPEED_TOLERANCE * TARGET_SPEED_MPS)) ** 2
-            + (s["mean_climb_rate_mps"] / CLIMB_TOLERANCE_MPS) ** 2)
+        c = 1e3 if s.get("status") != "ok" else target_cost(s)
         if c < best["cost"]:
             best.update(cost=c, values=values, summary=s)
         log(f"flight: V {s.get('mean_airspeed_mps', float('nan')):.3f} m/s, climb "
