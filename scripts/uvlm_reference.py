@@ -15,10 +15,11 @@ Run it from the repository root::
     python scripts/uvlm_reference.py --vehicle testwing
     python scripts/uvlm_reference.py --vehicle cleo11 --convergence   # add the mesh / time-step study (hours at 48 panels)
 
-The stored references were made with Ptera Software 5.1.0 (vortex cores off, 24 spanwise panels)::
+The stored references were made with Ptera Software 5.1.0 (vortex cores off, 48 uniform spanwise
+panels, DEFAULT_MESH)::
 
-    python scripts/uvlm_reference.py --vehicle NAME --spanwise 24
-    python scripts/uvlm_reference.py --vehicle NAME --spanwise 24 --spanwise-study 12 24 --induced-drag-study 12 24 48
+    python scripts/uvlm_reference.py --vehicle NAME
+    python scripts/uvlm_reference.py --vehicle NAME --spanwise-study 12 24 48 --induced-drag-study 12 24 48
 
 Ptera 5.1.0 pins ``mujoco<4`` while this project needs ``mujoco>=4.0.1``; so the ``[uvlm]`` extra installs
 5.0.0 (no mujoco pin), which this script also runs. With vortex cores on, 5.0.0 ages its newest wake row 0
@@ -28,7 +29,7 @@ To reproduce the stored files exactly, use 5.1.0 in a venv of its own (the scrip
 project)::
 
     python -m venv /tmp/uvlm && /tmp/uvlm/bin/pip install "pterasoftware==5.1.0"
-    /tmp/uvlm/bin/python scripts/uvlm_reference.py --vehicle cleo11 --spanwise 24
+    /tmp/uvlm/bin/python scripts/uvlm_reference.py --vehicle cleo11
 
 Options: ``--out PATH`` (default ``models/<vehicle>/uvlm_reference.json``), ``--convergence``
 (run the mesh and time-step study at the highest reduced frequency first and store its table),
@@ -53,9 +54,11 @@ piecewise-linear interpolation of the chord law at those stations.
 
 * cleo11: half span 0.4544 m; the thesis' station law (eqs 3.3-3.4) with a continuous
   station number s in [1, 51]: y(s) = 0.4544 sin(0.03142 (s - 1)) and
-  c(s) = A s^5 + B s^4 + C s^3 + D s^2 + E s + F. The Ptera stations are s_j = 1 + 50 j / N,
-  j = 0..N, i.e. sine spacing in y, finer at the tip.
-* testwing: a rectangle, half span 0.45 m, chord 0.15 m, with the same sine spacing in y.
+  c(s) = A s^5 + B s^4 + C s^3 + D s^2 + E s + F. The Ptera stations are uniform in y
+  (``--spanwise-spacing uniform``, the default and the stored setting: y_j = y_tip j / N, the
+  chord from the law at s(y_j)) or the thesis' own s_j = 1 + 50 j / N, j = 0..N (``sine``:
+  sine spacing in y, finer at the tip).
+* testwing: a rectangle, half span 0.45 m, chord 0.15 m, with the same spacings in y.
 
 Both wings rotate rigidly about the hinge (the body x axis) by the flap angle phi_w(t), wing up
 positive for both (mirror images), with the thesis' Fourier law (eq 3.1)
@@ -88,8 +91,9 @@ so every filament is a plain Biot-Savart line as in Katz & Plotkin's UVLM and in
 ring VLM (``without_vortex_cores`` says why: the core biased the static lift by +2.6 % and put
 the induced drag below Munk's minimum). Without cores the sine-spaced mesh cannot be refined
 without bound: at 48 spanwise panels the tip panels are 0.24 mm wide and the flapping wing's
-thrust shows spikes of -0.4 N (test wing, k = 0.04); 24 panels are smooth and are the stored
-setting (``spanwise_study`` in the file: 12 against 24). The wake is prescribed (shed ring
+thrust shows spikes of -0.4 N (test wing, k = 0.04). Uniform spanwise panels converge at first
+order and are the stored setting, 48 of them (``spanwise_study`` in the file: 12, 24 and 48,
+about 2 % above the limit in thrust). The wake is prescribed (shed ring
 vortices convect with the freestream; no wake roll-up); Ptera's free wake is O(wake^2) per step
 and far slower.
 Chordwise panels are uniform (Ptera's advice for unsteady runs). The run starts impulsively at
@@ -822,7 +826,8 @@ def main(argv: list[str] | None = None) -> int:
                              "off: every filament a plain Biot-Savart line (without_vortex_cores in the script)"),
             "notes": (
                 "Inviscid, flat plates (NACA 0012 camber line = flat), uniform chordwise panels, one spanwise panel between "
-                "neighbouring wing cross sections (sine spacing in y). Fuselage fixed, impulsive start at t = 0 with the wing at "
+                "neighbouring wing cross sections (spacing in y: spanwise_spacing). Fuselage fixed, impulsive start at t = 0 "
+                "with the wing at "
                 "phi_w(0); the Fourier flap law (all three harmonics) is passed exactly as a Ptera custom spacing function. "
                 "Loads: sum of Ptera's panel forces (geometry axes) projected on our lift (sin a, 0, cos a) and thrust "
                 "(cos a, 0, -sin a) body directions; identical to Ptera's wind-axes -F_z and F_x. mean_* are plain means over "
