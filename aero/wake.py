@@ -3,12 +3,25 @@
 The ``vortex-wake`` lag of the unsteady model (docs/model.md). The wake is a
 planar ring-vortex lattice with one chordwise panel per strip (Katz & Plotkin,
 Low-Speed Aerodynamics, 2nd ed., sections 12.3 and 13.9): each strip's bound
-ring runs from its quarter-chord line to a quarter chord behind its trailing
-edge, the wake rings behind it carry the strip's circulation of the moment they
-were shed and move aft with the flow. With the boundary condition at the 3/4
-chord this lattice is Wagner's problem in 2-D and the lifting line for a
-steady load in 3-D; in between its shed vortices are only a strip wide and
-have trailing ends, which is what a finite wing's wake lag is.
+ring runs from its quarter-chord line to WAKE_START_CHORDS of its chord behind
+its trailing edge, the wake rings behind it carry the strip's circulation of
+the moment they were shed and move aft with the flow. With the boundary
+condition at the 3/4 chord this lattice is Wagner's problem in 2-D and the
+lifting line for a steady load in 3-D; in between its shed vortices are only a
+strip wide and have trailing ends, which is what a finite wing's wake lag is.
+
+Where the wake starts is the lattice's one free choice, and it is made in 2-D,
+against Theodorsen's plate: the one-panel lattice lumps the bound circulation
+at the quarter chord and meets its near wake at one point, so no start gives
+Theodorsen's C(k) everywhere. Katz and Plotkin's quarter chord behind the
+trailing edge gives Wagner's phi(0) = 1/2 for a step, but a |C(k)| 3-11 %
+too high over k = 0.1-0.4; at the trailing edge, phi(0) = 1/3 and too much lag
+from k = 0.6 up. WAKE_START_CHORDS = 0.13 is the start whose 2-D C(k) is
+nearest Theodorsen's over k = 0.05-0.8 (the largest |C / C_Theodorsen - 1|
+there, 7.6 %, against 11 % for the quarter chord): the flap rate's
+fundamental and second harmonic over the flights' reduced frequencies, 99 % of
+its power with the thesis' flap law. Its step response starts at phi(0) = 0.43
+(two_dimensional_response, two_dimensional_step_start; tests/aero/test_vortex_wake.py).
 
 Its effect on the wing is the upwash at each strip's 3/4-chord point,
 relative to a wake frozen at today's circulation (that frozen wake is the
@@ -69,6 +82,9 @@ WAKE_LENGTH_SPANS = 10.0            # wake kept for 10 semi-spans, then a steady
 ROWS_PER_MIN_CHORD = 15
 FAR_M = 1.0e3
 ROWS_PER_BLOCK = 200
+# each strip's wake starts this fraction of its chord behind its trailing edge (module docstring)
+WAKE_START_CHORDS = 0.13
+TWO_D_HALF_WIDTH_CHORDS = 1.0e4      # two_dimensional_response: a strip this many chords to either side
 
 
 @njit(cache=True)
@@ -120,8 +136,9 @@ def _full_span(edge_values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 @dataclass(frozen=True)
 class WakeLattice:
     """The lattice of one wing pair: the stations' 3/4-chord points (px, py),
-    each strip's wake start at its left and right edges (x_left, x_right: a
-    quarter chord behind the trailing edge, where its bound ring ends) and
+    each strip's wake start at its left and right edges (x_left, x_right:
+    WAKE_START_CHORDS of the chord behind the trailing edge, where its bound
+    ring ends) and
     those edges' y, the row length dx (m) and the number of rows."""
     px: np.ndarray
     py: np.ndarray
@@ -145,7 +162,8 @@ class WakeLattice:
         y_l, y_r = (side * e for e in _full_span(edges_m))
         (c_l, c_r), (q_l, q_r) = _full_span(np.asarray(edge_chord_m)), _full_span(np.asarray(edge_qc_x_m))
         px = np.asarray(station_qc_x_m) - 0.5 * np.asarray(station_chord_m)
-        return cls(px, np.asarray(station_y_m, dtype=float), q_l - c_l, q_r - c_r, y_l, y_r, dx,
+        back = 0.75 + WAKE_START_CHORDS       # from the quarter-chord line, chords
+        return cls(px, np.asarray(station_y_m, dtype=float), q_l - back * c_l, q_r - back * c_r, y_l, y_r, dx,
                    int(math.ceil(WAKE_LENGTH_SPANS * float(edges_m[-1]) / dx)))
 
     def influence(self, first: int = 0, count: int | None = None) -> np.ndarray:
@@ -180,6 +198,38 @@ def wake_response(rows_k: np.ndarray, dx_m: float, kappa_per_m: np.ndarray, firs
         re = (np.cos(phase) - 1.0) @ flat
         im = -np.sin(phase) @ flat
     return (re + 1j * im).reshape((kappa_per_m.size,) + rows_k.shape[1:])
+
+
+def _two_dimensional_rows(chord_m: float, rows_per_chord: int, wake_start_chords: float) -> tuple[np.ndarray, float]:
+    """The wake rows' upwash at the 3/4-chord point of one strip 10^4
+    chords wide (2-D), 100 chords of them, then steady; and the row length."""
+    dx = chord_m / rows_per_chord
+    rows = int(math.ceil(100.0 * chord_m / dx))
+    half = TWO_D_HALF_WIDTH_CHORDS * chord_m
+    start = -(0.75 + wake_start_chords) * chord_m
+    block = ring_rows(np.array([-0.5 * chord_m]), np.array([0.0]), np.array([start]), np.array([start]),
+                      np.array([half]), np.array([-half]), dx, 0, rows, rows, FAR_M)
+    return block, dx
+
+
+def two_dimensional_response(k: np.ndarray, chord_m: float = 0.15, rows_per_chord: int = ROWS_PER_MIN_CHORD,
+                             wake_start_chords: float = WAKE_START_CHORDS) -> np.ndarray:
+    """(n,) complex: the lattice's circulation in 2-D relative to the
+    quasi-steady one at reduced frequencies k = omega c / (2U), its C(k):
+    1 / (1 - pi c H(kappa)), H the wake response of one strip 10^4 chords
+    wide (Gamma = pi c (alpha V + u) is the 2-D plate's lifting line)."""
+    block, dx = _two_dimensional_rows(chord_m, rows_per_chord, wake_start_chords)
+    kappa = 2.0 * np.asarray(k, dtype=float) / chord_m
+    return 1.0 / (1.0 - math.pi * chord_m * wake_response(block, dx, kappa)[:, 0, 0])
+
+
+def two_dimensional_step_start(chord_m: float = 0.15, rows_per_chord: int = ROWS_PER_MIN_CHORD,
+                               wake_start_chords: float = WAKE_START_CHORDS) -> float:
+    """phi(0) of the lattice in 2-D: the circulation a step in angle gives at
+    once over the steady one, 1 / (1 + pi c sum_r K_r), when the whole wake
+    still carries the old circulation."""
+    block, _ = _two_dimensional_rows(chord_m, rows_per_chord, wake_start_chords)
+    return float(1.0 / (1.0 + math.pi * chord_m * block.sum()))
 
 
 def filter_response(kappa_per_m: np.ndarray, lengths_m: np.ndarray) -> np.ndarray:

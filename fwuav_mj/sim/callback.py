@@ -149,7 +149,7 @@ class AeroCallback:
         self.settle_states()
         self.scalars[L.RUN_SCALARS] = 0.0
 
-    def settle_states(self, passes: int = 20) -> None:
+    def settle_states(self, passes: int = 40) -> None:
         """The unsteady states at rest for the data's current flow: lag states
         A_i alpha_qs and the attached fraction f_static (fixed-point passes),
         then mj_forward at them. Nothing for the thesis model."""

@@ -16,17 +16,17 @@ the pilot's, so it is free). The tuned parameters and their physical bounds
   and cambered plates at Re 6e4-1.2e5), and the fuselage's drag area,
   0.001-0.01 m^2 (the thesis model's bound).
 
-The search starts from each parameter's current value (the file's
-[unsteady_calibrated] entry where there is one, else its estimate: the
-thesis' section 3.4.1 twist, kappa 1).
+The search starts from each parameter's estimate (the value before any
+calibration: the thesis' section 3.4.1 twist, kappa 1).
 
 Targets: mean airspeed within 5 % of 7.0 m/s and |mean climb rate| < 0.15 m/s
 over the last five cycles of the 20 s flight. A Nelder-Mead search in
 logistic coordinates keeps every value strictly inside its bounds; a value
 within 1 % of the range from a bound is reported as binding. Its cost is
 zero once both errors are within half their tolerances (target_cost), so
-that the parameters move from where they start no further than the flight
-needs; a written calibration is therefore its own fixed point.
+that the parameters move from their estimates no further than the flight
+needs. The search is deterministic, so a second run reproduces what the
+first wrote.
 """
 from __future__ import annotations
 

@@ -10,7 +10,17 @@ import pytest
 from aero.geometry import TableChordLaw
 from aero.lag import LAG_B1, LAG_B2
 from aero.lifting_line import LiftingLine, mirror_full
-from aero.wake import N_FILTERS, WakeLattice, filter_response, kept_matrix, vortex_wake, wake_upwash
+from aero.wake import (
+    N_FILTERS,
+    WAKE_START_CHORDS,
+    WakeLattice,
+    filter_response,
+    kept_matrix,
+    two_dimensional_response,
+    two_dimensional_step_start,
+    vortex_wake,
+    wake_upwash,
+)
 from fwuav_mj.vehicle.aero_model import wing_pair
 
 
@@ -64,13 +74,18 @@ def test_upwash_is_the_kept_matrices_times_the_states(cleo_wing):
     np.testing.assert_allclose(out, dense, rtol=0, atol=1e-14 * np.abs(dense).max())
 
 
-def test_a_step_starts_at_wagners_half_in_two_dimensions():
-    """In 2-D a step in angle of attack gives at once half the steady
-    circulation (Wagner's phi(0) = 1/2): the lattice's new circulation sees
-    only its starting vortex, a quarter chord behind the trailing edge, which
-    halves the section's lift at the 3/4-chord point. A long rectangular
-    wing approaches it from above as its aspect ratio grows (its trailing
+def test_a_step_starts_at_the_lattices_own_phi0():
+    """A step in angle of attack gives at once the lattice's phi(0): its new
+    circulation sees only its starting vortex, WAKE_START_CHORDS behind the
+    trailing edge. In 2-D (two_dimensional_step_start) that is 0.43,
+    between the wake starting at the trailing edge (1/3) and Katz and
+    Plotkin's quarter chord behind it (Wagner's 1/2). A long rectangular wing
+    approaches it from above as its aspect ratio grows (its trailing
     vortices add downwash of their own): at mid-span, AR 10 and 40."""
+    phi0 = two_dimensional_step_start()
+    assert phi0 == pytest.approx(0.43, abs=0.01)
+    assert two_dimensional_step_start(wake_start_chords=0.0) == pytest.approx(1 / 3, abs=0.01)
+    assert two_dimensional_step_start(wake_start_chords=0.25) == pytest.approx(0.5, abs=0.01)
     initial = []
     for semi in (0.5, 2.0):
         law, strips, line = _rectangle(semi, 0.1, 20)
@@ -79,8 +94,26 @@ def test_a_step_starts_at_wagners_half_in_two_dimensions():
         steady = G @ np.ones(G.shape[0])
         at_once = np.linalg.solve(np.eye(G.shape[0]) + G @ rows.sum(axis=0), steady)
         initial.append(at_once[n - 1] / steady[n - 1])
-    assert initial[0] > initial[1] > 0.5
-    assert initial[1] == pytest.approx(0.5, abs=0.02)
+    assert initial[0] > initial[1] > phi0
+    assert initial[1] == pytest.approx(phi0, abs=0.02)
+
+
+def test_the_wake_start_is_nearest_theodorsen_over_the_flapping_band():
+    """WAKE_START_CHORDS is the wake start whose 2-D C(k) is nearest
+    Theodorsen's over k = 0.05-0.8 (the largest |C / C_T - 1|): 7.6 % there,
+    less than a hundredth of a chord either side gives, and less than the
+    quarter chord's 11 % or the trailing edge's 15 %."""
+    from aero.wagner import theodorsen
+
+    k = np.geomspace(0.05, 0.8, 40)
+
+    def worst(start):
+        return np.abs(two_dimensional_response(k, wake_start_chords=start) / theodorsen(k) - 1.0).max()
+
+    chosen = worst(WAKE_START_CHORDS)
+    assert chosen == pytest.approx(0.076, abs=0.002)
+    assert chosen <= worst(WAKE_START_CHORDS - 0.01) and chosen <= worst(WAKE_START_CHORDS + 0.01)
+    assert worst(0.25) > 0.10 and worst(0.0) > 0.14
 
 
 def test_the_filters_reproduce_the_lattice_over_the_flapping_band(cleo_wing, vehicle):
@@ -117,20 +150,23 @@ def test_the_wake_is_built_once_per_geometry(cleo_wing):
 def test_two_dimensional_limit_against_theodorsen():
     """A sinusoidal angle of attack on a long rectangle (AR 40, mid-span):
     the lattice's circulation relative to its steady value against
-    Theodorsen's C(k) at k = 0.1 and 0.3. The one-panel lattice is a little
-    stiff: |C| 6 % and 11 % high, 2-2.5 deg less phase lag (docs/model.md);
-    held to 8 % / 13 % and 3.5 deg, and always between Theodorsen and no lag
-    at all, so that a sign or a delay error in the wake would show."""
+    Theodorsen's C(k) at k = 0.1 and 0.3. With its wake starting
+    WAKE_START_CHORDS behind the trailing edge the one-panel lattice is a
+    little stiff: |C| 4.8 % and 8.2 % high (in 2-D 2.2 % and 5.0 %; the rest is
+    the AR 40 wing's own trailing wake), the phase within 1.4 deg
+    (docs/model.md); held to 6 % / 10 % and 2 deg, and |C| always between
+    Theodorsen's and no lag at all, so that a sign or a delay error in the
+    wake would show."""
     from aero.wagner import theodorsen
 
     law, strips, line = _rectangle(2.0, 0.1, 20)
     lattice = _lattice(law, strips, line)
     G, mid = line.G, line.n_per_wing - 1
     steady = G @ np.ones(G.shape[0])
-    for k, tol in ((0.1, 0.08), (0.3, 0.13)):
+    for k, tol in ((0.1, 0.06), (0.3, 0.10)):
         H = lattice.response(np.array([2.0 * k / 0.1]))[0]
         c = np.linalg.solve(np.eye(G.shape[0]) - G @ H, steady)[mid] / steady[mid]
         ck = theodorsen(k)
         assert abs(ck) < abs(c) < 1.0 and abs(c) == pytest.approx(abs(ck), rel=tol)
-        assert np.angle(ck) < np.angle(c) < 0.0
-        assert math.degrees(np.angle(c) - np.angle(ck)) < 3.5
+        assert np.angle(c) < 0.0
+        assert abs(math.degrees(np.angle(c) - np.angle(ck))) < 2.0

@@ -98,8 +98,9 @@ def test_start_is_settled_lag_states_at_rest(vehicle):
     (AeroCallback.settle_states), and f in [0, 1]. The vortex wake's filters
     (the shipped lag) hold the circulation, z_m = Gamma, so dz_m/dt =
     (U / l_m) (Gamma - z_m) = 0; Gamma depends on the states, and the
-    settling's 20 fixed-point passes leave Gamma - z_m below 1e-8 of the
-    largest circulation (measured 2e-9), evaluated at the settled states. A
+    settling's 40 fixed-point passes (each shrinks the error about 0.4 times)
+    leave Gamma - z_m below 1e-8 of the largest circulation (measured
+    1e-15), evaluated at the settled states. A
     per-strip angle lag (finite-span) holds x_i = A_i alpha_qs, so that
     dx_i/dt = b_i (2V/c) (A_i alpha_qs - x_i) = 0 exactly (alpha_qs depends
     on the motion only)."""

@@ -4,9 +4,11 @@ ring-vortex UVLM without vortex cores, 48 uniform spanwise panels, settings
 and studies in the file). fwuav_mj.studies.validation evaluates the same flat,
 untwisted wing held fixed with the inviscid settings.
 
-The unsteady model does not meet the issue's tolerances everywhere
-(docs/validation.md): the points it misses are strict expected failures,
-so that a better model turns them into errors to be moved to PASSING."""
+The unsteady model with Weissinger's lifting line meets the tolerances
+(5 % mean lift, 10 % mean thrust, 15 % histories) at every stored point;
+with Prandtl's it misses them (docs/validation.md), and those points are
+strict expected failures, so that a better model turns them into errors to
+be moved to PASSING."""
 from __future__ import annotations
 
 import math
@@ -26,8 +28,7 @@ POINTS = {(name, round(p["reduced_frequency"], 2)): p for name, ref in REFERENCE
 # below k = 0.3 on both wings; Prandtl's nowhere (its lift is 5.5-7 % high)
 PASSING = {(name, k): {"weissinger"} for name, k in
            (("cleo11", 0.05), ("cleo11", 0.12), ("cleo11", 0.23), ("cleo11", 0.38), ("testwing", 0.04),
-            ("testwing", 0.1),
-            ("testwing", 0.2))}
+            ("testwing", 0.1), ("testwing", 0.2), ("testwing", 0.4))}
 
 
 def _unsteady(name: str, lifting_line: str) -> object:
