@@ -21,7 +21,7 @@ nearest Theodorsen's over k = 0.05-0.8 (the largest |C / C_Theodorsen - 1|
 there, 7.6 %, against 11 % for the quarter chord): the flap rate's
 fundamental and second harmonic over the flights' reduced frequencies, 99 % of
 its power with the thesis' flap law. Its step response starts at phi(0) = 0.43
-(two_dimensional_response, two_dimensional_step_start; tests/aero/test_vortex_wake.py).
+(aero.wake_2d; tests/aero/test_vortex_wake.py).
 
 Its effect on the wing is the upwash at each strip's 3/4-chord point,
 relative to a wake frozen at today's circulation (that frozen wake is the
@@ -84,7 +84,6 @@ FAR_M = 1.0e3
 ROWS_PER_BLOCK = 200
 # each strip's wake starts this fraction of its chord behind its trailing edge (module docstring)
 WAKE_START_CHORDS = 0.13
-TWO_D_HALF_WIDTH_CHORDS = 1.0e4      # two_dimensional_response: a strip this many chords to either side
 
 
 @njit(cache=True)
@@ -198,38 +197,6 @@ def wake_response(rows_k: np.ndarray, dx_m: float, kappa_per_m: np.ndarray, firs
         re = (np.cos(phase) - 1.0) @ flat
         im = -np.sin(phase) @ flat
     return (re + 1j * im).reshape((kappa_per_m.size,) + rows_k.shape[1:])
-
-
-def _two_dimensional_rows(chord_m: float, rows_per_chord: int, wake_start_chords: float) -> tuple[np.ndarray, float]:
-    """The wake rows' upwash at the 3/4-chord point of one strip 10^4
-    chords wide (2-D), 100 chords of them, then steady; and the row length."""
-    dx = chord_m / rows_per_chord
-    rows = int(math.ceil(100.0 * chord_m / dx))
-    half = TWO_D_HALF_WIDTH_CHORDS * chord_m
-    start = -(0.75 + wake_start_chords) * chord_m
-    block = ring_rows(np.array([-0.5 * chord_m]), np.array([0.0]), np.array([start]), np.array([start]),
-                      np.array([half]), np.array([-half]), dx, 0, rows, rows, FAR_M)
-    return block, dx
-
-
-def two_dimensional_response(k: np.ndarray, chord_m: float = 0.15, rows_per_chord: int = ROWS_PER_MIN_CHORD,
-                             wake_start_chords: float = WAKE_START_CHORDS) -> np.ndarray:
-    """(n,) complex: the lattice's circulation in 2-D relative to the
-    quasi-steady one at reduced frequencies k = omega c / (2U), its C(k):
-    1 / (1 - pi c H(kappa)), H the wake response of one strip 10^4 chords
-    wide (Gamma = pi c (alpha V + u) is the 2-D plate's lifting line)."""
-    block, dx = _two_dimensional_rows(chord_m, rows_per_chord, wake_start_chords)
-    kappa = 2.0 * np.asarray(k, dtype=float) / chord_m
-    return 1.0 / (1.0 - math.pi * chord_m * wake_response(block, dx, kappa)[:, 0, 0])
-
-
-def two_dimensional_step_start(chord_m: float = 0.15, rows_per_chord: int = ROWS_PER_MIN_CHORD,
-                               wake_start_chords: float = WAKE_START_CHORDS) -> float:
-    """phi(0) of the lattice in 2-D: the circulation a step in angle gives at
-    once over the steady one, 1 / (1 + pi c sum_r K_r), when the whole wake
-    still carries the old circulation."""
-    block, _ = _two_dimensional_rows(chord_m, rows_per_chord, wake_start_chords)
-    return float(1.0 / (1.0 + math.pi * chord_m * block.sum()))
 
 
 def filter_response(kappa_per_m: np.ndarray, lengths_m: np.ndarray) -> np.ndarray:

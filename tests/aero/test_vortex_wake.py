@@ -16,11 +16,10 @@ from aero.wake import (
     WakeLattice,
     filter_response,
     kept_matrix,
-    two_dimensional_response,
-    two_dimensional_step_start,
     vortex_wake,
     wake_upwash,
 )
+from aero.wake_2d import two_dimensional_response, two_dimensional_step_start
 from fwuav_mj.vehicle.aero_model import wing_pair
 
 
