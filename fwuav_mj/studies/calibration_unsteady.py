@@ -16,17 +16,20 @@ the pilot's, so it is free). The tuned parameters and their physical bounds
   and cambered plates at Re 6e4-1.2e5), and the fuselage's drag area,
   0.001-0.01 m^2 (the thesis model's bound).
 
-The search starts from each parameter's estimate (the value before any
-calibration: the thesis' section 3.4.1 twist, kappa 1).
+The search starts from the vehicle file's own calibrated values of the
+unsteady model ([unsteady_calibrated]) where it has them, else from each
+parameter's estimate (the value before any calibration: the thesis' section
+3.4.1 twist, kappa 1).
 
 Targets: mean airspeed within 5 % of 7.0 m/s and |mean climb rate| < 0.15 m/s
-over the last five cycles of the 20 s flight. A Nelder-Mead search in
+over the last 47 cycles (10 s) of the case flown 40 s (CALIBRATION_FLIGHT:
+whole periods of its phugoid, which the case's 5-cycle window at 20 s is not). A Nelder-Mead search in
 logistic coordinates keeps every value strictly inside its bounds; a value
 within 1 % of the range from a bound is reported as binding. Its cost is
 zero once both errors are within half their tolerances (target_cost), so
-that the parameters move from their estimates no further than the flight
-needs. The search is deterministic, so a second run reproduces what the
-first wrote.
+that the parameters move from where they start no further than the flight
+needs; a written calibration meets the targets at its start, so a second
+run returns it unchanged.
 """
 from __future__ import annotations
 
@@ -39,6 +42,13 @@ from fwuav_mj.vehicle import Vehicle
 from fwuav_mj.vehicle.aero_model import chord_law
 
 CASE = "freeflight-4.7hz"
+# The flight the targets are read on: the case flown 40 s, its means over the last
+# 47 flap cycles (10 s). The 4.7 Hz flight carries a lightly damped phugoid of about
+# 3 s (climb rate +-0.4 m/s at 20 s, more than the climb tolerance); the case's own
+# 5-cycle window at 20 s covers a third of one period, so its means depend on the
+# phugoid's phase. Ten seconds cover three periods and end before the spiral
+# divergence has grown from round-off (a bank of a quarter degree at 40 s).
+CALIBRATION_FLIGHT = dict(duration_s=40.0, window_cycles=47)
 TARGET_SPEED_MPS, SPEED_TOLERANCE = 7.0, 0.05
 CLIMB_TOLERANCE_MPS = 0.15
 TWIST_AOA_DEG = (-12.0, 12.0)
@@ -80,7 +90,7 @@ def _fly(vehicle: Vehicle, values: dict) -> dict:
     shared = {k: v for k, v in values.items() if k != TAIL_KEY}
     try:
         v = vehicle.for_model("unsteady").replace(**shared)
-        return fly(case=CASE, vehicle=v, tail_pitch_deg=values[TAIL_KEY]).summary.to_dict()
+        return fly(case=CASE, vehicle=v, tail_pitch_deg=values[TAIL_KEY], **CALIBRATION_FLIGHT).summary.to_dict()
     except ParameterError as exc:
         return dict(status="invalid", message=str(exc))
 
@@ -129,7 +139,9 @@ def calibrate_unsteady(vehicle: Vehicle, max_flights: int = 80, log: Callable[[s
     lo = np.array([bounds[k][0] for k in names])
     hi = np.array([bounds[k][1] for k in names])
     v = vehicle.as_loaded or vehicle
-    start = np.array([v.params[k].value if v.params[k].estimate is None else v.params[k].estimate for k in names],
+    own = v.model_params.get("unsteady", {})
+    start = np.array([own[k].value if k in own else
+                      (v.params[k].value if v.params[k].estimate is None else v.params[k].estimate) for k in names],
                      dtype=float)
     start = np.clip(start, lo + 0.02 * (hi - lo), hi - 0.02 * (hi - lo))
     to_x = lambda z: lo + (hi - lo) / (1.0 + np.exp(-z))

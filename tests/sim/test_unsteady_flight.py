@@ -6,7 +6,13 @@ from __future__ import annotations
 import pytest
 
 import fwuav_mj
-from fwuav_mj.studies.calibration_unsteady import CLIMB_TOLERANCE_MPS, SPEED_TOLERANCE, TARGET_SPEED_MPS
+from fwuav_mj.studies.calibration_unsteady import (
+    CALIBRATION_FLIGHT,
+    CASE,
+    CLIMB_TOLERANCE_MPS,
+    SPEED_TOLERANCE,
+    TARGET_SPEED_MPS,
+)
 from fwuav_mj.vehicle import load_vehicle
 
 # Dynamic stall lets c_l overshoot the static maximum; pitching-airfoil data
@@ -16,12 +22,14 @@ DYNAMIC_OVERSHOOT = 0.30
 
 @pytest.fixture(scope="module")
 def flight() -> dict:
-    return fwuav_mj.fly(case="freeflight-4.7hz", aero_model="unsteady").summary.to_dict()
+    return fwuav_mj.fly(case=CASE, aero_model="unsteady", **CALIBRATION_FLIGHT).summary.to_dict()
 
 
 def test_real_flight_is_met(flight):
-    """freeflight-4.7hz under --aero unsteady: mean airspeed within 5 % of
-    7.0 m/s and |mean climb rate| < 0.15 m/s (the calibration's targets)."""
+    """freeflight-4.7hz under --aero unsteady, flown and averaged as the
+    calibration reads it (40 s, the last 47 cycles: whole periods of its
+    phugoid): mean airspeed within 5 % of 7.0 m/s and |mean climb rate|
+    < 0.15 m/s."""
     assert flight["status"] == "ok"
     assert abs(flight["mean_airspeed_mps"] / TARGET_SPEED_MPS - 1.0) < SPEED_TOLERANCE
     assert abs(flight["mean_climb_rate_mps"]) < CLIMB_TOLERANCE_MPS
