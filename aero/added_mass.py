@@ -37,7 +37,12 @@ import numpy as np
 from numba import njit
 from threadpoolctl import threadpool_limits
 
-from aero.wake import _segment_w
+import aero.wake
+from aero.numba_cache import drop_stale_cache
+from aero.wake import ring_w
+
+# the module whose kernel ring_influence compiles in (aero.numba_cache)
+drop_stale_cache(__file__, (aero.wake,))
 
 MODES = ("flap", "heave")
 # panels per half wing (spanwise, chordwise) of the coarser mesh; the finer has twice each.
@@ -55,9 +60,7 @@ def ring_influence(px: np.ndarray, py: np.ndarray, ring_x: np.ndarray, ring_y: n
     for j in range(n_r):
         xf, xb, yl, yr = ring_x[j, 0], ring_x[j, 1], ring_y[j, 0], ring_y[j, 1]
         for i in range(n_p):
-            x, y = px[i], py[i]
-            out[i, j] = (_segment_w(x, y, xf, yl, xf, yr) + _segment_w(x, y, xf, yr, xb, yr)
-                         + _segment_w(x, y, xb, yr, xb, yl) + _segment_w(x, y, xb, yl, xf, yl))
+            out[i, j] = ring_w(px[i], py[i], xf, xf, xb, xb, yl, yr)
     return out
 
 

@@ -100,6 +100,17 @@ def _segment_w(px: float, py: float, ax: float, ay: float, bx: float, by: float)
     return dot / (4.0 * math.pi * cz)
 
 
+@njit(cache=True, inline="always")
+def ring_w(px: float, py: float, front_left_x: float, front_right_x: float, back_left_x: float,
+           back_right_x: float, y_left: float, y_right: float) -> float:
+    """z-velocity at (px, py, 0) of a unit ring vortex in the plane z = 0 with
+    corners at those x on its left (y_left) and right (y_right) edges;
+    circulation positive for lift (the front segment runs left to right)."""
+    fl, fr, bl, br, yl, yr = front_left_x, front_right_x, back_left_x, back_right_x, y_left, y_right
+    return (_segment_w(px, py, fl, yl, fr, yr) + _segment_w(px, py, fr, yr, br, yr)
+            + _segment_w(px, py, br, yr, bl, yl) + _segment_w(px, py, bl, yl, fl, yl))
+
+
 @njit(cache=True)
 def ring_rows(px: np.ndarray, py: np.ndarray, x_left: np.ndarray, x_right: np.ndarray, y_left: np.ndarray,
               y_right: np.ndarray, dx: float, first: int, count: int, rows: int, far: float) -> np.ndarray:
@@ -118,9 +129,7 @@ def ring_rows(px: np.ndarray, py: np.ndarray, x_left: np.ndarray, x_right: np.nd
             bl, br = fl - back, fr - back
             yl, yr = y_left[k], y_right[k]
             for p in range(n_p):
-                x, y = px[p], py[p]
-                out[i, p, k] = (_segment_w(x, y, fl, yl, fr, yr) + _segment_w(x, y, fr, yr, br, yr)
-                                + _segment_w(x, y, br, yr, bl, yl) + _segment_w(x, y, bl, yl, fl, yl))
+                out[i, p, k] = ring_w(px[p], py[p], fl, fr, bl, br, yl, yr)
     return out
 
 

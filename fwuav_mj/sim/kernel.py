@@ -189,8 +189,10 @@ def wing_wrenches(xmat: np.ndarray, xpos: np.ndarray, ids: np.ndarray, prm: np.n
     """
     aero = prm[L.P_AERO]   # 0 or 1: the loads are still evaluated (logs), not applied
     n = stat.shape[1]
-    # the unsteady model's non-circulatory force acts at mid-chord, c/4 behind the strip point
-    mid_chord = 0.25 if prm[L.P_MODEL] == L.MODEL_UNSTEADY else 0.0
+    # the unsteady model's non-circulatory force acts at mid-chord, c/4 behind the strip
+    # point, and has a span part (the turning impulse, aero.unsteady)
+    unsteady = prm[L.P_MODEL] == L.MODEL_UNSTEADY
+    mid_chord = 0.25 if unsteady else 0.0
     # both wings in one pass (stations 0..N-1 left, N..2N-1 right), each summed
     # over its strips in ascending order: ten independent sums
     half = n // 2
@@ -201,8 +203,7 @@ def wing_wrenches(xmat: np.ndarray, xpos: np.ndarray, ids: np.ndarray, prm: np.n
         gx, gz, ry, my = _strip_terms(aero, mid_chord, stat, st, half + i)
         fxr, fzr, txr, tyr, tzr = fxr + gx, fzr + gz, txr + ry * gz, tyr + my, tzr - ry * gx
     fyl = fyr = 0.0
-    if mid_chord != 0.0:
-        # the unsteady model's span force (force (0, f_y, 0) at mid-chord): no hinge moment
+    if unsteady:    # the span force (0, f_y, 0) at mid-chord: no hinge moment
         for i in range(half):
             gy, gz_arm = _span_terms(aero, mid_chord, stat, st, i)
             fyl, tzl = fyl + gy, tzl + gz_arm
@@ -216,7 +217,7 @@ def wing_wrenches(xmat: np.ndarray, xpos: np.ndarray, ids: np.ndarray, prm: np.n
         row = L.W_WING_L if wing == 0 else L.W_WING_R
         for i in range(3):
             wrench[row, i] = R[3 * i] * fx + R[3 * i + 2] * fz
-            if mid_chord != 0.0:
+            if unsteady:
                 wrench[row, i] += R[3 * i + 1] * fy
             wrench[row, 3 + i] = R[3 * i] * tx + R[3 * i + 1] * ty + R[3 * i + 2] * tz
             wrench[row, 6 + i] = pose[wing, 9 + i]

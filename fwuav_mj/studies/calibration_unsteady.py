@@ -127,6 +127,16 @@ def _default_simplex(z0: np.ndarray) -> np.ndarray:
     return sim
 
 
+def _start_value(vehicle: Vehicle, key: str) -> float:
+    """Where the search starts for a parameter: the file's own calibrated
+    value of the unsteady model, else its estimate, else its value."""
+    own = vehicle.model_params.get("unsteady", {})
+    if key in own:
+        return own[key].value
+    p = vehicle.params[key]
+    return p.value if p.estimate is None else p.estimate
+
+
 def calibrate_unsteady(vehicle: Vehicle, max_flights: int = 80, log: Callable[[str], object] = print,
                        threads: int = 1) -> UnsteadyCalibration:
     """Tune the parameters of parameter_bounds on the 4.7 Hz flight; threads:
@@ -138,11 +148,7 @@ def calibrate_unsteady(vehicle: Vehicle, max_flights: int = 80, log: Callable[[s
     names = list(bounds)
     lo = np.array([bounds[k][0] for k in names])
     hi = np.array([bounds[k][1] for k in names])
-    v = vehicle.as_loaded or vehicle
-    own = v.model_params.get("unsteady", {})
-    start = np.array([own[k].value if k in own else
-                      (v.params[k].value if v.params[k].estimate is None else v.params[k].estimate) for k in names],
-                     dtype=float)
+    start = np.array([_start_value(vehicle.as_loaded or vehicle, k) for k in names], dtype=float)
     start = np.clip(start, lo + 0.02 * (hi - lo), hi - 0.02 * (hi - lo))
     to_x = lambda z: lo + (hi - lo) / (1.0 + np.exp(-z))
     best = dict(cost=np.inf)
